@@ -1,0 +1,1 @@
+"""Development: genome -> phenotype (parts tree and wired brain)."""

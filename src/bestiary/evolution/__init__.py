@@ -1,0 +1,1 @@
+"""Evolution by competition: populations, patterns, reproduction and runs."""

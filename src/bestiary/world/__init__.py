@@ -1,0 +1,1 @@
+"""The physical world: MuJoCo models of creatures and the arena, and their sensors."""
