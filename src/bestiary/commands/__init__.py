@@ -1,0 +1,1 @@
+"""Command groups of the `bestiary` CLI; each module has `register(app)`."""
