@@ -3,7 +3,7 @@ graph of neurons, plus global neurons copied once per creature.
 
 Everything here is a frozen dataclass of plain values, so genomes hash, compare, cross process
 boundaries and serialise (see `io.py`) without ceremony. Legal ranges live in `bounds.py`;
-validation lives at the file boundary (`io.py`), not here.
+validation lives at the file boundary (`validate.py`, called by `io.py`), not here.
 """
 
 from __future__ import annotations
