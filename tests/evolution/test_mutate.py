@@ -15,7 +15,7 @@ from bestiary.evolution.prune import prune
 from bestiary.genome import bounds
 from bestiary.genome.model import Connection, Genome, Input, Neuron, NeuronFn, Node, Source, Where
 from bestiary.genome.random import RandomSize, random_genome
-from bestiary.genome.validate import validate
+from bestiary.genome.validate import input_problems, validate
 
 SIZE = RandomSize(nodes=(1, 6), connections=(0, 3), neurons=(0, 4), global_neurons=(0, 3))
 ALWAYS = 1e4  # a rate at which every frequency-10 mutation happens (p = 1) in these genomes
@@ -238,5 +238,70 @@ def test_repair_redraws_only_broken_inputs():
     assert validate(fixed) == []
     assert fixed.nodes[0].neurons[0].inputs[1:] == g.nodes[0].neurons[0].inputs[1:]
     assert fixed.nodes[0].neurons[0].inputs[0].weight == 0.5
-    with pytest.raises(ValueError, match="cannot repair"):
-        repair(replace(g, nodes=()), rng(0))
+
+
+def test_repair_leaves_problems_outside_inputs_alone():
+    g = three_children()
+    bad_scale = replace(g, nodes=(replace(g.nodes[0], connections=(
+        replace(g.nodes[0].connections[0], scale=7.5),) + g.nodes[0].connections[1:]),) + g.nodes[1:])
+    assert validate(bad_scale) != []
+    assert repair(bad_scale, rng(0)) is bad_scale
+
+
+def inputs_of(g: Genome) -> dict[tuple, tuple[Input, int | None]]:
+    """Every input of g by position (node, neuron or "e" for effectors, input), with the index
+    of its node (None for global neurons)."""
+    found: dict[tuple, tuple[Input, int | None]] = {}
+    for i, node in enumerate(g.nodes):
+        for j, neuron in enumerate(node.neurons):
+            found.update({(i, j, k): (inp, i) for k, inp in enumerate(neuron.inputs)})
+        found.update({(i, "e", k): (inp, i) for k, inp in enumerate(node.effectors)})
+    for j, neuron in enumerate(g.global_neurons):
+        found.update({(None, j, k): (inp, None) for k, inp in enumerate(neuron.inputs)})
+    return found
+
+
+def break_topology(g: Genome) -> Genome:
+    """g with its topology cut under its inputs: the root loses its last connection, the last
+    node its last neuron and the genome its last global neuron; no input is adjusted."""
+    nodes = list(g.nodes)
+    nodes[0] = replace(nodes[0], connections=nodes[0].connections[:-1])
+    nodes[-1] = replace(nodes[-1], neurons=nodes[-1].neurons[:-1])
+    return Genome(nodes=tuple(nodes), global_neurons=g.global_neurons[:-1])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_repair_fixes_exactly_the_broken_inputs(seed):
+    g = break_topology(random_genome(rng(seed), SIZE))
+    before = inputs_of(g)
+    n_global = len(g.global_neurons)
+    broken = {pos for pos, (inp, i) in before.items() if input_problems(inp, g.nodes, i, n_global)}
+    fixed = repair(g, rng(seed))
+    assert validate(fixed) == []
+    after = inputs_of(fixed)
+    assert after.keys() == before.keys()
+    changed = {pos for pos in before if after[pos][0] != before[pos][0]}
+    assert changed == broken  # a re-drawn input is valid, so it always differs from the broken one
+    for pos in broken:
+        assert after[pos][0].weight == before[pos][0].weight  # random genomes have legal weights
+    if not broken:
+        assert fixed is g
+    # everything but the re-drawn inputs is untouched
+    def strip(genome: Genome) -> Genome:
+        return Genome(nodes=tuple(replace(n, neurons=tuple(Neuron(x.function, ()) for x in n.neurons),
+                                          effectors=()) for n in genome.nodes),
+                      global_neurons=tuple(Neuron(x.function, ()) for x in genome.global_neurons))
+    assert strip(fixed) == strip(g)
+
+
+def test_break_topology_breaks_inputs_of_every_kind():
+    # the property above is not vacuous: across a few seeds, it sees broken node neuron,
+    # effector and global neuron inputs
+    kinds = set()
+    for seed in range(40):
+        g = break_topology(random_genome(rng(seed), SIZE))
+        for pos, (inp, i) in inputs_of(g).items():
+            if input_problems(inp, g.nodes, i, len(g.global_neurons)):
+                kinds.add("global" if pos[0] is None else "effector" if pos[1] == "e" else "neuron")
+    assert kinds == {"global", "effector", "neuron"}

@@ -20,7 +20,7 @@ from bestiary.genome.model import (
     Source,
     Where,
 )
-from bestiary.genome.validate import GenomeError, check, input_fields, validate
+from bestiary.genome.validate import GenomeError, check, input_fields, input_problems, validate
 
 C = Source.CONSTANT
 
@@ -279,6 +279,30 @@ def test_input_field_types() -> None:
     only_error(set_input(base(), 0, 0, 0, Input(C, "1")), "nodes[0].neurons[0].inputs[0].weight", "not a number")
     g = set_node(base(), 1, neurons=(Neuron("sum", base().nodes[1].neurons[0].inputs),))
     only_error(g, "nodes[1].neurons[0].function", "NeuronFn")
+
+
+def test_input_problems_checks_one_input_in_its_context() -> None:
+    g = base()
+    n_global = len(g.global_neurons)
+    # every input of the valid base genome is valid where it is
+    for i, node in enumerate(g.nodes):
+        for inp in [x for n in node.neurons for x in n.inputs] + list(node.effectors):
+            assert input_problems(inp, g.nodes, i, n_global) == []
+    for inp in [x for n in g.global_neurons for x in n.inputs]:
+        assert input_problems(inp, g.nodes, None, n_global) == []
+    # a dangling child connection: the message names the field relative to the input
+    dangling = Input(Source.SENSOR, where=Where.CHILD, connection=2, index=0)
+    problems = input_problems(dangling, g.nodes, 0, n_global)
+    assert len(problems) == 1 and problems[0].startswith("connection: 2 is outside [0, 1]"), problems
+    # the context decides: node 1 has one connection, node 0 two, a global neuron may not use child
+    assert input_problems(replace(dangling, connection=1), g.nodes, 0, n_global) == []
+    assert input_problems(replace(dangling, connection=1), g.nodes, 1, n_global)[0].startswith("connection: ")
+    assert input_problems(replace(dangling, connection=0), g.nodes, None, n_global)[0].startswith("where: ")
+    # validate reports exactly these messages under the input's path
+    path = "nodes[0].neurons[1].inputs[0]"
+    assert validate(set_input(g, 0, 1, 0, dangling)) == [f"{path}.{p}" for p in problems]
+    with pytest.raises(ValueError, match="node_index: 3"):
+        input_problems(dangling, g.nodes, 3, n_global)
 
 
 # --- inputs of global neurons ---

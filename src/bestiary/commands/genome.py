@@ -91,7 +91,7 @@ def random_command(
 @group.command("check")
 def check_command(path: GenomePath) -> None:
     """Check a genome file: print "ok" and exit 0, or print every error (one per line) and exit 1."""
-    genome = _load_or_exit(path, err=False)
+    genome = load_or_exit(path, err=False)
     typer.echo(f"ok: {_counts(genome)}")
 
 
@@ -101,7 +101,7 @@ def show_command(
     develop: Annotated[bool, typer.Option(help="Also develop the genome and show the body.")] = True,
 ) -> None:
     """Summarise a genome: nodes, connections, global neurons and the developed body."""
-    genome = _load_or_exit(path, err=True)
+    genome = load_or_exit(path, err=True)
     console = Console(highlight=False)
     console.print(f"[bold]{escape(str(path))}[/bold]: {_counts(genome)}")
     console.print(_nodes_table(genome))
@@ -115,7 +115,7 @@ def show_command(
         _show_development(console, genome)
 
 
-def _load_or_exit(path: Path, err: bool) -> Genome:
+def load_or_exit(path: Path, err: bool) -> Genome:
     """Load a genome, or print every error (one per line) and exit with status 1."""
     from bestiary.genome.io import load
 

@@ -39,7 +39,6 @@ size. Children of matings are mutated at rate MutationConfig.mating_scale.
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
 from typing import TypeVar
@@ -52,13 +51,14 @@ from bestiary.genome.model import FACES, Connection, Genome, Input, JointType, N
 from bestiary.genome.random import (
     RandomSize,
     random_connection,
+    random_effector,
     random_effectors,
     random_input,
     random_limits,
     random_neuron,
     random_node,
 )
-from bestiary.genome.validate import validate
+from bestiary.genome.validate import input_problems
 from bestiary.evolution.prune import prune, prune_nodes
 
 _T = TypeVar("_T")
@@ -196,44 +196,36 @@ def remove_connection(genome: Genome, node_index: int, connection_index: int,
     return Genome(nodes=tuple(nodes), global_neurons=genome.global_neurons)
 
 
-# A validate() path into one input: nodes[N].neurons[I].inputs[K], nodes[N].effectors[K] or
-# global_neurons[I].inputs[K], followed by the field.
-_INPUT_PATH = re.compile(
-    r"^(?:nodes\[(\d+)\]\.(?:neurons\[(\d+)\]\.inputs\[(\d+)\]|effectors\[(\d+)\])"
-    r"|global_neurons\[(\d+)\]\.inputs\[(\d+)\])\.\w+: "
-)
-
-
 def repair(genome: Genome, rng: np.random.Generator) -> Genome:
-    """Re-draw (with `random_input`, keeping the weight) every neural input that `validate`
-    reports invalid, e.g. after the topology changed under it.
+    """Re-draw (with `random_input` or `random_effector`, keeping the weight) every neural input
+    that `input_problems` finds invalid, e.g. after the topology changed under it.
 
-    Raises ValueError if the genome has errors other than in inputs (those are not repairable).
+    Inputs of node neurons, node effectors and global neurons are checked in that order, node by
+    node; valid inputs are kept as they are. Problems other than in inputs (a wrong arity, a bad
+    connection) are not repair's business: they are left as they are.
     """
-    broken: dict[tuple[int | None, int, int], None] = {}  # (node or None, neuron or -1, input)
-    for error in validate(genome):
-        match = _INPUT_PATH.match(error)
-        if match is None:
-            raise ValueError(f"cannot repair a genome with this error: {error}")
-        node, neuron, k, effector, global_neuron, global_k = match.groups()
-        if node is None:
-            broken[(None, int(global_neuron), int(global_k))] = None
-        elif effector is not None:
-            broken[(int(node), -1, int(effector))] = None
-        else:
-            broken[(int(node), int(neuron), int(k))] = None
-    if not broken:
-        return genome
     nodes = list(genome.nodes)
     global_neurons = list(genome.global_neurons)
     n_global = len(global_neurons)
-    for node, neuron, k in broken:
-        if node is None:
-            old = global_neurons[neuron]
-            new = _keep_weight(random_input(rng, nodes, None, n_global), old.inputs[k])
-            global_neurons[neuron] = _with_input(old, k, new)
-        else:
-            nodes[node] = _redraw(rng, nodes, node, n_global, neuron, k)
+    repaired = False
+    for i, node in enumerate(genome.nodes):
+        for j, neuron in enumerate(node.neurons):
+            for k, inp in enumerate(neuron.inputs):
+                if input_problems(inp, nodes, i, n_global):
+                    nodes[i] = _redraw(rng, nodes, i, n_global, j, k)
+                    repaired = True
+        for k, inp in enumerate(node.effectors):
+            if input_problems(inp, nodes, i, n_global):
+                nodes[i] = _redraw(rng, nodes, i, n_global, -1, k)
+                repaired = True
+    for j, neuron in enumerate(genome.global_neurons):
+        for k, inp in enumerate(neuron.inputs):
+            if input_problems(inp, nodes, None, n_global):
+                new = _keep_weight(random_input(rng, nodes, None, n_global), inp)
+                global_neurons[j] = _with_input(global_neurons[j], k, new)
+                repaired = True
+    if not repaired:
+        return genome
     return Genome(nodes=tuple(nodes), global_neurons=tuple(global_neurons))
 
 
@@ -243,7 +235,7 @@ def _redraw(rng: np.random.Generator, nodes: list[Node], node_index: int, n_glob
     keeping its weight."""
     node = nodes[node_index]
     if neuron < 0:
-        new = _keep_weight(_random_effector(rng, nodes, node_index, n_global), node.effectors[k])
+        new = _keep_weight(random_effector(rng, nodes, node_index, n_global), node.effectors[k])
         return replace(node, effectors=node.effectors[:k] + (new,) + node.effectors[k + 1:])
     old = node.neurons[neuron]
     new = _keep_weight(random_input(rng, nodes, node_index, n_global), old.inputs[k])
@@ -255,12 +247,6 @@ def _redraw(rng: np.random.Generator, nodes: list[Node], node_index: int, n_glob
 def _keep_weight(new: Input, old: Input) -> Input:
     """`new` with the weight of `old`, unless that weight is itself illegal."""
     return replace(new, weight=old.weight) if bounds.WEIGHT.contains(old.weight) else new
-
-
-def _random_effector(rng: np.random.Generator, nodes: list[Node], node_index: int,
-                     n_global: int) -> Input:
-    """One effector input drawn like `random_effectors` draws them (a 1-DOF joint has one)."""
-    return random_effectors(rng, nodes, node_index, n_global, JointType.REVOLUTE)[0]
 
 
 def _with_input(neuron: Neuron, k: int, inp: Input) -> Neuron:
@@ -449,7 +435,7 @@ class _Mutator:
         weight = self.scalar(inp.weight, self.config.weight, bounds.WEIGHT, negatable=True)
         if self.happens(self.config.source):
             if effector and i is not None:
-                new = _random_effector(self.rng, nodes, i, n_global)
+                new = random_effector(self.rng, nodes, i, n_global)
             else:
                 new = random_input(self.rng, nodes, i, n_global)
             self.count(replace(inp, weight=weight), replace(new, weight=weight))

@@ -171,9 +171,15 @@ def random_effectors(rng: np.random.Generator, nodes: Sequence[Node], node_index
     They mostly read neurons (of this part, its parent or children) or sensors, rarely a
     constant, so random creatures move.
     """
-    scope = _node_scope(nodes, node_index, n_global)
     dofs = (nodes[node_index].joint if joint is None else joint).dofs
-    return tuple(_draw_effector(rng, scope) for _ in range(dofs))
+    return tuple(random_effector(rng, nodes, node_index, n_global) for _ in range(dofs))
+
+
+def random_effector(rng: np.random.Generator, nodes: Sequence[Node], node_index: int,
+                    n_global: int) -> Input:
+    """One valid random effector input for nodes[node_index], drawn as `random_effectors`
+    draws each of them (for a new DOF, or to re-draw an effector's source)."""
+    return _draw_effector(rng, _node_scope(nodes, node_index, n_global))
 
 
 def random_limits(rng: np.random.Generator, joint: JointType) -> tuple[float, ...]:

@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 from bestiary.genome import bounds
@@ -76,6 +77,25 @@ def validate(genome: Genome) -> list[str]:
     """Every semantic error of `genome` as "path: message"; an empty list means it is valid."""
     errors: list[str] = []
     _Checker(errors).genome(genome)
+    return errors
+
+
+def input_problems(inp: Input, nodes: Sequence[Node], node_index: int | None, n_global: int) -> list[str]:
+    """Every problem of one input of a neuron or effector of nodes[node_index] (None: of a global
+    neuron) in a genome with these nodes and `n_global` global neurons, as "field: message"
+    (e.g. "index: 5 is outside [0, 0] ..."); an empty list means the input is valid there.
+
+    The single home of the input rules: `validate` reports these under the input's path, and
+    mutation uses them to find the inputs a topology change broke.
+    """
+    if node_index is not None and not (_is_int(node_index) and 0 <= node_index < len(nodes)):
+        raise ValueError(f"node_index: {node_index!r} is outside [0, {len(nodes) - 1}] "
+                         f"(there are {len(nodes)} node(s)); None means a global neuron")
+    errors: list[str] = []
+    checker = _Checker(errors)
+    checker.nodes = tuple(nodes)
+    checker.n_global = n_global
+    checker.input_rules(inp, None if node_index is None else nodes[node_index])
     return errors
 
 
@@ -201,11 +221,11 @@ class _Checker:
         self.count("global_neurons", genome.global_neurons, bounds.MAX_GLOBAL_NEURONS,
                    "global neurons", "MAX_GLOBAL_NEURONS")
         for i, node in enumerate(genome.nodes):
-            self.node(f"nodes[{i}]", node)
+            self.node(f"nodes[{i}]", node, i)
         for i, neuron in enumerate(genome.global_neurons):
-            self.neuron(f"global_neurons[{i}]", neuron, node=None)
+            self.neuron(f"global_neurons[{i}]", neuron, node_index=None)
 
-    def node(self, path: str, node: Node) -> None:
+    def node(self, path: str, node: Node, node_index: int) -> None:
         self.reals(f"{path}.dimensions", node.dimensions, 3, bounds.DIMENSION)
         dofs = None
         if self.member(f"{path}.joint", node.joint, JointType):
@@ -229,13 +249,13 @@ class _Checker:
         if self.sequence(f"{path}.neurons", node.neurons, Neuron):
             self.count(f"{path}.neurons", node.neurons, bounds.MAX_NEURONS, "neurons", "MAX_NEURONS")
             for i, neuron in enumerate(node.neurons):
-                self.neuron(f"{path}.neurons[{i}]", neuron, node=node)
+                self.neuron(f"{path}.neurons[{i}]", neuron, node_index)
         if self.sequence(f"{path}.effectors", node.effectors, Input):
             if dofs is not None and len(node.effectors) != dofs:
                 self.error(f"{path}.effectors", f"a {node.joint.value} joint has {dofs} DOF(s), "
                            f"so it needs {dofs} effector(s), got {len(node.effectors)}")
             for i, effector in enumerate(node.effectors):
-                self.input(f"{path}.effectors[{i}]", effector, node=node)
+                self.input(f"{path}.effectors[{i}]", effector, node_index)
 
     def connection(self, path: str, c: Connection) -> None:
         n = len(self.nodes)
@@ -247,8 +267,8 @@ class _Checker:
         self.boolean(f"{path}.reflection", c.reflection)
         self.boolean(f"{path}.terminal_only", c.terminal_only)
 
-    def neuron(self, path: str, neuron: Neuron, node: Node | None) -> None:
-        """A neuron of `node`, or a global neuron when node is None."""
+    def neuron(self, path: str, neuron: Neuron, node_index: int | None) -> None:
+        """A neuron of nodes[node_index], or a global neuron when node_index is None."""
         function_ok = self.member(f"{path}.function", neuron.function, NeuronFn)
         if not self.sequence(f"{path}.inputs", neuron.inputs, Input):
             return
@@ -257,25 +277,31 @@ class _Checker:
             self.error(f"{path}.inputs", f"{neuron.function.value} takes {arity} "
                        f"input{'s' if arity != 1 else ''}, got {len(neuron.inputs)} (wrong arity)")
         for i, inp in enumerate(neuron.inputs):
-            self.input(f"{path}.inputs[{i}]", inp, node)
+            self.input(f"{path}.inputs[{i}]", inp, node_index)
 
     # --- inputs ---
 
-    def input(self, path: str, inp: Input, node: Node | None) -> None:
-        """An input of a neuron or effector of `node`, or of a global neuron when node is None."""
-        self.real(f"{path}.weight", inp.weight, bounds.WEIGHT)
-        if not self.member(f"{path}.source", inp.source, Source):
+    def input(self, path: str, inp: Input, node_index: int | None) -> None:
+        """An input of a neuron or effector of nodes[node_index], or of a global neuron (None)."""
+        for problem in input_problems(inp, self.nodes, node_index, self.n_global):
+            self.errors.append(f"{path}.{problem}")
+
+    def input_rules(self, inp: Input, node: Node | None) -> None:
+        """The rules for one input of `node` (None: of a global neuron); errors are reported
+        with paths relative to the input ("index", "where", ...), see `input_problems`."""
+        self.real("weight", inp.weight, bounds.WEIGHT)
+        if not self.member("source", inp.source, Source):
             return
         if inp.source in (Source.SENSOR, Source.NEURON):
-            if not self.member(f"{path}.where", inp.where, Where):
+            if not self.member("where", inp.where, Where):
                 return
             if node is None and inp.where is not GLOBAL_WHERE:
-                self.error(f"{path}.where", f"{_show(inp.where)} is not allowed in a global neuron; "
+                self.error("where", f"{_show(inp.where)} is not allowed in a global neuron; "
                            f"its {inp.source.value} inputs must use where='node'")
                 return
             if node is not None and inp.where not in NODE_WHERE:
                 allowed = ", ".join(w.value for w in NODE_WHERE)
-                self.error(f"{path}.where", f"{_show(inp.where)} is only for global neurons; "
+                self.error("where", f"{_show(inp.where)} is only for global neurons; "
                            f"allowed here: {allowed}")
                 return
         relevant = input_fields(inp.source, inp.where)
@@ -283,27 +309,27 @@ class _Checker:
         for name, default in INPUT_DEFAULTS.items():
             value = getattr(inp, name)
             if name not in relevant and not (value == default and type(value) is type(default)):
-                self.error(f"{path}.{name}", f"{_show(value)} must be left at its default "
+                self.error(name, f"{_show(value)} must be left at its default "
                            f"{_show(default)}: the field does not apply to {kind}")
         if inp.source is Source.GLOBAL:
-            self.integer(f"{path}.index", inp.index, 0, self.n_global - 1,
+            self.integer("index", inp.index, 0, self.n_global - 1,
                          f"global neuron index; the genome has {self.n_global} global neuron(s)")
         elif inp.source is Source.SENSOR:
-            self.integer(f"{path}.index", inp.index, 0, SENSORS_PER_PART - 1, "sensor index")
-            self.part_reference(path, inp, node)
+            self.integer("index", inp.index, 0, SENSORS_PER_PART - 1, "sensor index")
+            self.part_reference(inp, node)
         elif inp.source is Source.NEURON:
-            target = self.part_reference(path, inp, node)
+            target = self.part_reference(inp, node)
             if inp.where is Where.PARENT:
-                self.integer(f"{path}.index", inp.index, 0, bounds.MAX_NEURONS - 1,
+                self.integer("index", inp.index, 0, bounds.MAX_NEURONS - 1,
                              "parent neuron index, below MAX_NEURONS")
             elif target is not None and isinstance(target[1].neurons, tuple):
                 n_neurons = len(target[1].neurons)
-                self.integer(f"{path}.index", inp.index, 0, n_neurons - 1,
+                self.integer("index", inp.index, 0, n_neurons - 1,
                              f"neuron index; {target[0]} has {n_neurons} neuron(s)")
             elif not _is_int(inp.index):  # the target is broken (reported elsewhere); check the type
-                self.error(f"{path}.index", f"{_show(inp.index)} is not an integer ({_type_name(inp.index)})")
+                self.error("index", f"{_show(inp.index)} is not an integer ({_type_name(inp.index)})")
 
-    def part_reference(self, path: str, inp: Input, node: Node | None) -> tuple[str, Node] | None:
+    def part_reference(self, inp: Input, node: Node | None) -> tuple[str, Node] | None:
         """Check the connection/node/instance of a sensor or neuron input.
 
         Returns (description, node) of the genome node whose neurons the input's index refers
@@ -313,7 +339,7 @@ class _Checker:
             return ("this node", node) if node is not None else None
         if inp.where is Where.CHILD and node is not None:
             n = len(node.connections)
-            if not self.integer(f"{path}.connection", inp.connection, 0, n - 1,
+            if not self.integer("connection", inp.connection, 0, n - 1,
                                 f"connection index; this node has {n} connection(s)"):
                 return None
             child = node.connections[inp.connection].child
@@ -322,7 +348,7 @@ class _Checker:
             return None
         if inp.where is Where.NODE:
             n = len(self.nodes)
-            node_ok = self.integer(f"{path}.node", inp.node, 0, n - 1, f"the genome has {n} node(s)")
-            self.integer(f"{path}.instance", inp.instance, 0, bounds.MAX_INSTANCE)
+            node_ok = self.integer("node", inp.node, 0, n - 1, f"the genome has {n} node(s)")
+            self.integer("instance", inp.instance, 0, bounds.MAX_INSTANCE)
             return (f"node {inp.node}", self.nodes[inp.node]) if node_ok else None
         return None  # PARENT: known only after development
