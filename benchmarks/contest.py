@@ -1,0 +1,373 @@
+"""Contest cost against the bare physics: the headline figure (target: whole / mj_step <= 1.15).
+
+For a fixed, seeded set of random creature pairs (viable ones: the check itself is part of a
+contest and is timed with it), this prints the wall time per contest and the ratio of a
+contest's whole cost (development, viability, build, relaxation, sensors, brains, guards,
+scoring) to the time of the bare `mj_step` calls of that same contest.
+
+The bare time is measured by replay. An instrumented run records, for every simulated phase
+(each creature's repel and relaxation runs, the contest), a copy of the model, the full
+starting state and, for the contest, the controls of every step; each phase is then replayed
+with plain `mujoco.mj_step` calls from Python (the controls written before each step; the
+cost of writing them, timed without stepping, is subtracted). Determinism makes the replay
+follow the same trajectory, with the same contacts. The whole cost is timed on separate,
+uninstrumented `contest()` calls; both figures are the best of `--repeat` rounds (the machine
+is shared).
+
+    python benchmarks/contest.py [--pairs 12] [--seed 0] [--seconds 8] [--repeat 3]
+    python benchmarks/contest.py --physics [--pairs 12]   # evidence for benchmarks/PHYSICS.md
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import math
+import time
+
+import mujoco
+import numpy as np
+
+from bestiary import contest as C
+from bestiary.develop import develop
+from bestiary.genome.random import random_genome
+from bestiary.world import sensors
+
+_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+
+
+def viable_pairs(n: int, seed: int, config: C.ContestConfig) -> list[tuple]:
+    rng = np.random.default_rng(seed)
+    found = []
+    while len(found) < 2 * n:
+        g = random_genome(rng)
+        if C.viability(g, config) is None:
+            found.append(g)
+    return [(found[2 * i], found[2 * i + 1]) for i in range(n)]
+
+
+class Spy:
+    """Records every phase of the simulation: model copy, starting state, steps, controls."""
+
+    def __init__(self) -> None:
+        self.phases: list[dict] = []
+        self._advance = sensors.Ticker.advance
+
+    def __enter__(self) -> Spy:
+        spy = self
+
+        def advance(ticker, mode, step0, n, stop=0, final=False):
+            if step0 == 0:
+                state = np.zeros(mujoco.mj_stateSize(ticker.model, _STATE))
+                mujoco.mj_getState(ticker.model, ticker.data, state, _STATE)
+                spy.phases.append({"model": copy.copy(ticker.model), "state": state, "steps": 0, "ctrl": []})
+            result, done = spy._advance(ticker, mode, step0, n, stop, final)
+            spy.phases[-1]["steps"] += done
+            return result, done
+
+        sensors.Ticker.advance = advance
+        return self
+
+    def __exit__(self, *exc) -> None:
+        sensors.Ticker.advance = self._advance
+
+
+def replay(phase: dict) -> float:
+    """Seconds of bare mj_step calls that re-run a recorded phase."""
+    m = phase["model"]
+    d = mujoco.MjData(m)
+    mujoco.mj_setState(m, d, phase["state"], _STATE)
+    steps, ctrl = phase["steps"], phase["ctrl"]
+    step = mujoco.mj_step
+    if not ctrl:
+        t = time.perf_counter()
+        for _ in range(steps):
+            step(m, d)
+        return time.perf_counter() - t
+    u = d.ctrl
+    t = time.perf_counter()
+    for k in range(steps):
+        u[:] = ctrl[k]
+        step(m, d)
+    total = time.perf_counter() - t
+    t = time.perf_counter()
+    for k in range(steps):
+        u[:] = ctrl[k]
+    return total - (time.perf_counter() - t)
+
+
+def bare_time(a, b, config: C.ContestConfig, repeat: int = 1) -> tuple[float, int, C.ContestResult]:
+    """(bare mj_step seconds, steps, result) of one contest, by instrumented run and replay
+    (best of `repeat` replays, as the whole cost is the best of `repeat` runs)."""
+    with Spy() as spy:
+        def on_step(m, d, step):
+            spy.phases[-1]["ctrl"].append(d.ctrl.copy())
+
+        result = C.run_contest(develop(a), develop(b), config, on_step=on_step)
+    # on_step runs after each step: the controls of step k are those it saw after step k
+    bare = min(sum(replay(p) for p in spy.phases) for _ in range(repeat))
+    return bare, sum(p["steps"] for p in spy.phases), result
+
+
+def breakdown(a, b, config: C.ContestConfig, bare_phases: list[float]) -> dict[str, float]:
+    """Wall seconds by stage of one contest (uninstrumented apart from timers per stage)."""
+    times: dict[str, float] = {}
+
+    def timed(name, fn):
+        def wrapper(*args, **kwargs):
+            t = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                times[name] = times.get(name, 0.0) + time.perf_counter() - t
+
+        return wrapper
+
+    originals = {
+        "develop": (C, "develop"),
+        "build": (C.Arena, "of"),
+        "score": (C, "score"),
+        "phases": (sensors.Ticker, "advance"),
+    }
+    saved = {k: getattr(owner, attr) for k, (owner, attr) in originals.items()}
+    try:
+        for k, (owner, attr) in originals.items():
+            setattr(owner, attr, timed(k, saved[k]))
+        t = time.perf_counter()
+        C.contest(a, b, config)
+        times["total"] = time.perf_counter() - t
+    finally:
+        for k, (owner, attr) in originals.items():
+            setattr(owner, attr, saved[k])
+    times["bare"] = sum(bare_phases)
+    return times
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--pairs", type=int, default=12)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seconds", type=float, default=8.0)
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--physics", action="store_true", help="the integrator/timestep study instead")
+    args = parser.parse_args()
+    if args.physics:
+        physics_study(args.pairs, args.seed)
+        return
+    config = C.ContestConfig(seconds=args.seconds)
+    pairs = viable_pairs(args.pairs, args.seed, config)
+    C.contest(*pairs[0], config)  # compile / load the numba caches outside the timings
+
+    print(f"{len(pairs)} contests of {args.seconds:g} s between viable random creatures (seed {args.seed})")
+    print(f"{'pair':>4} {'parts':>7} {'ended':>12} {'steps':>6} {'whole ms':>9} {'mj_step ms':>10} {'ratio':>6}")
+    whole_sum = bare_sum = 0.0
+    worst = None
+    for i, (a, b) in enumerate(pairs):
+        bare, steps, result = bare_time(a, b, config, args.repeat)
+        best = min(_timed(lambda: C.contest(a, b, config)) for _ in range(args.repeat))
+        whole_sum += best
+        bare_sum += bare
+        parts = f"{len(develop(a).body.parts)}+{len(develop(b).body.parts)}"
+        print(f"{i:>4} {parts:>7} {result.ended:>12} {steps:>6} {best * 1e3:>9.1f} {bare * 1e3:>10.1f} {best / bare:>6.3f}")
+        if worst is None or best / bare > worst[0]:
+            worst = (best / bare, a, b)
+    ratio = whole_sum / bare_sum
+    print(f"all: {whole_sum / len(pairs) * 1e3:.1f} ms per contest, whole / mj_step = {ratio:.3f} (target <= 1.15)")
+
+    _, a, b = worst
+    with Spy() as spy:
+        C.contest(a, b, config)
+    bare_phases = [replay(p) for p in spy.phases]
+    times = breakdown(a, b, config, bare_phases)
+    other = times["total"] - times["phases"] - times["develop"] - times["build"] - times["score"]
+    print("where the time of the least favourable contest goes (ms):")
+    rows = [
+        ("mj_step (bare, replayed)", times["bare"]),
+        ("loop around it: sensors, brains, guards", times["phases"] - times["bare"]),
+        ("develop", times["develop"]),
+        ("build: spec, compile, data, tables", times["build"]),
+        ("scoring", times["score"]),
+        ("the rest: parking, placement, glue", other),
+    ]
+    for name, seconds in rows:
+        print(f"  {name:<42} {seconds * 1e3:8.2f}")
+
+
+def _timed(fn) -> float:
+    t = time.perf_counter()
+    fn()
+    return time.perf_counter() - t
+
+
+# ---------------------------------------------------------------------------------------------
+# --physics: the integrator and timestep study behind benchmarks/PHYSICS.md
+
+_INTEGRATORS = {
+    "Euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    "RK4": mujoco.mjtIntegrator.mjINT_RK4,
+}
+
+
+def energy_drift(phenotypes, integrator: str, timestep: float, seconds: float = 8.0) -> float:
+    """Median over creatures of the largest relative drift of mechanical energy, |E - E0| / E0.
+
+    A conservative setting isolates the integrator: no gravity, ground, contacts, joint limits
+    or damping; the creature spins and flails from random joint and root velocities.
+    """
+    from bestiary.world import arena
+
+    drifts = []
+    rng = np.random.default_rng(1)
+    for p in phenotypes:
+        spec = arena.solo_spec(p, timestep)
+        spec.option.integrator = _INTEGRATORS[integrator]
+        spec.option.enableflags |= int(mujoco.mjtEnableBit.mjENBL_ENERGY)
+        for flag in ("mjDSBL_GRAVITY", "mjDSBL_CONTACT", "mjDSBL_LIMIT", "mjDSBL_DAMPER"):
+            spec.option.disableflags |= int(getattr(mujoco.mjtDisableBit, flag))
+        m = spec.compile()
+        d = mujoco.MjData(m)
+        d.qvel[3:6] = rng.uniform(-2, 2, 3)
+        d.qvel[6:] = rng.uniform(-2, 2, m.nv - 6)
+        mujoco.mj_forward(m, d)
+        e0 = d.energy.sum()
+        worst = 0.0
+        for _ in range(round(seconds / timestep)):
+            mujoco.mj_step(m, d)
+            e = d.energy.sum()
+            if not np.isfinite(e):
+                worst = np.inf
+                break
+            worst = max(worst, abs(e - e0) / abs(e0))
+        drifts.append(worst)
+    return float(np.median(drifts))
+
+
+def stability(pairs, integrator: str, timestep: float) -> tuple[int, int, float]:
+    """(disqualified creatures, contests, mean wall seconds per contest) of full contests."""
+    import bestiary.world.build as build
+
+    config = C.ContestConfig(timestep=timestep)
+    saved = build.configure
+
+    def configure(spec, dt):
+        saved(spec, dt)
+        spec.option.integrator = _INTEGRATORS[integrator]
+
+    build.configure = configure
+    try:
+        bad, t = 0, time.perf_counter()
+        for a, b in pairs:
+            r = C.contest(a, b, config)
+            bad += sum(x is not None and not x.startswith(("too many", "persistent")) for x in r.disqualified)
+        return bad, len(pairs), (time.perf_counter() - t) / len(pairs)
+    finally:
+        build.configure = saved
+
+
+def saturated(genome, rng):
+    """The genome with every effector driven at full strength, in a random direction."""
+    import dataclasses
+
+    from bestiary.genome.model import Input, Source
+
+    nodes = tuple(
+        dataclasses.replace(node, effectors=tuple(Input(Source.CONSTANT, float(rng.choice([-10.0, 10.0])))
+                                                  for _ in node.effectors))  # fmt: skip
+        for node in genome.nodes
+    )
+    return dataclasses.replace(genome, nodes=nodes)
+
+
+def convergence(pairs, timesteps=(0.0005, 0.001, 0.002, 0.004, 0.008)) -> None:
+    """How much contest outcomes move with the timestep: the median over pairs and sides of
+    |distance(dt) - distance(0.5 ms)| (m) and of |fitness(dt) - fitness(0.5 ms)|."""
+    runs = {dt: [C.contest(a, b, C.ContestConfig(timestep=dt)) for a, b in pairs] for dt in timesteps}
+    reference = runs[timesteps[0]]
+    print("contest outcomes against dt = 0.5 ms: |change| of final distance (m) and of fitness, median / 90th pct")
+    for dt in timesteps[1:]:
+        dd, df = [], []
+        for r, ref in zip(runs[dt], reference):
+            if all(math.isfinite(x) for x in r.distance + ref.distance):
+                dd += [abs(x - y) for x, y in zip(r.distance, ref.distance)]
+                df += [abs(x - y) for x, y in zip(r.fitness, ref.fitness)]
+        print(f"  dt {dt * 1e3:g} ms: distance {np.median(dd):.4f} / {np.percentile(dd, 90):.4f} m, "
+              f"fitness {np.median(df):.4f} / {np.percentile(df, 90):.4f}")
+
+
+def strength_study(seed: int, genomes: int = 600) -> None:
+    """Fraction of random creatures' joints whose motor can hold its subtree out horizontally."""
+    from bestiary.world import build
+
+    rng = np.random.default_rng(seed)
+    ratios = []
+    for _ in range(genomes):
+        p = develop(random_genome(rng))
+        if p.body.over_limit:
+            continue
+        parts = p.body.parts
+        mass = np.array([build.DENSITY * np.prod(q.size) for q in parts])
+        sub_m, sub_c = mass.copy(), np.array([q.position * w for q, w in zip(parts, mass)])
+        for i in range(len(parts) - 1, 0, -1):
+            sub_m[parts[i].parent] += sub_m[i]
+            sub_c[parts[i].parent] += sub_c[i]
+        for i, q in enumerate(parts[1:], start=1):
+            if q.dofs:
+                anchor = q.position + q.rotation @ q.anchor
+                torque = sub_m[i] * build.GRAVITY * np.linalg.norm(sub_c[i] / sub_m[i] - anchor)
+                ratios.append(build.strength(parts[q.parent].size, q.size) / build.STRENGTH_PER_AREA / torque)
+    ratios = np.array(ratios)
+    print(f"joints of random creatures ({len(ratios)}) that can hold their subtree out horizontally:")
+    for k in (1000, 2000, 3000, 6000, 12000):
+        mark = "  <- STRENGTH_PER_AREA" if k == build.STRENGTH_PER_AREA else ""
+        print(f"  k = {k:>5} N m/m^2: {(ratios * k >= 1).mean():6.1%}{mark}")
+
+
+def limit_study() -> None:
+    """How far past its limit a full-strength motor drives a joint (no gravity, free root)."""
+    from bestiary.contest import Arena
+    from bestiary.genome.model import FACES, Connection, Genome, Input, JointType, Node, Source
+
+    print("joint limit l = 0.5 rad driven at full strength: overshoot, then steady violation (rad)")
+    for name, root, child in (("1 m limb on a 0.3 m root", 0.3, (1.0, 0.1, 0.1)),
+                              ("5 cm part on a 0.5 m root", 0.5, (0.05, 0.05, 0.05)),
+                              ("0.5 m block on a 0.5 m root", 0.5, (0.5, 0.5, 0.5))):  # fmt: skip
+        node = Node(dimensions=child, joint=JointType.REVOLUTE, limits=(0.5,), effectors=(Input(Source.CONSTANT, 10.0),))
+        genome = Genome(nodes=(Node(dimensions=(root,) * 3, connections=(Connection(child=1, face=FACES.index("+x")),)), node))
+        world = Arena.of((develop(genome),), C.ContestConfig())
+        m, d = world.model, world.data
+        m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_GRAVITY)
+        ground = m.geom("ground").id
+        m.geom_contype[ground] = m.geom_conaffinity[ground] = 0
+        mujoco.mj_forward(m, d)
+        q = m.jnt_qposadr[m.actuator_trnid[0, 0]]
+        world.ticker.start()
+        worst = 0.0
+        for i in range(50):
+            world.ticker.advance(sensors.ACTIVE, 10 * i, 10)
+            worst = max(worst, abs(d.qpos[q]) - 0.5)
+        print(f"  {name:<28} {worst:6.3f}  {abs(d.qpos[q]) - 0.5:6.3f}")
+
+
+def physics_study(n: int, seed: int) -> None:
+    strength_study(seed)
+    limit_study()
+    pairs = viable_pairs(n, seed, C.ContestConfig())
+    rng = np.random.default_rng(seed)
+    pairs += [(saturated(a, rng), saturated(b, rng)) for a, b in pairs]
+    creatures = [develop(g) for pair in pairs[: max(2, n // 2)] for g in pair]
+    print(f"energy drift of {len(creatures)} free-floating random creatures over 8 s (median of max |dE|/E0)")
+    for name in _INTEGRATORS:
+        row = [f"{energy_drift(creatures, name, dt):9.2e}" for dt in (0.001, 0.002, 0.004, 0.008)]
+        print(f"  {name:<13} dt 1/2/4/8 ms: " + " ".join(row))
+    print(f"full 8 s contests of {n} random pairs and the same with every motor saturated: guard trips "
+          "(other than viability), and wall time per contest")
+    for name in ("Euler", "implicitfast"):
+        for dt in (0.001, 0.002, 0.004, 0.008):
+            bad, total, wall = stability(pairs, name, dt)
+            print(f"  {name:<13} dt {dt * 1e3:g} ms: {bad} disqualified of {2 * total} creatures, {wall * 1e3:7.1f} ms")
+    convergence(pairs[:n])
+
+
+if __name__ == "__main__":
+    main()

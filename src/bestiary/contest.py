@@ -1,0 +1,644 @@
+"""The contest for the cube (paper §2) and the viability checks (§7).
+
+A contest, step by step, all in one MuJoCo model (world.arena: ground, cube, the creatures):
+
+1. Viability, per creature (`viability`): no more parts than the bound, and no persistent
+   interpenetration. The creatures, parked far apart (`Arena.park`), are simulated passive,
+   without gravity or ground contact, for `repel_seconds`, letting contacts push intersecting
+   parts apart; if two parts of one creature then still overlap deeper than
+   `interpenetration` metres (MuJoCo contacts, including the clipped proxies of joined parts,
+   and a box overlap test for non-adjacent parts welded together, which MuJoCo never
+   collides), it is not viable.
+2. Relaxation: with gravity and ground, effectors off, from the repelled pose at rest with
+   the lowest corner on the ground, until each creature's kinetic energy stays below
+   `relax_rest` J/kg for `relax_settle` seconds, or `relax_seconds` pass. Being passive, a
+   creature may not gain mechanical energy (guard).
+3. Placement (world.arena): the relaxed pose is wedged into its starting zone; the second
+   creature is turned by 180 degrees about z.
+4. Simulation: brains on, `seconds` of simulated time, one brain step (two substeps) per
+   physics step. It ends early ("still") when no corner of any part of either creature has
+   moved more than `still_distance` metres for `still_seconds`.
+5. Scoring: a creature's distance is the shortest distance from any point of its boxes to the
+   cube centre (0 if the centre were inside a box), minus the control credit: if the creature
+   touches the cube at a point on the far side of the cube from its own centre of mass
+   (with u the direction from the cube centre to the contact point and w to the creature's
+   centre of mass, cos = u.w / |u||w| < 0), the distance is reduced by CONTROL_CREDIT *
+   max(-cos) over those contacts: at most CONTROL_CREDIT = 0.1 m, less than the cube's half
+   edge, so a touching creature's distance stays positive. f1 = 1 + (d2 - d1) / (d1 + d2),
+   f2 = 2 - f1 (1 each if both distances are 0).
+
+Disqualification. A creature that cannot develop, is not viable, or trips a guard
+(world.guards) gets fitness 0 and its reason; the other side wins with fitness 2 (both 0 when
+both fail). ended is "not-viable" when a creature failed before the relaxation, "disqualified"
+when a guard tripped. Nothing raises out of `contest`, `solo` or `run_contest` because of a
+creature.
+
+Solo. One creature with the cube, scored against a phantom opponent that stays where the
+starting plane meets the ground: fitness = 1 + (PLANE_DISTANCE - d) / (PLANE_DISTANCE + d), in
+[0, 2]; 1 for a creature that ends where it would by falling over. The result's second entries
+are fitness 0, distance inf and disqualified None.
+
+Cost: the physics steps of every phase (repel, relaxation, contest) times the moving bodies of
+the model (creature parts and cube), a deterministic measure of work. With `max_cost` set, a contest stops before the step that would
+exceed it, with ended "cut" and fitness 0 for both (the evolution's straggler rule).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+
+import mujoco
+import numpy as np
+
+from bestiary.brain import Brain
+from bestiary.develop import develop
+from bestiary.develop.phenotype import Phenotype
+from bestiary.genome import bounds
+from bestiary.genome.model import Genome
+from bestiary.world import arena, build, guards
+from bestiary.world.guards import GuardConfig
+from bestiary.world.sensors import ACTIVE, PASSIVE, REPEL, REST, STILL, WARNED, Ticker
+
+CONTROL_CREDIT = 0.1  # m, the most a distance is reduced for touching the cube's far side
+ENDINGS = ("time", "still", "disqualified", "not-viable", "cut")
+
+
+@dataclass(frozen=True)
+class ContestConfig:
+    """Everything that decides a contest (SI units). Check it with `problems`."""
+
+    seconds: float = 8.0  # simulated contest time
+    timestep: float = 0.002  # physics step, s (benchmarks/PHYSICS.md)
+    still_seconds: float = 1.0  # end early after this long without movement
+    still_distance: float = 0.01  # m: "movement" is any box corner moving further
+    repel_seconds: float = 0.2  # viability: passive simulation pushing parts apart
+    interpenetration: float = 0.005  # m: deepest overlap of two own parts tolerated after that
+    relax_seconds: float = 3.0  # cap on the relaxation
+    relax_rest: float = 1e-3  # J/kg: kinetic energy per unit mass counted as at rest
+    relax_settle: float = 0.2  # s the creature must stay at rest to end relaxation
+    max_parts: int = bounds.MAX_PARTS
+    max_cost: int | None = None  # None: unlimited
+    # guards (world.guards, whose GuardConfig documents them): SI units
+    max_speed: float = GuardConfig.max_speed  # m/s, a root's linear speed
+    max_spin: float = GuardConfig.max_spin  # rad/s, a root's spin or any joint rate
+    max_kinetic: float = GuardConfig.max_kinetic  # J/kg, a creature's kinetic energy per kg
+    passive_tolerance: float = GuardConfig.passive_tolerance  # J/kg gained while relaxing
+    balance_tolerance: float = GuardConfig.balance_tolerance  # J/kg energy-balance slack
+    balance_fraction: float = GuardConfig.balance_fraction  # slack, fraction of motor work
+    guard_interval: int = GuardConfig.interval  # steps between the slower checks
+
+    @property
+    def guard_config(self) -> GuardConfig:
+        """The guard thresholds as world.guards takes them."""
+        return GuardConfig(
+            max_speed=self.max_speed,
+            max_spin=self.max_spin,
+            max_kinetic=self.max_kinetic,
+            passive_tolerance=self.passive_tolerance,
+            balance_tolerance=self.balance_tolerance,
+            balance_fraction=self.balance_fraction,
+            interval=self.guard_interval,
+        )
+
+    def problems(self) -> list[str]:
+        """Every out-of-range field as 'field: value is outside [low, high]' (empty: valid)."""
+        out = []
+        ranges = {
+            "seconds": (0.0, 600.0),
+            "timestep": (1e-4, 0.02),
+            "still_seconds": (0.0, 600.0),
+            "still_distance": (0.0, 1.0),
+            "repel_seconds": (0.0, 10.0),
+            "interpenetration": (0.0, 1.0),
+            "relax_seconds": (0.0, 60.0),
+            "relax_rest": (0.0, 100.0),
+            "relax_settle": (0.0, 60.0),
+            "max_speed": (1e-3, 1e6),
+            "max_spin": (1e-3, 1e6),
+            "max_kinetic": (1e-3, 1e9),
+            "passive_tolerance": (0.0, 1e6),
+            "balance_tolerance": (0.0, 1e6),
+            "balance_fraction": (0.0, 1.0),
+        }
+        for name, (low, high) in ranges.items():
+            value = getattr(self, name)
+            if isinstance(value, bool) or not (isinstance(value, (int, float)) and low <= value <= high):
+                out.append(f"{name}: {value!r} is outside [{low:g}, {high:g}]")
+        for name, (low, high) in (("max_parts", (1, 1000)), ("guard_interval", (1, 1000))):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not (isinstance(value, int) and low <= value <= high):
+                out.append(f"{name}: {value!r} is outside [{low}, {high}] (an integer)")
+        if self.max_cost is not None and (
+            isinstance(self.max_cost, bool) or not (isinstance(self.max_cost, int) and self.max_cost >= 0)
+        ):
+            out.append(f"max_cost: {self.max_cost!r} must be None or an integer >= 0")
+        return out
+
+    def validate(self) -> None:
+        """Raise ValueError naming every bad field."""
+        problems = self.problems()
+        if problems:
+            raise ValueError("; ".join(problems))
+
+
+@dataclass(frozen=True)
+class ContestResult:
+    """The outcome of a contest (or of `solo`, whose second entries are placeholders).
+
+    distance: scoring distances (m, after the control credit; inf if never scored); reach:
+    the plain shortest distances; control: the credit subtracted; sim_time: simulated contest
+    seconds; steps: contest physics steps; cost: see the module docstring.
+    """
+
+    fitness: tuple[float, float]
+    distance: tuple[float, float]
+    disqualified: tuple[str | None, str | None]
+    sim_time: float
+    steps: int
+    ended: str
+    cost: int
+    reach: tuple[float, float] = (math.inf, math.inf)
+    control: tuple[float, float] = (0.0, 0.0)
+    solo: bool = False
+
+    def to_dict(self) -> dict:
+        """JSON-ready: tuples become lists, infinite distances None."""
+        d = asdict(self)
+        for key in ("distance", "reach"):
+            d[key] = [x if math.isfinite(x) else None for x in d[key]]
+        for key in ("fitness", "disqualified", "control"):
+            d[key] = list(d[key])
+        return d
+
+
+@dataclass(eq=False)
+class Recording:
+    """Filled by `run_contest(record=...)`: the arena and qpos at `fps` frames per second.
+
+    frames[0] is the starting state, then one frame each time simulated time reaches k / fps.
+    """
+
+    fps: float = 30.0
+    spec: mujoco.MjSpec | None = None
+    model: mujoco.MjModel | None = None
+    frames: list[np.ndarray] = field(default_factory=list)
+    times: list[float] = field(default_factory=list)
+
+    @property
+    def qpos(self) -> np.ndarray:
+        """(n_frames, nq) qpos of each frame."""
+        return np.array(self.frames).reshape(len(self.frames), -1)
+
+
+StepCallback = Callable[[mujoco.MjModel, mujoco.MjData, int], None]
+
+
+class _Cut(Exception):
+    """The cost bound was reached."""
+
+
+@dataclass(eq=False)
+class _Budget:
+    """Running cost, against config.max_cost."""
+
+    limit: int | None
+    spent: int = 0
+
+    def take(self, wanted: int, per_step: int) -> int:
+        """How many of `wanted` steps costing `per_step` each fit; books them."""
+        allowed = wanted if self.limit is None else min(wanted, max(0, (self.limit - self.spent) // per_step))
+        self.spent += allowed * per_step
+        return allowed
+
+
+@dataclass(frozen=True)
+class _Phase:
+    """How a phase of simulation ended."""
+
+    result: int  # the last tick's guard bits and flags
+    steps: int
+    culprits: tuple[int, ...] = ()  # creatures blamed for a MuJoCo warning
+    warning: str | None = None
+
+
+def _run(model: mujoco.MjModel, data: mujoco.MjData, ticker: Ticker, mode: int, steps: int,
+         budget: _Budget, stop: int = 0, hook: Callable[[int], int] | None = None) -> _Phase:  # fmt: skip
+    """Run a phase of up to `steps` physics steps; stop at guard bits, a `stop` flag or a
+    MuJoCo warning. `hook(steps done)` is called between chunks and returns the size of the
+    next chunk (without a hook the phase is one compiled call). Raises _Cut if the budget
+    runs out first."""
+    per_step = model.nbody - 1
+    allowed = budget.take(steps, per_step)
+    ticker.start()
+    if hook is None:
+        result, done = ticker.advance(mode, 0, allowed, stop, final=True)
+    else:
+        done, result, chunk = 0, 0, hook(0)
+        while done < allowed:
+            n = min(chunk, allowed - done)
+            result, k = ticker.advance(mode, done, n, stop)
+            done += k
+            if k < n or result:
+                break
+            chunk = hook(done)
+        else:
+            result, _ = ticker.advance(mode, done, 0, stop, final=True)
+    budget.spent -= (allowed - done) * per_step
+    if result & WARNED:
+        text, kind, info = guards.warning_reason(data)
+        creatures = ticker.creatures
+        culprits = tuple(k for k, c in enumerate(creatures) if c.dofs.start <= info < c.dofs.stop)
+        if kind not in guards.DOF_WARNINGS or not culprits:
+            culprits = tuple(range(len(creatures)))
+        return _Phase(result, done, culprits, text)
+    if done == allowed < steps and not result & (0xFFFF | stop):
+        raise _Cut
+    return _Phase(result, done)
+
+
+def _reasons(phase: _Phase, n: int) -> list[str | None]:
+    """Per-creature disqualification reasons of a phase (None: clean)."""
+    out: list[str | None] = [None] * n
+    for k in range(n):
+        bits = Ticker.bits(phase.result, k)
+        if bits:
+            out[k] = guards.reason(bits)
+    for k in phase.culprits:
+        out[k] = out[k] or phase.warning
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# The arena and the phases before the contest
+
+
+def _develop(creature: Genome | Phenotype) -> tuple[Phenotype | None, str | None]:
+    if isinstance(creature, Phenotype):
+        return creature, None
+    try:
+        return develop(creature), None
+    except Exception as exc:  # a genome that cannot develop is a bad creature, not a crash
+        return None, f"development failed: {exc}"
+
+
+def _too_many(phenotype: Phenotype, config: ContestConfig) -> str | None:
+    if phenotype.body.over_limit or len(phenotype.body.parts) > config.max_parts:
+        return "too many parts"
+    return None
+
+
+@dataclass(eq=False)
+class Arena:
+    """One contest world (ground, cube, one or two creatures) and where everything lives in it.
+
+    The repel and relaxation runs happen in this same model, the creatures parked far apart
+    (PARKING metres from the cube plus their own size) where nothing else can touch them.
+    After `place`, `data` holds the starting state of the contest and `spec` holds it too, as
+    keyframe "start" (added after `model` was compiled; recompile the spec for a model with
+    the keyframe, the layout is the same).
+    """
+
+    spec: mujoco.MjSpec
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    creatures: tuple[build.CreatureIndex, ...]
+    phenotypes: tuple[Phenotype, ...]
+    cube_body: int
+    ticker: Ticker
+    brains: tuple[Brain, ...]
+
+    @classmethod
+    def of(cls, phenotypes: tuple[Phenotype, ...], config: ContestConfig) -> Arena:
+        spec = arena.arena_spec(phenotypes, config.timestep)
+        model = spec.compile()
+        data = mujoco.MjData(model)
+        creatures = tuple(build.index_creature(model, p.body, arena.PREFIXES[k]) for k, p in enumerate(phenotypes))
+        brains = tuple(Brain(p.wiring) for p in phenotypes)
+        cube = model.body(arena.CUBE).id
+        ticker = Ticker(model, data, creatures, brains, cube, config.guard_config, still_distance=config.still_distance,
+                        still_seconds=config.still_seconds, relax_rest=config.relax_rest,
+                        relax_settle=config.relax_settle)  # fmt: skip
+        return cls(spec, model, data, creatures, phenotypes, cube, ticker, brains)
+
+    def corners(self, k: int) -> np.ndarray:
+        """(n_parts, 8, 3) world corners of creature k's boxes (from the current kinematics)."""
+        c = self.creatures[k]
+        return arena.box_corners(self.data.xpos[c.bodies], self.data.xmat[c.bodies], c.half_size)
+
+    def park(self) -> None:
+        """Creatures in their developed poses, far from the cube and each other, at rest."""
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        mujoco.mj_forward(m, d)
+        for k, c in enumerate(self.creatures):
+            reach = float(np.abs(self.corners(k) - d.xpos[c.root]).max())
+            d.qpos[c.qpos.start] = (-1.0 if k == 0 else 1.0) * (PARKING + 2.0 * reach)
+            d.qpos[c.qpos.start + 2] = 1.0 + reach
+        mujoco.mj_forward(m, d)
+
+    def repel(self, config: ContestConfig, budget: _Budget) -> list[str | None]:
+        """Viability: push every creature's own parts apart, without gravity or ground."""
+        m, d = self.model, self.data
+        gravity = int(mujoco.mjtDisableBit.mjDSBL_GRAVITY)
+        ground = m.geom("ground").id
+        saved = int(m.geom_contype[ground]), int(m.geom_conaffinity[ground])
+        m.opt.disableflags |= gravity
+        m.geom_contype[ground] = m.geom_conaffinity[ground] = 0
+        try:
+            mujoco.mj_forward(m, d)
+            phase = _run(m, d, self.ticker, REPEL, round(config.repel_seconds / config.timestep), budget)
+            reasons = _reasons(phase, len(self.creatures))
+            mujoco.mj_forward(m, d)
+            depth = self.self_penetration()
+            for k, p in enumerate(self.phenotypes):
+                deepest = max(depth[k], build.welded_overlap(p.body))
+                if reasons[k] is None and deepest > config.interpenetration:
+                    reasons[k] = f"persistent interpenetration ({deepest:.3f} m)"
+            return reasons
+        finally:
+            m.opt.disableflags &= ~gravity
+            m.geom_contype[ground], m.geom_conaffinity[ground] = saved
+
+    def self_penetration(self) -> list[float]:
+        """Per creature, the deepest penetration between two of its own geoms now, m."""
+        m, d = self.model, self.data
+        out = [0.0] * len(self.creatures)
+        n = d.ncon
+        if n == 0:
+            return out
+        owner = np.full(m.nbody, -1)
+        for k, c in enumerate(self.creatures):
+            owner[c.bodies] = k
+        who = owner[m.geom_bodyid[d.contact.geom[:n]]]
+        dist = d.contact.dist[:n]
+        for k in range(len(self.creatures)):
+            own = (who[:, 0] == k) & (who[:, 1] == k)
+            if own.any():
+                out[k] = max(0.0, float(-dist[own].min()))
+        return out
+
+    def relax(self, config: ContestConfig, budget: _Budget) -> list[str | None]:
+        """Each creature, lowered onto the ground at rest with effectors off, settles."""
+        m, d = self.model, self.data
+        d.qvel[:] = 0.0
+        d.ctrl[:] = 0.0
+        mujoco.mj_forward(m, d)
+        for k, c in enumerate(self.creatures):
+            d.qpos[c.qpos.start + 2] -= self.corners(k)[..., 2].min()
+        mujoco.mj_forward(m, d)
+        phase = _run(m, d, self.ticker, PASSIVE, round(config.relax_seconds / config.timestep), budget, stop=REST)
+        return _reasons(phase, len(self.creatures))
+
+    def place(self) -> None:
+        """Wedge each relaxed creature into its starting zone, at rest; time restarts at 0."""
+        m, d = self.model, self.data
+        mujoco.mj_forward(m, d)
+        for k, c in enumerate(self.creatures):
+            com = d.subtree_com[c.root].copy()
+            yaw, offset = arena.placement(self.corners(k), com, k)
+            start = c.qpos.start
+            d.qpos[start : start + 7] = arena.transform_free(d.qpos[start : start + 7], yaw, offset)
+        cube = m.jnt_qposadr[m.body_jntadr[self.cube_body]]
+        d.qpos[cube : cube + 7] = m.qpos0[cube : cube + 7]
+        d.qvel[:] = 0.0
+        d.ctrl[:] = 0.0
+        d.time = 0.0
+        mujoco.mj_forward(m, d)
+        self.spec.add_key(name="start", qpos=d.qpos.copy())
+
+
+PARKING = 5.0  # m between the cube and a parked creature, beyond twice its own reach
+
+
+def _prepare(phenotypes: tuple[Phenotype, ...], config: ContestConfig, budget: _Budget,
+             reasons: list[str | None]) -> tuple[Arena | None, str | None]:  # fmt: skip
+    """Viability, relaxation and placement: (the arena at the start, None) or (maybe the
+    arena, the ending) with `reasons` filled in for the creatures that are out."""
+    for k, p in enumerate(phenotypes):
+        reasons[k] = _too_many(p, config)
+    if any(reasons):
+        return None, "not-viable"
+    try:
+        world = Arena.of(phenotypes, config)
+    except Exception as exc:  # e.g. MuJoCo refusing to compile an absurd body: whose?
+        for k, p in enumerate(phenotypes):
+            reasons[k] = _compile_problem(p, config)
+        if not any(reasons):
+            reasons[: len(phenotypes)] = [f"cannot simulate: {exc}"] * len(phenotypes)
+        return None, "not-viable"
+    world.park()
+    reasons[: len(phenotypes)] = world.repel(config, budget)
+    if any(reasons):
+        return world, "not-viable"
+    reasons[: len(phenotypes)] = world.relax(config, budget)
+    if any(reasons):
+        return world, "disqualified"
+    world.place()
+    return world, None
+
+
+def _compile_problem(phenotype: Phenotype, config: ContestConfig) -> str | None:
+    """Why MuJoCo cannot build this creature on its own, or None."""
+    try:
+        arena.solo_spec(phenotype, config.timestep).compile()
+    except Exception as exc:
+        return f"cannot simulate: {exc}".replace("\n", " ")
+    return None
+
+
+def viability(creature: Genome | Phenotype, config: ContestConfig = ContestConfig()) -> str | None:
+    """None if the creature may compete, else why not: "too many parts", "persistent
+    interpenetration (depth)", a development error, or a guard reason from the repel run."""
+    phenotype, reason = _develop(creature)
+    if reason:
+        return reason
+    reason = _too_many(phenotype, config)
+    if reason:
+        return reason
+    try:
+        world = Arena.of((phenotype,), config)
+    except Exception:
+        return _compile_problem(phenotype, config) or "cannot simulate"
+    world.park()
+    return world.repel(config, _Budget(None))[0]
+
+
+def build_arena(a: Genome | Phenotype, b: Genome | Phenotype | None = None,
+                config: ContestConfig = ContestConfig()) -> Arena:  # fmt: skip
+    """The arena at the start of a contest of a and b (or of a alone), relaxed and placed:
+    for export (`arena.spec.to_xml()`) or rendering. Raises ValueError with the reasons if a
+    creature cannot enter."""
+    config.validate()
+    phenotypes, reasons = [], [None, None]
+    for k, creature in enumerate((a,) if b is None else (a, b)):
+        phenotype, reasons[k] = _develop(creature)
+        phenotypes.append(phenotype)
+    world, ended = (None, "not-viable") if any(reasons) else _prepare(tuple(phenotypes), config, _Budget(None), reasons)
+    if ended:
+        raise ValueError("; ".join(f"creature {arena.PREFIXES[k]}: {r}" for k, r in enumerate(reasons) if r))
+    return world
+
+
+# ---------------------------------------------------------------------------------------------
+# Scoring
+
+
+def fitness(d1: float, d2: float) -> tuple[float, float]:
+    """The paper's relative fitness of two distances: each in [0, 2], summing to 2."""
+    total = d1 + d2
+    if not total > 0:
+        return 1.0, 1.0
+    f1 = min(2.0, max(0.0, 1.0 + (d2 - d1) / total))
+    return f1, 2.0 - f1
+
+
+def solo_fitness(d: float) -> float:
+    """A lone creature's fitness against a phantom opponent at the starting plane's foot."""
+    return fitness(d, arena.PLANE_DISTANCE)[0]
+
+
+def control_credit(contact_points: np.ndarray, centre: np.ndarray, com: np.ndarray) -> float:
+    """Distance credit for touching the cube on the far side from the creature's mass, m."""
+    if len(contact_points) == 0:
+        return 0.0
+    u = np.asarray(contact_points, float) - centre
+    w = np.asarray(com, float) - centre
+    cos = (u @ w) / np.maximum(np.linalg.norm(u, axis=1) * np.linalg.norm(w), 1e-12)
+    return CONTROL_CREDIT * float(max(0.0, -cos.min()))
+
+
+def score(world: Arena) -> tuple[list[float], list[float]]:
+    """(reach, control credit) of each creature in the arena's current state (after mj_forward)."""
+    model, data = world.model, world.data
+    centre = data.xpos[world.cube_body].copy()
+    cube_geom = int(model.body_geomadr[world.cube_body])
+    n = data.ncon
+    geoms = data.contact.geom[:n].copy() if n else np.zeros((0, 2), int)
+    points = data.contact.pos[:n].copy() if n else np.zeros((0, 3))
+    exclude = data.contact.exclude[:n] if n else np.zeros(0, int)
+    reach, credit = [], []
+    for c in world.creatures:
+        b = c.bodies
+        reach.append(arena.box_distance(centre, data.xpos[b], data.xmat[b], c.half_size))
+        mine = np.isin(model.geom_bodyid[geoms], b) if n else np.zeros((0, 2), bool)
+        touching = ((mine[:, 0] & (geoms[:, 1] == cube_geom)) | (mine[:, 1] & (geoms[:, 0] == cube_geom))) & (exclude == 0)
+        credit.append(control_credit(points[touching], centre, data.subtree_com[c.root]))
+    return reach, credit
+
+
+# ---------------------------------------------------------------------------------------------
+# Running
+
+
+def _outcome(reasons: list[str | None], solo: bool) -> tuple[float, float]:
+    """Fitness when a creature is out: 0 for it, 2 for the other (0, 0 if both or solo)."""
+    if solo or (reasons[0] and reasons[1]):
+        return 0.0, 0.0
+    return (0.0, 2.0) if reasons[0] else (2.0, 0.0)
+
+
+def run_contest(
+    pa: Phenotype,
+    pb: Phenotype | None,
+    config: ContestConfig = ContestConfig(),
+    record: Recording | None = None,
+    on_step: StepCallback | None = None,
+) -> ContestResult:
+    """Viability, relaxation, placement, simulation and scoring of developed creatures.
+
+    pb None runs a solo. `record` receives the arena and qpos frames; `on_step(model, data,
+    step)` is called after every contest physics step (a viewer, or a test tampering with the
+    state). A bad creature is a disqualification, never an exception.
+    """
+    config.validate()
+    phenotypes = (pa,) if pb is None else (pa, pb)
+    solo = pb is None
+    budget = _Budget(config.max_cost)
+    reasons: list[str | None] = [None, None]
+
+    def result(ended: str, fit=None, dist=(math.inf, math.inf), reach=(math.inf, math.inf),
+               control=(0.0, 0.0), steps: int = 0) -> ContestResult:  # fmt: skip
+        return ContestResult(
+            fitness=tuple(float(x) for x in (fit if fit is not None else _outcome(reasons, solo))),
+            distance=tuple(float(x) for x in dist),
+            disqualified=(reasons[0], reasons[1]),
+            sim_time=steps * config.timestep,
+            steps=int(steps),
+            ended=ended,
+            cost=int(budget.spent),
+            reach=tuple(float(x) for x in reach),
+            control=tuple(float(x) for x in control),
+            solo=solo,
+        )
+
+    try:
+        world, ended = _prepare(phenotypes, config, budget, reasons)
+        if ended:
+            return result(ended)
+        return _contest(world, config, budget, reasons, result, record, on_step)
+    except _Cut:
+        return result("cut", fit=(0.0, 0.0))
+
+
+def _contest(world: Arena, config: ContestConfig, budget: _Budget, reasons: list[str | None], result,
+             record: Recording | None, on_step: StepCallback | None) -> ContestResult:  # fmt: skip
+    m, d = world.model, world.data
+    for brain in world.brains:
+        brain.reset()
+    hook = None
+    if record is not None or on_step is not None:
+        dt = config.timestep
+        if record is not None:
+            record.spec, record.model = world.spec, m
+            record.frames.append(d.qpos.copy())
+            record.times.append(0.0)
+        frame = [1]  # the next frame to record
+
+        def hook(done: int) -> int:
+            """Call on_step / record a frame after `done` steps; the steps to the next call."""
+            if done and on_step is not None:
+                on_step(m, d, done)
+            if record is None:
+                return 1
+            if done and done * dt * record.fps >= frame[0] - 1e-9:
+                record.frames.append(d.qpos.copy())
+                record.times.append(done * dt)
+                frame[0] += 1
+            if on_step is not None:
+                return 1
+            return max(1, math.ceil(frame[0] / (record.fps * dt) - 1e-9) - done)
+
+    phase = _run(m, d, world.ticker, ACTIVE, round(config.seconds / config.timestep), budget, stop=STILL, hook=hook)
+    found = _reasons(phase, len(world.creatures))
+    if any(found):
+        reasons[: len(found)] = found
+        return result("disqualified", steps=phase.steps)
+    ended = "still" if phase.result & STILL else "time"
+    mujoco.mj_forward(m, d)
+    reach, credit = score(world)
+    dist = [max(r - c, 0.0) for r, c in zip(reach, credit)]
+    if len(world.creatures) == 1:
+        return result(ended, fit=(solo_fitness(dist[0]), 0.0), dist=(dist[0], math.inf),
+                      reach=(reach[0], math.inf), control=(credit[0], 0.0), steps=phase.steps)  # fmt: skip
+    return result(ended, fit=fitness(dist[0], dist[1]), dist=dist, reach=reach, control=credit, steps=phase.steps)
+
+
+def contest(a: Genome, b: Genome, config: ContestConfig = ContestConfig()) -> ContestResult:
+    """Develop two genomes and hold their contest (see the module docstring)."""
+    (pa, ra), (pb, rb) = _develop(a), _develop(b)
+    if ra or rb:
+        reasons = [ra, rb]
+        return ContestResult(fitness=_outcome(reasons, False), distance=(math.inf, math.inf),
+                             disqualified=(ra, rb), sim_time=0.0, steps=0, ended="not-viable", cost=0)  # fmt: skip
+    return run_contest(pa, pb, config)
+
+
+def solo(a: Genome, config: ContestConfig = ContestConfig()) -> ContestResult:
+    """One creature alone with the cube, scored against the phantom opponent (module docstring)."""
+    pa, ra = _develop(a)
+    if ra:
+        return ContestResult(fitness=(0.0, 0.0), distance=(math.inf, math.inf), disqualified=(ra, None),
+                             sim_time=0.0, steps=0, ended="not-viable", cost=0, solo=True)  # fmt: skip
+    return run_contest(pa, None, config)

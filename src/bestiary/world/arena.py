@@ -1,0 +1,142 @@
+"""The arena of paper §2: ground, cube, and the starting zones behind diagonal planes.
+
+Geometry (metres, world frame, z up, cube centre above the origin):
+
+- The cube: edge CUBE_EDGE = 0.5 m, mass CUBE_MASS = 30 kg (a light wooden crate: about the
+  mass of one 0.5 x 0.25 x 0.25 m part, so a creature can shove it), resting on the ground at
+  the origin, free to move.
+- Creature "a" starts on the -x side, creature "b" on the +x side turned by 180 degrees about z,
+  so the cube lies in the same direction (+x of its relaxed pose) for both.
+- Each starting zone lies behind a plane that meets the ground on the line |x| =
+  PLANE_DISTANCE = 1.0 m and slants up and away from the cube at PLANE_ANGLE = 45 degrees:
+  creature a's zone is x + z / tan(angle) <= -PLANE_DISTANCE. A creature is wedged into its
+  zone: its lowest box corner on the ground, its most forward corner (largest x + z/tan(angle))
+  on the plane, and its centre of mass on y = 0. Boxes are convex, so the extreme points are
+  corners and placement is exact, without simulation. Taller creatures start further back,
+  and a creature that merely falls over reaches about PLANE_DISTANCE from the cube centre.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import mujoco
+import numpy as np
+
+from bestiary.develop.phenotype import Phenotype
+from bestiary.world import build
+
+CUBE_EDGE = 0.5  # m
+CUBE_MASS = 30.0  # kg
+PLANE_DISTANCE = 1.0  # m from the cube centre to where a starting plane meets the ground
+PLANE_ANGLE = math.radians(45.0)  # slant of the starting planes above the ground
+PREFIXES = ("a", "b")
+CUBE = "cube"
+
+# The 8 corners of a unit box, as multipliers of the half-extents.
+_CORNER_SIGNS = np.array(
+    [[sx, sy, sz] for sx in (-1.0, 1.0) for sy in (-1.0, 1.0) for sz in (-1.0, 1.0)]
+)
+
+
+def add_cube(spec: mujoco.MjSpec) -> None:
+    """The cube, resting on the ground at the origin, with a free joint named "cube"."""
+    half = 0.5 * CUBE_EDGE
+    body = spec.worldbody.add_body(name=CUBE, pos=(0.0, 0.0, half))
+    body.add_freejoint(name=CUBE)
+    body.add_geom(
+        name=CUBE,
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=(half, half, half),
+        mass=CUBE_MASS,
+        friction=(build.FRICTION, 0.005, 0.0001),
+        rgba=(0.95, 0.8, 0.2, 1.0),
+    )
+
+
+def world_spec(timestep: float) -> mujoco.MjSpec:
+    """An empty world: options and the ground."""
+    spec = mujoco.MjSpec()
+    build.configure(spec, timestep)
+    build.add_ground(spec)
+    return spec
+
+
+def solo_spec(phenotype: Phenotype, timestep: float) -> mujoco.MjSpec:
+    """A creature alone on the ground in its developed pose, prefix "a" (for export, and to
+    find out which creature MuJoCo refuses to compile)."""
+    spec = world_spec(timestep)
+    build.add_creature(spec, phenotype, PREFIXES[0])
+    return spec
+
+
+def arena_spec(phenotypes: Sequence[Phenotype], timestep: float) -> mujoco.MjSpec:
+    """Ground, cube and one or two creatures (prefixes "a", "b") in their developed poses.
+
+    The contest uses this one model for every phase (repel, relaxation, contest); poses are
+    set through qpos (`placement`, `transform_free`), not in the spec.
+    """
+    spec = world_spec(timestep)
+    add_cube(spec)
+    for k, phenotype in enumerate(phenotypes):
+        build.add_creature(spec, phenotype, PREFIXES[k], rgba=build.CREATURE_RGBA[k])
+    return spec
+
+
+def box_corners(xpos: np.ndarray, xmat: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """World corners of boxes: (n, 8, 3) from centres (n, 3), rotations (n, 9), half-extents."""
+    rot = xmat.reshape(-1, 3, 3)
+    local = _CORNER_SIGNS[None, :, :] * half[:, None, :]
+    return xpos[:, None, :] + np.einsum("nij,nkj->nki", rot, local)
+
+
+def _yaw_matrix(yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def placement(corners: np.ndarray, com: np.ndarray, side: int) -> tuple[float, np.ndarray]:
+    """Wedge a relaxed creature into starting zone `side` (0: -x, 1: +x turned 180 degrees).
+
+    Returns (yaw, offset): rotate the creature about the world z axis through the origin by
+    yaw (radians), then translate by offset (metres).
+    """
+    yaw = 0.0 if side == 0 else math.pi
+    rot = _yaw_matrix(yaw)
+    pts = corners.reshape(-1, 3) @ rot.T
+    c = rot @ com
+    dz = -pts[:, 2].min()
+    run = (pts[:, 2] + dz) / math.tan(PLANE_ANGLE)
+    if side == 0:
+        dx = -PLANE_DISTANCE - (pts[:, 0] + run).max()
+    else:
+        dx = PLANE_DISTANCE - (pts[:, 0] - run).min()
+    return yaw, np.array([dx, -c[1], dz])
+
+
+def transform_free(qpos7: np.ndarray, yaw: float, offset: np.ndarray) -> np.ndarray:
+    """A free joint's (position, quaternion) after a world yaw about z and a translation."""
+    out = np.empty(7)
+    out[:3] = _yaw_matrix(yaw) @ qpos7[:3] + offset
+    qz = np.array([math.cos(0.5 * yaw), 0.0, 0.0, math.sin(0.5 * yaw)])
+    mujoco.mju_mulQuat(out[3:], qz, np.asarray(qpos7[3:], float))
+    mujoco.mju_normalize4(out[3:])
+    return out
+
+
+def plane_clearance(corners: np.ndarray, side: int) -> float:
+    """Signed distance of the most forward corner from starting plane `side` (<= 0: behind)."""
+    toward_cube = 1.0 if side == 0 else -1.0
+    normal = np.array([toward_cube * math.sin(PLANE_ANGLE), 0.0, math.cos(PLANE_ANGLE)])
+    return float((corners.reshape(-1, 3) @ normal).max() + PLANE_DISTANCE * math.sin(PLANE_ANGLE))
+
+
+def box_distance(point: np.ndarray, xpos: np.ndarray, xmat: np.ndarray, half: np.ndarray) -> float:
+    """Shortest distance from `point` to the surface of any of the boxes, m (0 if inside one).
+
+    Boxes as centres (n, 3), flat rotations (n, 9) and half-extents (n, 3).
+    """
+    local = np.einsum("nji,nj->ni", xmat.reshape(-1, 3, 3), point[None, :] - xpos)
+    outside = np.maximum(np.abs(local) - half, 0.0)
+    return float(np.sqrt((outside * outside).sum(axis=1)).min())

@@ -1,0 +1,346 @@
+"""MuJoCo models of developed creatures, built with `mujoco.MjSpec` (paper §6).
+
+A creature becomes one kinematic tree: each part is a body holding one box geom (its frame is
+the part frame: origin at the box centre); the root has a free joint; every other part hangs
+from its parent at the joint anchor (the centre of its -x face) with one hinge per DOF about
+`PartInstance.joint_axes`. Spherical joints are three hinges, so every DOF keeps its own limit,
+motor and angle sensor. A rigid part has no joint: MuJoCo welds it to its parent.
+
+Physical constants (SI units) and why:
+
+- DENSITY = 1000 kg/m^3 for every part (water): one material, so mass grows with volume.
+- Motors: one per DOF, gear = strength, ctrlrange [-1, 1]; MuJoCo clamps the control, so the
+  torque never exceeds the strength. strength = STRENGTH_PER_AREA * the larger of the two
+  joined parts' largest face areas (paper §5.3: strength grows with area, mass with volume).
+  STRENGTH_PER_AREA = 6000 N m per m^2, chosen by measurement (benchmarks/PHYSICS.md): with
+  it 88 % of the joints of random creatures can hold their whole subtree out horizontally
+  against gravity (70 % at 1000, 92 % at 12000: the rest are heavy blocks on small joints,
+  which stay weak as in the paper), a limb of 0.1 m section can lift itself up to 12 m long
+  (L <= 2 k / (rho g a)), a cube-shaped part can lift an equal neighbour up to 1.2 m edge,
+  and a 0.6 m arm on a 0.5 m body shoves the cube.
+- Joint damping b = strength / MAX_JOINT_SPEED per DOF: a motor's torque falls linearly with
+  joint speed and vanishes at MAX_JOINT_SPEED = 20 rad/s (the force-velocity relation of
+  muscles and DC motors). Without it a light part on a heavy parent (strength set by the
+  heavy part's area) whips at thousands of rad/s; MuJoCo integrates joint damping implicitly,
+  so it also keeps those parts stable. This is an addition to the paper.
+- Motor armature a = strength / MAX_JOINT_ACCEL per DOF (MAX_JOINT_ACCEL = 1e4 rad/s^2): the
+  rotor inertia of a motor grows with its strength. Negligible for limbs (2 % of a 1 m limb's
+  own inertia), it keeps MuJoCo's mass matrix well conditioned where the body alone would
+  not: a tiny part driven by a motor sized for its big neighbour, and a spherical joint (three
+  chained hinges) in gimbal lock, when its middle angle reaches +-90 degrees and the first and
+  third axes align. Without it MuJoCo reports absurd accelerations (mjWARN_BADQACC) there.
+- Joint limits: each DOF moves freely in [-l, l]; beyond it MuJoCo's soft limit constraint acts
+  as a critically damped spring, solreflimit = (LIMIT_TIMECONST = 0.02 s, 1) and solimplimit =
+  LIMIT_SOLIMP. Measured (benchmarks/PHYSICS.md): a full-strength motor holds a joint 0.002 to
+  0.04 rad past its limit, and a full-speed swing overshoots by 0.1 to 0.25 rad before the
+  spring returns it (the softer 0.05 s let motors hold joints 0.2 to 0.5 rad past).
+- Friction: sliding coefficient FRICTION = 1.0 for every contact, elliptic cones (see
+  `configure`), torsional and rolling friction at MuJoCo's defaults (condim 3: none).
+
+Collisions. Every part collides with the ground, the cube, the other creature and the parts of
+its own creature that are not its parent or child. MuJoCo's parent-child filter is disabled
+(it would also hide a part from parts welded to its neighbour); instead each jointed
+parent-child pair is excluded explicitly, and, following the paper, the smaller of the two
+(by volume) gets a collision-only proxy box covering the half of it farther from the
+attachment (a child: x >= 0 in its frame; a parent: the half opposite the attachment face),
+paired explicitly with the other part's box. So joined parts may interpenetrate near the
+joint but cannot rotate through each other. Welded (rigid) neighbours cannot move relative to
+each other and never collide (MuJoCo treats a weld group as one body).
+
+Names in the model: part 3 of creature "a" is body and geom "a/3"; its DOF k is joint and
+actuator "a/3/k"; the proxy of part 3 against part 5 is geom "a/3/clip5" (viewer group 3,
+hidden by default); the root's free joint is "a/root".
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from bestiary.develop.phenotype import Body, Phenotype
+from bestiary.genome.model import JointType
+
+DENSITY = 1000.0  # kg/m^3, every part
+STRENGTH_PER_AREA = 6000.0  # N m of motor torque per m^2 of the larger joined face area
+MAX_JOINT_SPEED = 20.0  # rad/s at which a motor's net torque vanishes (damping = strength / this)
+MAX_JOINT_ACCEL = 1e4  # rad/s^2 a motor's rotor alone would reach (armature = strength / this)
+LIMIT_TIMECONST = 0.02  # s, soft joint limit spring (critically damped)
+LIMIT_SOLIMP = (0.95, 0.99, 0.001)  # MuJoCo impedance of the joint limits
+FRICTION = 1.0  # sliding friction coefficient of every contact
+GRAVITY = 9.81  # m/s^2
+
+# contype/conaffinity bit of every ordinary collision geom; proxies use explicit pairs only
+_COLLIDE = 1
+_FRICTION3 = (FRICTION, 0.005, 0.0001)
+_FRICTION5 = (FRICTION, FRICTION, 0.005, 0.0001, 0.0001)
+
+CREATURE_RGBA = ((0.85, 0.35, 0.25, 1.0), (0.25, 0.45, 0.85, 1.0))
+
+
+def face_area(size: np.ndarray) -> float:
+    """The largest face area of a box with edge lengths `size`, m^2 (its cross-section)."""
+    a, b, c = sorted(float(x) for x in size)
+    return b * c
+
+
+def strength(parent_size: np.ndarray, child_size: np.ndarray) -> float:
+    """Maximum motor torque of a joint between two parts, N m (paper §5.3)."""
+    return STRENGTH_PER_AREA * max(face_area(parent_size), face_area(child_size))
+
+
+def part_name(prefix: str, part: int) -> str:
+    return f"{prefix}/{part}"
+
+
+def dof_name(prefix: str, part: int, dof: int) -> str:
+    return f"{prefix}/{part}/{dof}"
+
+
+def configure(spec: mujoco.MjSpec, timestep: float) -> None:
+    """World options: gravity, integrator, friction cone, and no silent auto-reset.
+
+    implicitfast with elliptic cones (MuJoCo's recommendation; evidence for the timestep in
+    benchmarks/PHYSICS.md). Auto-reset is disabled so a numerical blow-up stays visible to the
+    guards instead of being silently undone; the parent-child contact filter is disabled
+    because pairs are excluded explicitly (module docstring).
+    """
+    spec.compiler.degree = False  # angles in radians, like the genome
+    opt = spec.option
+    opt.timestep = timestep
+    opt.gravity = (0.0, 0.0, -GRAVITY)
+    opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET | mujoco.mjtDisableBit.mjDSBL_FILTERPARENT
+
+
+def add_ground(spec: mujoco.MjSpec) -> None:
+    """The ground: the plane z = 0 (infinite for collisions)."""
+    spec.worldbody.add_geom(
+        name="ground",
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        size=(20.0, 20.0, 0.1),
+        friction=_FRICTION3,
+        contype=_COLLIDE,
+        conaffinity=_COLLIDE,
+        rgba=(0.55, 0.6, 0.55, 1.0),
+    )
+
+
+def _quat(rotation: np.ndarray) -> np.ndarray:
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(rotation, dtype=float).ravel())
+    return q
+
+
+def _attachment_axis(parent_size: np.ndarray, anchor_in_parent: np.ndarray) -> tuple[int, float]:
+    """The parent face an attachment point lies on: (axis, sign) of its outward normal."""
+    ratio = np.abs(anchor_in_parent) / (0.5 * parent_size)
+    axis = int(np.argmax(ratio))
+    return axis, 1.0 if anchor_in_parent[axis] >= 0 else -1.0
+
+
+def add_creature(
+    spec: mujoco.MjSpec,
+    phenotype: Phenotype | Body,
+    prefix: str,
+    position: np.ndarray | tuple[float, float, float] = (0.0, 0.0, 0.0),
+    rgba: tuple[float, float, float, float] = CREATURE_RGBA[0],
+) -> None:
+    """Add one creature to `spec` with its root at `position` (metres) in its developed pose."""
+    body = phenotype.body if isinstance(phenotype, Phenotype) else phenotype
+    parts = body.parts
+    bodies: list[mujoco.MjsBody] = []
+    for i, part in enumerate(parts):
+        name = part_name(prefix, i)
+        if part.parent < 0:
+            b = spec.worldbody.add_body(
+                name=name,
+                pos=np.asarray(part.position, float) + np.asarray(position, float),
+                quat=_quat(part.rotation),
+            )
+            b.add_freejoint(name=f"{prefix}/root")
+        else:
+            parent = parts[part.parent]
+            rel_rot = parent.rotation.T @ part.rotation
+            rel_pos = parent.rotation.T @ (part.position - parent.position)
+            b = bodies[part.parent].add_body(name=name, pos=rel_pos, quat=_quat(rel_rot))
+            if part.joint is not JointType.RIGID:
+                s = strength(parent.size, part.size)
+                for k, (axis, limit) in enumerate(zip(part.joint_axes, part.limits)):
+                    jname = dof_name(prefix, i, k)
+                    b.add_joint(
+                        name=jname,
+                        type=mujoco.mjtJoint.mjJNT_HINGE,
+                        axis=np.asarray(axis, float),
+                        pos=part.anchor,
+                        range=(-float(limit), float(limit)),
+                        limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+                        solref_limit=(LIMIT_TIMECONST, 1.0),
+                        solimp_limit=(*LIMIT_SOLIMP, 0.5, 2.0),
+                        damping=s / MAX_JOINT_SPEED,
+                        armature=s / MAX_JOINT_ACCEL,
+                    )
+                    spec.add_actuator(
+                        name=jname,
+                        target=jname,
+                        trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                        gear=(s, 0.0, 0.0, 0.0, 0.0, 0.0),
+                        ctrlrange=(-1.0, 1.0),
+                        ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE,
+                    )
+        b.add_geom(
+            name=name,
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=0.5 * np.asarray(part.size, float),
+            density=DENSITY,
+            friction=_FRICTION3,
+            contype=_COLLIDE,
+            conaffinity=_COLLIDE,
+            rgba=rgba,
+        )
+        bodies.append(b)
+
+    for i, part in enumerate(parts):
+        if part.parent < 0 or part.joint is JointType.RIGID:
+            continue
+        parent = parts[part.parent]
+        spec.add_exclude(bodyname1=part_name(prefix, part.parent), bodyname2=part_name(prefix, i))
+        half = 0.5 * np.asarray(part.size, float)
+        if np.prod(part.size) <= np.prod(parent.size):
+            owner, other = i, part.parent
+            centre = np.array([0.5 * half[0], 0.0, 0.0])
+            extent = half * np.array([0.5, 1.0, 1.0])
+        else:
+            owner, other = part.parent, i
+            parent_half = 0.5 * np.asarray(parent.size, float)
+            anchor = parent.rotation.T @ (part.position + part.rotation @ part.anchor - parent.position)
+            axis, sign = _attachment_axis(parent.size, anchor)
+            centre = np.zeros(3)
+            centre[axis] = -0.5 * sign * parent_half[axis]
+            extent = parent_half.copy()
+            extent[axis] *= 0.5
+        clip = f"{part_name(prefix, owner)}/clip{other}"
+        bodies[owner].add_geom(
+            name=clip,
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            pos=centre,
+            size=extent,
+            density=0.0,
+            contype=0,
+            conaffinity=0,
+            group=3,  # hidden by default in viewers: it is not a part of its own
+            rgba=(1.0, 1.0, 1.0, 0.2),
+        )
+        spec.add_pair(geomname1=clip, geomname2=part_name(prefix, other), friction=_FRICTION5)
+
+
+@dataclass(frozen=True, eq=False)
+class CreatureIndex:
+    """Where one creature lives in a compiled model: ids, addresses and static properties."""
+
+    prefix: str
+    bodies: np.ndarray  # (n_parts,) int32 body id of each part
+    geoms: np.ndarray  # (n_parts,) int32 box geom id of each part
+    half_size: np.ndarray  # (n_parts, 3) box half-extents, metres
+    mirrored: np.ndarray  # (n_parts,) bool
+    angle_qpos: np.ndarray  # (n_parts, 3) int32 qpos address of each joint-angle slot, -1: none
+    qpos: slice  # the creature's qpos (free joint first)
+    dofs: slice  # the creature's qvel / dof range
+    actuators: slice  # its actuators, in body order (= the brain's effector order)
+    strength: np.ndarray  # (n_actuators,) N m
+    mass: float  # kg
+
+    @property
+    def n_parts(self) -> int:
+        return len(self.bodies)
+
+    @property
+    def root(self) -> int:
+        return int(self.bodies[0])
+
+
+def index_creature(model: mujoco.MjModel, body: Body, prefix: str) -> CreatureIndex:
+    """Look up a creature added by `add_creature` in the compiled `model`."""
+    n = len(body.parts)
+    bodies = np.array([model.body(part_name(prefix, i)).id for i in range(n)], dtype=np.int32)
+    geoms = np.array([model.geom(part_name(prefix, i)).id for i in range(n)], dtype=np.int32)
+    angle_qpos = np.full((n, 3), -1, dtype=np.int32)
+    actuators = []
+    for i, part in enumerate(body.parts):
+        if part.parent < 0 or part.joint is JointType.RIGID:
+            continue
+        for k in range(part.dofs):
+            name = dof_name(prefix, i, k)
+            angle_qpos[i, k] = model.jnt_qposadr[model.joint(name).id]
+            actuators.append(model.actuator(name).id)
+    root_joint = model.joint(f"{prefix}/root").id
+    q0 = int(model.jnt_qposadr[root_joint])
+    v0 = int(model.jnt_dofadr[root_joint])
+    ndof = 6 + body.dofs
+    nq = 7 + body.dofs
+    act = slice(actuators[0], actuators[-1] + 1) if actuators else slice(0, 0)
+    assert actuators == list(range(act.start, act.stop)), "actuators must be contiguous"
+    return CreatureIndex(
+        prefix=prefix,
+        bodies=bodies,
+        geoms=geoms,
+        half_size=np.array([0.5 * np.asarray(p.size, float) for p in body.parts]).reshape(n, 3),
+        mirrored=np.array([p.mirrored for p in body.parts], dtype=bool),
+        angle_qpos=angle_qpos,
+        qpos=slice(q0, q0 + nq),
+        dofs=slice(v0, v0 + ndof),
+        actuators=act,
+        strength=np.array(model.actuator_gear[act, 0], dtype=float),
+        mass=float(model.body_subtreemass[bodies[0]]),
+    )
+
+
+def _weld_root(body: Body, i: int) -> int:
+    while body.parts[i].parent >= 0 and body.parts[i].joint is JointType.RIGID:
+        i = body.parts[i].parent
+    return i
+
+
+def box_overlap(
+    p1: np.ndarray, r1: np.ndarray, h1: np.ndarray, p2: np.ndarray, r2: np.ndarray, h2: np.ndarray
+) -> float:
+    """Penetration depth of two boxes (centre, rotation whose columns are the box axes,
+    half-extents), m: the smallest overlap of their projections over the 15 separating-axis
+    candidates; 0 when they are apart."""
+    axes = [r1[:, i] for i in range(3)] + [r2[:, i] for i in range(3)]
+    axes += [np.cross(r1[:, i], r2[:, j]) for i in range(3) for j in range(3)]
+    d = p2 - p1
+    depth = np.inf
+    for a in axes:
+        norm = np.linalg.norm(a)
+        if norm < 1e-9:
+            continue
+        a = a / norm
+        reach = np.abs(r1.T @ a) @ h1 + np.abs(r2.T @ a) @ h2
+        depth = min(depth, reach - abs(d @ a))
+        if depth <= 0:
+            return 0.0
+    return float(depth)
+
+
+def welded_overlap(body: Body) -> float:
+    """Deepest overlap of two non-adjacent parts welded together by rigid joints, m.
+
+    MuJoCo never collides parts of one weld group, so the viability check tests these pairs
+    geometrically (their relative pose never changes).
+    """
+    parts = body.parts
+    groups: dict[int, list[int]] = {}
+    for i in range(len(parts)):
+        groups.setdefault(_weld_root(body, i), []).append(i)
+    depth = 0.0
+    for members in groups.values():
+        for x, i in enumerate(members):
+            for j in members[x + 1 :]:
+                if parts[j].parent == i or parts[i].parent == j:
+                    continue
+                a, b = parts[i], parts[j]
+                depth = max(depth, box_overlap(a.position, a.rotation, 0.5 * a.size, b.position, b.rotation, 0.5 * b.size))
+    return depth

@@ -1,0 +1,74 @@
+"""Hand-made creatures and scenes for the world tests."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import mujoco
+import numpy as np
+import pytest
+
+from bestiary.contest import Arena, ContestConfig
+from bestiary.develop import develop
+from bestiary.develop.phenotype import Phenotype
+from bestiary.genome.model import FACES, Connection, Genome, Input, JointType, Node, Source
+
+
+def box(dims=(0.4, 0.3, 0.2)) -> Genome:
+    """One box, no joints."""
+    return Genome(nodes=(Node(dimensions=dims),))
+
+
+def limb(joint=JointType.REVOLUTE, limit=1.0, root=(0.4, 0.4, 0.2), child=(0.3, 0.1, 0.1),
+         face="+x", effector=0.0, orientation=(0.0, 0.0, 0.0), grandchild=None) -> Genome:  # fmt: skip
+    """A root with one child on `face`; every DOF driven by a constant `effector` value."""
+    effectors = tuple(Input(Source.CONSTANT, weight=effector) for _ in range(joint.dofs))
+    nodes = [
+        Node(dimensions=root, connections=(Connection(child=1, face=FACES.index(face), orientation=orientation),)),
+        Node(dimensions=child, joint=joint, limits=(limit,) * joint.dofs, effectors=effectors,
+             connections=(Connection(child=2, face=FACES.index("+x")),) if grandchild else ()),
+    ]
+    if grandchild:
+        nodes.append(grandchild)
+    return Genome(nodes=tuple(nodes))
+
+
+def scene(*creatures: Genome | Phenotype, config: ContestConfig = ContestConfig()) -> Arena:
+    """An arena with the creatures in their developed poses (not relaxed or placed)."""
+    phenotypes = tuple(c if isinstance(c, Phenotype) else develop(c) for c in creatures)
+    world = Arena.of(phenotypes, config)
+    mujoco.mj_forward(world.model, world.data)
+    return world
+
+
+def set_root(world: Arena, k: int, position, quat=(1.0, 0.0, 0.0, 0.0)) -> None:
+    """Put creature k's root at `position` (metres) with orientation `quat`, at rest."""
+    c = world.creatures[k]
+    world.data.qpos[c.qpos.start : c.qpos.start + 3] = position
+    world.data.qpos[c.qpos.start + 3 : c.qpos.start + 7] = quat
+    world.data.qvel[c.dofs] = 0.0
+
+
+def lower_onto_ground(world: Arena, k: int, depth: float = 1e-3) -> None:
+    """Move creature k down (or up) until its lowest corner is `depth` metres in the ground."""
+    mujoco.mj_forward(world.model, world.data)
+    world.data.qpos[world.creatures[k].qpos.start + 2] -= world.corners(k)[..., 2].min() + depth
+
+
+def set_cube(world: Arena, position) -> None:
+    m = world.model
+    adr = m.jnt_qposadr[m.body_jntadr[world.cube_body]]
+    world.data.qpos[adr : adr + 3] = position
+
+
+def quat(axis, angle: float) -> np.ndarray:
+    q = np.zeros(4)
+    axis = np.asarray(axis, float)
+    mujoco.mju_axisAngle2Quat(q, axis / np.linalg.norm(axis), angle)
+    return q
+
+
+@pytest.fixture(scope="session")
+def kit() -> SimpleNamespace:
+    return SimpleNamespace(box=box, limb=limb, scene=scene, set_root=set_root, set_cube=set_cube, quat=quat,
+                           lower_onto_ground=lower_onto_ground)

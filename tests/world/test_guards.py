@@ -1,0 +1,166 @@
+"""Guards: passive creatures never gain energy, and every kind of cheat or blow-up is caught."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+import pytest
+
+from bestiary import contest as C
+from bestiary.contest import ContestConfig, run_contest
+from bestiary.develop import develop
+from bestiary.develop.phenotype import Body, Phenotype
+from bestiary.genome.model import JointType
+from bestiary.world import guards
+from bestiary.world.sensors import PASSIVE, REST, Ticker
+
+SHORT = ContestConfig(seconds=1.0, relax_seconds=1.0)
+
+
+def test_a_dropped_passive_creature_comes_to_rest_without_gaining_energy(kit):
+    world = kit.scene(kit.limb(joint=JointType.SPHERICAL, limit=2.0, child=(0.5, 0.15, 0.1)))
+    m, d = world.model, world.data
+    kit.set_root(world, 0, (-3.0, 0.0, 1.0), kit.quat((1, 1, 0), 0.7))
+    kit.lower_onto_ground(world, 0, depth=-0.3)  # 30 cm above the ground
+    mujoco.mj_forward(m, d)
+    ticker = world.ticker
+    _, kin0, pot0 = ticker.energies()
+    own0 = kin0[0] + pot0[0]
+    mass = world.creatures[0].mass
+    ticker.start()
+    gains, kinetic = [], []
+    for chunk in range(150):  # 3 s
+        result, _ = ticker.advance(PASSIVE, 5 * chunk, 5)
+        assert result & 0xFFFF == 0
+        mujoco.mj_forward(m, d)
+        _, kin, pot = ticker.energies()
+        gains.append((kin[0] + pot[0] - own0) / mass)
+        kinetic.append(kin[0] / mass)
+    assert max(gains) <= ContestConfig().passive_tolerance
+    assert kinetic[-1] < ContestConfig().relax_rest  # at rest
+    assert min(kinetic) < max(kinetic)  # it did fall
+
+
+def test_the_passive_energy_guard_catches_a_leak(kit):
+    world = kit.scene(kit.box())
+    m, d = world.model, world.data
+    kit.set_root(world, 0, (-3.0, 0.0, 0.1 - 1e-4))
+    mujoco.mj_forward(m, d)
+    ticker = world.ticker
+    ticker.start()
+    c = world.creatures[0]
+    for chunk in range(40):
+        result, _ = ticker.advance(PASSIVE, 25 * chunk, 25, stop=REST)
+        if Ticker.bits(result, 0):
+            break
+        d.qvel[c.dofs.start + 2] += 0.5  # an invisible hand lifts it a little more each time
+    assert guards.reason(Ticker.bits(result, 0)) == "energy leak (passive creature gained energy)"
+
+
+def _contest_with(kit, creature: int, change, config=SHORT):
+    """A contest of an arm against a box in which, from step 10 on, `change` tampers with the
+    velocities (qvel, free joint first) of one creature after every step."""
+    a, b = develop(kit.limb(effector=0.3)), develop(kit.box())
+    worlds = []
+    saved = C.Arena.of
+
+    def of(phenotypes, cfg):
+        worlds.append(saved(phenotypes, cfg))
+        return worlds[-1]
+
+    def on_step(model, data, step):
+        if step >= 10:
+            change(data.qvel[worlds[-1].creatures[creature].dofs])
+
+    C.Arena.of = of
+    try:
+        return run_contest(a, b, config, on_step=on_step)
+    finally:
+        C.Arena.of = saved
+
+
+def _lift(v):
+    v[2] += 0.05
+
+
+def _fling(v):
+    v[0] = 100.0
+
+
+def _spin(v):
+    v[3] = 1000.0
+
+
+def _poison(v):
+    v[0] = np.nan
+
+
+@pytest.mark.parametrize(
+    ("creature", "change", "reasons"),
+    [
+        (0, _lift, ("energy leak (gained more energy than its motors supplied)",)),
+        (1, _lift, ("energy leak (gained more energy than its motors supplied)",)),
+        (0, _fling, ("absurd speed",)),
+        (1, _spin, ("absurd angular speed",)),
+        (1, _poison, ("non-finite state", "MuJoCo warning mjWARN_BADQVEL")),
+    ],
+)
+def test_a_cheat_or_blow_up_disqualifies_the_culprit(kit, creature, change, reasons):
+    r = _contest_with(kit, creature, change)
+    assert r.ended == "disqualified"
+    assert r.disqualified[creature] in reasons
+    assert r.disqualified[1 - creature] is None
+    assert r.fitness[creature] == 0.0 and r.fitness[1 - creature] == 2.0
+
+
+def test_kinetic_energy_per_unit_mass_is_bounded(kit):
+    r = _contest_with(kit, 0, _lift, config=dataclasses.replace(SHORT, max_kinetic=0.01, balance_tolerance=1e6))
+    assert r.disqualified == ("absurd kinetic energy", None)
+
+
+def _needle(kit) -> Phenotype:
+    """A 1 mm root carrying a 30 m needle on a spherical joint at full strength."""
+    p = develop(kit.limb(joint=JointType.SPHERICAL, limit=3.0, effector=10.0))
+    root, child = p.body.parts
+    root = dataclasses.replace(root, size=np.array([1e-3, 1e-3, 1e-3]))
+    child = dataclasses.replace(child, size=np.array([30.0, 1e-3, 1e-3]), position=np.array([15.0005, 0.0, 0.0]))
+    return Phenotype(body=Body(parts=(root, child), over_limit=False), wiring=p.wiring)
+
+
+def test_an_exploding_body_is_disqualified_not_rewarded(kit):
+    r = run_contest(_needle(kit), develop(kit.box()), ContestConfig(seconds=2.0))
+    assert r.disqualified[0] is not None and r.disqualified[1] is None
+    assert r.fitness == (0.0, 2.0)
+
+
+def test_a_body_mujoco_cannot_build_is_disqualified(kit):
+    p = develop(kit.limb())
+    root, child = p.body.parts
+    broken = Phenotype(body=Body(parts=(root, dataclasses.replace(child, size=np.array([0.0, 0.1, 0.1]))), over_limit=False),
+                       wiring=p.wiring)  # fmt: skip
+    r = run_contest(develop(kit.box()), broken, SHORT)
+    assert r.ended == "not-viable"
+    assert r.disqualified[0] is None and r.disqualified[1].startswith("cannot simulate")
+    assert r.fitness == (2.0, 0.0)
+
+
+def test_the_guards_energy_is_mujocos(kit):
+    # the compiled energy bookkeeping (bodies from cvel, motor rotors) against mj_energyPos/Vel
+    world = kit.scene(kit.limb(joint=JointType.SPHERICAL, limit=2.0), kit.limb(joint=JointType.UNIVERSAL))
+    m, d = world.model, world.data
+    kit.set_root(world, 0, (-2.0, 0.5, 1.0), kit.quat((1, 2, 3), 0.4))
+    kit.set_root(world, 1, (2.0, 0.0, 0.7))
+    rng = np.random.default_rng(3)
+    d.qvel[:] = rng.uniform(-3, 3, m.nv)
+    cube = world.cube_body
+    d.qvel[m.body_dofadr[cube] : m.body_dofadr[cube] + 6] = 0.0  # the cube rests: all else is theirs
+    mujoco.mj_forward(m, d)
+    total, kin, pot = world.ticker.energies()
+    mujoco.mj_energyPos(m, d)
+    mujoco.mj_energyVel(m, d)
+    assert total == pytest.approx(d.energy[0] + d.energy[1], rel=1e-12)
+    cube_potential = m.body_mass[cube] * 9.81 * d.xipos[cube, 2]
+    assert kin.sum() + pot.sum() + cube_potential == pytest.approx(total, rel=1e-12)
+    assert (kin > 0).all()
