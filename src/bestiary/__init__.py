@@ -1,3 +1,47 @@
-"""Bestiary: evolve 3D virtual creatures that compete for a cube (Sims 1994), on MuJoCo."""
+"""Bestiary: evolve 3D virtual creatures that compete for a cube (Sims 1994), on MuJoCo.
+
+The Python API mirrors the CLI:
+
+    import bestiary
+    a = bestiary.load_genome("examples/genomes/reacher.json")
+    result = bestiary.compete(a, bestiary.load_genome("examples/genomes/still.json"))
+    run = bestiary.evolve(bestiary.RunConfig(generations=5), out="runs/demo")
+
+(`compete` is `bestiary.contest.contest`: the module `bestiary.contest` holds the contest.)
+Names are imported on first use, so `import bestiary` stays light (no MuJoCo, no numba).
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
 
 __version__ = "0.1.0"
+
+# MuJoCo picks its OpenGL backend when it is first imported: without a display, render headless.
+if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
+    os.environ["MUJOCO_GL"] = "egl"
+
+_API = {
+    "load_genome": ("bestiary.genome.io", "load"),
+    "save_genome": ("bestiary.genome.io", "save"),
+    "random_genome": ("bestiary.genome.random", "random_genome"),
+    "validate": ("bestiary.genome.validate", "validate"),
+    "Brain": ("bestiary.brain", "Brain"),
+    "ContestConfig": ("bestiary.contest", "ContestConfig"),
+    "compete": ("bestiary.contest", "contest"),
+    "solo": ("bestiary.contest", "solo"),
+    "RunConfig": ("bestiary.evolution.config", "RunConfig"),
+    "evolve": ("bestiary.evolution.run", "evolve"),
+    "resume": ("bestiary.evolution.run", "resume"),
+    "open_run": ("bestiary.evolution.run", "open_run"),
+}
+__all__ = sorted(_API)
+
+
+def __getattr__(name: str):
+    try:
+        module, attribute = _API[name]
+    except KeyError:
+        raise AttributeError(f"module 'bestiary' has no attribute {name!r}") from None
+    return getattr(importlib.import_module(module), attribute)

@@ -1,0 +1,26 @@
+"""The top-level Python API names what the CLI does."""
+
+from pathlib import Path
+
+import pytest
+
+import bestiary
+
+EXAMPLES = Path(__file__).parents[1] / "examples" / "genomes"
+
+
+def test_every_api_name_resolves():
+    for name in bestiary.__all__:
+        assert callable(getattr(bestiary, name)), name
+
+
+def test_unknown_names_are_attribute_errors():
+    with pytest.raises(AttributeError, match="no_such_thing"):
+        bestiary.no_such_thing
+
+
+def test_contest_through_the_api():
+    reacher = bestiary.load_genome(EXAMPLES / "reacher.json")
+    still = bestiary.load_genome(EXAMPLES / "still.json")
+    result = bestiary.compete(reacher, still, bestiary.ContestConfig(seconds=3.0))
+    assert result.fitness[0] > result.fitness[1]
