@@ -1,0 +1,78 @@
+"""Does evolution make progress? Each species' best distance to the cube per generation.
+
+Two species of 60 for 30 generations, all vs. best, for three seeds (by default), printed as a
+table per seed: generation, then per species the best relative fitness and the best distance
+to the cube (metres, the smallest final distance any member reached). Progress shows as the
+distances falling over the generations (the relative fitness of the best need not rise: it
+is measured against a co-evolving opponent, as in the paper's Figure 8).
+
+    python benchmarks/progress.py                       # 2 x 60, 30 generations, seeds 0 1 2
+    python benchmarks/progress.py --quick               # 2 x 10, 5 generations, 2 s contests
+    python benchmarks/progress.py --population 20 --generations 10 --seeds 0
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+from bestiary.evolution.config import RunConfig
+from bestiary.evolution.run import Progress, evolve
+from bestiary.viz.plot import SPECIES_NAMES
+
+
+class Dots(Progress):
+    def generation(self, metrics: dict) -> None:
+        print(".", end="", file=sys.stderr, flush=True)
+
+
+def _cell(value: float | None) -> str:
+    return f"{value:7.3f}" if value is not None else "      -"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--species", type=int, default=2)
+    parser.add_argument("--population", type=int, default=60)
+    parser.add_argument("--generations", type=int, default=30)
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--seconds", type=float, default=8.0, help="simulated seconds per contest")
+    parser.add_argument("--workers", type=int, default=0, help="0: one per CPU")
+    parser.add_argument("--quick", action="store_true", help="2 x 10, 5 generations, 2 s contests")
+    parser.add_argument("--out", type=Path, help="keep the runs in this directory (one per seed)")
+    args = parser.parse_args()
+    if args.quick:
+        args.population, args.generations, args.seconds = 10, 5, 2.0
+    print(f"progress: {args.species} species x {args.population}, {args.generations} generations, "
+          f"all-vs-best, {args.seconds:g} s contests, seeds {' '.join(map(str, args.seeds))}")
+    summary = []
+    with tempfile.TemporaryDirectory() as tmp:
+        root = args.out or Path(tmp)
+        for seed in args.seeds:
+            config = RunConfig(species=args.species, population=args.population,
+                               generations=args.generations, seed=seed, workers=args.workers)
+            config = replace(config, contest=replace(config.contest, seconds=args.seconds))
+            started = time.perf_counter()
+            metrics = evolve(config, root / f"seed-{seed}", progress=Dots()).metrics
+            print(file=sys.stderr)
+            wall = time.perf_counter() - started
+            names = [SPECIES_NAMES[s] for s in range(args.species)]
+            print(f"\nseed {seed} ({wall:.0f} s)")
+            print("  gen " + "".join(f"  {n} best  {n} dist" for n in names))
+            for m in metrics:
+                print(f"  {m['generation']:>3} " + "".join(
+                    f" {m['best_fitness'][s]:7.3f} {_cell(m['best_distance'][s])}" for s in range(args.species)))
+            first, last = metrics[0], metrics[-1]
+            summary.append((seed, [(first["best_distance"][s], last["best_distance"][s]) for s in range(args.species)]))
+    print("\nbest distance to the cube, first -> last generation (m)")
+    for seed, pairs in summary:
+        print(f"  seed {seed}: " + "   ".join(
+            f"{SPECIES_NAMES[s]} {_cell(a).strip()} -> {_cell(b).strip()}" for s, (a, b) in enumerate(pairs)))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,200 @@
+"""Where fitness tests run (paper §7.3): the Evaluator protocol and its local implementations.
+
+Evolution hands an evaluator a list of tasks, plain picklable data, and gets the results back
+in task order. It never learns where or in which order they ran, so a run's results do not
+depend on the evaluator or the number of workers. Two kinds of task exist:
+
+- `Check`: is this genome viable, and how many parts does it grow (`Checked`)?
+- `Match`: a contest between two genomes, or a solo trial when `b` is None (`ContestResult`).
+
+An evaluator is built around one *task function* mapping a task to its result; the default,
+`perform`, calls the contest module. Tests and experiments pass their own top-level (so
+picklable) function instead.
+
+`SerialEvaluator` runs tasks in this process. `ProcessEvaluator` keeps one
+`ProcessPoolExecutor` for the whole run. A cluster evaluator (Ray) fits the same protocol:
+`evaluate(tasks, progress) -> results in task order` and `close()`.
+
+The straggler cut-off (§7.3) is decided on results, not on wall time: `stragglers` ranks a
+generation's contests by their deterministic `cost` and names the slowest fraction.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import sys
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Protocol
+
+from bestiary.genome.model import Genome
+
+if TYPE_CHECKING:
+    from bestiary.contest import ContestConfig, ContestResult
+
+
+@dataclass(frozen=True)
+class Check:
+    """Task: the viability of one genome under a contest configuration."""
+
+    genome: Genome
+    config: ContestConfig
+
+
+@dataclass(frozen=True)
+class Checked:
+    """Result of a Check: None if viable, else the reason; and the number of parts grown."""
+
+    reason: str | None
+    parts: int
+
+
+@dataclass(frozen=True)
+class Match:
+    """Task: a contest of `a` against `b`, or a solo trial of `a` when `b` is None."""
+
+    a: Genome
+    b: Genome | None
+    config: ContestConfig
+
+
+Task = Check | Match
+Result = Any  # Checked for a Check, ContestResult for a Match
+TaskFunction = Callable[[Task], Result]
+ProgressCallback = Callable[[int, int], None]  # (tasks done, tasks in the batch)
+
+
+def perform(task: Task) -> Result:
+    """The default task function: the real viability check and contest."""
+    from bestiary import contest
+    from bestiary.develop.body import grow
+
+    if isinstance(task, Check):
+        return Checked(contest.viability(task.genome, task.config), len(grow(task.genome).parts))
+    if task.b is None:
+        return contest.solo(task.a, task.config)
+    return contest.contest(task.a, task.b, task.config)
+
+
+class Evaluator(Protocol):
+    """Runs tasks somewhere and returns their results in task order."""
+
+    def evaluate(self, tasks: Sequence[Task], progress: ProgressCallback | None = None) -> list[Result]:
+        """Results of `tasks`, in order; `progress(done, total)` after each finished task."""
+        ...
+
+    def close(self) -> None:
+        """Release workers; the evaluator is unusable afterwards."""
+        ...
+
+
+class SerialEvaluator:
+    """Runs every task in the calling process, one after another."""
+
+    def __init__(self, function: TaskFunction = perform) -> None:
+        self.function = function
+        self.workers = 1
+
+    def evaluate(self, tasks: Sequence[Task], progress: ProgressCallback | None = None) -> list[Result]:
+        results = []
+        for task in tasks:
+            results.append(self.function(task))
+            if progress is not None:
+                progress(len(results), len(tasks))
+        return results
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self) -> SerialEvaluator:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def default_start_method() -> str:
+    """"forkserver" where the platform has it, else "spawn"; never "fork".
+
+    Forking a process that already runs threads (numba's and MuJoCo's thread pools, rich's
+    refresh thread) can copy held locks into the child and deadlock it. A forkserver forks
+    workers from a small clean server process instead, so workers start without re-importing
+    the caller's __main__ (as "spawn" does); "spawn" is the portable fallback.
+    """
+    return "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
+
+
+def _init_worker(path: list[str]) -> None:
+    # Workers see the parent's import path, so task functions defined in modules the parent
+    # imported from outside the installed packages (tests, scripts) unpickle in the worker.
+    sys.path[:] = path
+
+
+class ProcessEvaluator:
+    """Runs tasks on a pool of local worker processes, created once and reused.
+
+    `workers` defaults to os.cpu_count(). Results come back in task order whatever order the
+    workers finish in.
+    """
+
+    def __init__(self, workers: int | None = None, function: TaskFunction = perform,
+                 start_method: str | None = None) -> None:
+        self.function = function
+        self.workers = workers if workers else (os.cpu_count() or 1)
+        self.start_method = start_method or default_start_method()
+        context = multiprocessing.get_context(self.start_method)
+        self._pool: ProcessPoolExecutor | None = ProcessPoolExecutor(
+            max_workers=self.workers, mp_context=context,
+            initializer=_init_worker, initargs=(list(sys.path),))
+
+    def evaluate(self, tasks: Sequence[Task], progress: ProgressCallback | None = None) -> list[Result]:
+        if self._pool is None:
+            raise RuntimeError("ProcessEvaluator is closed")
+        futures: dict[Future[Result], int] = {self._pool.submit(self.function, t): i
+                                              for i, t in enumerate(tasks)}
+        results: list[Result] = [None] * len(tasks)
+        pending = set(futures)
+        done_count = 0
+        try:
+            while pending:
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for future in done:
+                    results[futures[future]] = future.result()
+                    done_count += 1
+                    if progress is not None:
+                        progress(done_count, len(tasks))
+        except BaseException:
+            for future in pending:
+                future.cancel()
+            raise
+        return results
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+    def __enter__(self) -> ProcessEvaluator:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def make_evaluator(workers: int, function: TaskFunction = perform) -> SerialEvaluator | ProcessEvaluator:
+    """A serial evaluator for one worker, else a process pool (0 = os.cpu_count() workers)."""
+    count = workers or (os.cpu_count() or 1)
+    return SerialEvaluator(function) if count == 1 else ProcessEvaluator(count, function)
+
+
+def stragglers(costs: Sequence[int], fraction: float) -> list[int]:
+    """Indices of the slowest `floor(fraction * len(costs))` contests, slowest first.
+
+    Ranked by deterministic cost, highest first; equal costs are broken by the later position
+    first, so the choice is a pure function of the costs.
+    """
+    count = int(fraction * len(costs) + 1e-9)
+    order = sorted(range(len(costs)), key=lambda i: (-costs[i], -i))
+    return order[:count]

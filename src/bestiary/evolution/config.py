@@ -1,0 +1,357 @@
+"""The configuration of an evolution run, and its TOML form.
+
+A run is a function of its `RunConfig` (and nothing else but `workers`, which changes speed,
+never results). The TOML file has the top-level keys of RunConfig and three tables passed to
+the lower layers: `[contest]` (ContestConfig, except `max_cost`, which is `contest_max_cost`
+here), `[mutation]` (MutationConfig) and `[random]` (RandomSize of initial genomes). A run
+directory keeps the fully resolved configuration in `config.toml`.
+
+The defaults are the paper's settings (all vs. best, survival 1/5, 40/30/30 reproduction,
+8-second contests) on a smaller run: two species of 30 for 20 generations instead of 300 for
+100. That run takes about 2 minutes on a 2-core machine and shows evolution happening: in the
+reference run (seed 0) each species' best distance to the cube fell from about 1 m to about
+0.25 m, with the lead changing hands between the species as in the paper's Figure 8.
+
+Every bad value is a `ConfigError` naming the key, the value and what is allowed, e.g.
+"population: 1 is outside [2, 10000]"; unknown keys are errors too.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import re
+import tomllib
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field, fields, replace
+from enum import Enum
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+from bestiary.contest import ContestConfig
+from bestiary.evolution.mutate import MutationConfig
+from bestiary.evolution.patterns import Pattern
+from bestiary.genome.random import RandomSize
+
+class ConfigError(ValueError):
+    """A bad run configuration; `errors` lists every problem as "key: message"."""
+
+    def __init__(self, errors: list[str] | str) -> None:
+        self.errors = [errors] if isinstance(errors, str) else list(errors)
+        super().__init__("; ".join(self.errors))
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Everything that determines an evolution run.
+
+    species, population: how many species and the fixed size of each (individuals compete only
+        against other species when there are several).
+    generations: generations to evaluate (numbered 0 to generations - 1).
+    pattern: competition pattern (see `patterns`); opponents: k for "k-random".
+    survival: the fraction that survives each generation (§7; the paper used 1/5).
+    asexual, crossover, graft: chances of each way of making a child (sum 1; paper 40/30/30).
+    seed: the run's random seed.
+    initial_rounds: at most this many evaluation rounds of generation 0 redraw zero-fitness
+        individuals until enough have positive fitness to survive.
+    straggler_fraction: the slowest (by deterministic contest cost) fraction of a generation's
+        contests is cut, giving their counted sides zero fitness (§7.3).
+    contest_max_cost: a per-contest work budget (ContestConfig.max_cost); None for no budget.
+    workers: worker processes, 0 for one per CPU; changes speed only, never results.
+    seed_genomes: genome files; the i-th seeds species i (an empty string leaves it random).
+    contest, mutation, random: passed to the contest, mutation and random-genome code
+        (children of matings are mutated at the reduced rate mutation.mating_scale).
+    """
+
+    species: int = 2
+    population: int = 30
+    generations: int = 20
+    pattern: str = Pattern.ALL_VS_BEST.value
+    opponents: int = 3
+    survival: float = 0.2
+    asexual: float = 0.4
+    crossover: float = 0.3
+    graft: float = 0.3
+    seed: int = 0
+    initial_rounds: int = 20
+    straggler_fraction: float = 0.02
+    contest_max_cost: int | None = None
+    workers: int = 0
+    seed_genomes: tuple[str, ...] = ()
+    contest: ContestConfig = field(default_factory=ContestConfig)
+    mutation: MutationConfig = field(default_factory=MutationConfig)
+    random: RandomSize = field(default_factory=RandomSize)
+
+    def __post_init__(self) -> None:
+        errors = _check(self)
+        if errors:
+            raise ConfigError(errors)
+
+    @property
+    def ratios(self) -> tuple[float, float, float]:
+        """Chances of asexual, crossover and graft."""
+        return (self.asexual, self.crossover, self.graft)
+
+    @property
+    def contest_config(self) -> ContestConfig:
+        """The ContestConfig every contest of the run uses (with the cost budget)."""
+        return replace(self.contest, max_cost=self.contest_max_cost)
+
+
+_INT_RANGES = {
+    "species": (1, 16),
+    "population": (2, 10000),
+    "generations": (1, 1_000_000),
+    "opponents": (1, 100),
+    "seed": (0, 2**63 - 1),
+    "initial_rounds": (1, 1000),
+    "contest_max_cost": (1, 2**62),
+    "workers": (0, 1024),
+}
+_REAL_RANGES = {
+    "asexual": (0.0, 1.0),
+    "crossover": (0.0, 1.0),
+    "graft": (0.0, 1.0),
+    "straggler_fraction": (0.0, 0.5),
+}
+
+
+def _check(c: RunConfig) -> list[str]:
+    errors = []
+    for name, (low, high) in _INT_RANGES.items():
+        value = getattr(c, name)
+        if value is None and name == "contest_max_cost":
+            continue
+        if not _is_int(value):
+            errors.append(f"{name}: expected an integer, got {value!r}")
+        elif not low <= value <= high:
+            errors.append(f"{name}: {value} is outside [{low}, {high}]")
+    for name, (low, high) in _REAL_RANGES.items():
+        value = getattr(c, name)
+        if not _is_real(value):
+            errors.append(f"{name}: expected a number, got {value!r}")
+        elif not low <= value <= high:
+            errors.append(f"{name}: {value:g} is outside [{low:g}, {high:g}]")
+    if not _is_real(c.survival):
+        errors.append(f"survival: expected a number, got {c.survival!r}")
+    elif not 0 < c.survival < 1:
+        errors.append(f"survival: {c.survival:g} is outside (0, 1)")
+    if not errors and abs(sum(c.ratios) - 1) > 1e-9:
+        errors.append(f"asexual + crossover + graft: {sum(c.ratios):g}, must be 1")
+    patterns = [p.value for p in Pattern]
+    if c.pattern not in patterns:
+        errors.append(f"pattern: {c.pattern!r} is not one of {', '.join(patterns)}")
+    elif c.pattern == Pattern.TOURNAMENT.value and c.species != 1:
+        errors.append(f"pattern: 'tournament' needs species = 1, not {c.species} "
+                      "(paper §3: it does not apply easily to several species)")
+    if not isinstance(c.seed_genomes, tuple) or not all(isinstance(p, str) for p in c.seed_genomes):
+        errors.append(f"seed_genomes: expected a list of file names, got {c.seed_genomes!r}")
+    elif _is_int(c.species) and len(c.seed_genomes) > c.species:
+        errors.append(f"seed_genomes: {len(c.seed_genomes)} files for {c.species} species "
+                      "(at most one per species)")
+    for name, cls in (("contest", ContestConfig), ("mutation", MutationConfig), ("random", RandomSize)):
+        if not isinstance(getattr(c, name), cls):
+            errors.append(f"{name}: expected a {cls.__name__}, got {getattr(c, name)!r}")
+    if isinstance(c.contest, ContestConfig):  # ContestConfig checks itself only on request
+        errors += [f"contest.{problem}" for problem in c.contest.problems()
+                   if not problem.startswith("max_cost")]
+    return errors
+
+
+def _is_int(value: object) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _is_real(value: object) -> bool:
+    return (isinstance(value, (int, float)) and not isinstance(value, bool)
+            and math.isfinite(value))
+
+
+# --- plain data and TOML ---
+
+_TABLES = ("contest", "mutation", "random")
+_NOT_IN_CONTEST = {"max_cost": "contest_max_cost"}  # ContestConfig fields set elsewhere
+
+
+_DEFAULT = RunConfig()
+
+
+def to_dict(config: RunConfig) -> dict[str, Any]:
+    """The configuration as TOML-ready plain data (None values left out, tuples as lists)."""
+    data = _plain(config)
+    for key in _NOT_IN_CONTEST:
+        data["contest"].pop(key, None)
+    return data
+
+
+def dumps(config: RunConfig) -> str:
+    """The fully resolved configuration as TOML text."""
+    # tomli_w puts every array element on a line of its own; arrays of scalars read better on one.
+    return _ONE_LINE_ARRAY.sub(lambda m: "[" + ", ".join(x.strip().rstrip(",") for x in
+                                                         m.group(1).splitlines()) + "]",
+                               tomli_w.dumps(to_dict(config)))
+
+
+_ONE_LINE_ARRAY = re.compile(r"\[\n((?: +[^\n\[\]{}]+,\n)+)\]")
+
+
+def from_dict(data: Mapping[str, Any], base: Path | None = None) -> RunConfig:
+    """A RunConfig from plain data (as read from TOML); missing keys take their defaults.
+
+    Relative seed-genome paths are resolved against `base` when given.
+    """
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"expected a table of settings, got {data!r}")
+    errors: list[str] = []
+    names = {f.name for f in fields(RunConfig)}
+    kwargs: dict[str, Any] = {}
+    for key, value in data.items():
+        if key not in names:
+            errors.append(_unknown(key, key, names))
+        elif key in _TABLES:
+            built = _table(getattr(_DEFAULT, key), value, key, errors)
+            if built is not None:
+                kwargs[key] = built
+        elif key == "seed_genomes":
+            if isinstance(value, (list, tuple)) and all(isinstance(p, str) for p in value):
+                kwargs[key] = tuple(str(base / p) if base is not None and p and not Path(p).is_absolute()
+                                    else p for p in value)
+            else:
+                errors.append(f"seed_genomes: expected a list of file names, got {value!r}")
+        else:
+            kwargs[key] = value
+    try:
+        config = RunConfig(**kwargs)
+    except ConfigError as e:
+        errors += e.errors
+    if errors:
+        raise ConfigError(errors)
+    return config
+
+
+def loads(text: str, base: Path | None = None, name: str = "config") -> RunConfig:
+    """Parse TOML text into a RunConfig."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{name}: not valid TOML: {e}") from None
+    return from_dict(data, base)
+
+
+def load(path: str | Path) -> RunConfig:
+    """Read a TOML configuration file; relative seed-genome paths are relative to the file."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such file") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise ConfigError(f"{path}: cannot read: {e}") from None
+    return loads(text, path.parent.resolve(), str(path))
+
+
+def save(config: RunConfig, path: str | Path) -> None:
+    """Write the configuration as TOML."""
+    Path(path).write_text(dumps(config), encoding="utf-8")
+
+
+def _plain(value: Any) -> Any:
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _plain(getattr(value, f.name)) for f in fields(value)
+                if getattr(value, f.name) is not None}
+    if isinstance(value, Enum):
+        return value.value
+    if isinstance(value, (tuple, list)):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _table(base: Any, value: Any, prefix: str, errors: list[str]) -> Any:
+    """`base` (a dataclass instance) with the settings of a TOML table, checking keys and value
+    types against base's; the class's own checks (ValueError) are reported under `prefix`."""
+    if not isinstance(value, Mapping):
+        errors.append(f"{prefix}: expected a table, got {value!r}")
+        return None
+    hidden = _NOT_IN_CONTEST if prefix == "contest" else {}
+    known = [f.name for f in fields(base) if f.name not in hidden]
+    kwargs: dict[str, Any] = {}
+    ok = True
+    for key, item in value.items():
+        path = f"{prefix}.{key}"
+        if key in hidden:
+            errors.append(f"{path}: set it as the top-level key {hidden[key]}")
+            ok = False
+        elif key not in known:
+            errors.append(_unknown(path, key, known))
+            ok = False
+        else:
+            converted = _convert(item, getattr(base, key), path, errors)
+            if converted is _BAD:
+                ok = False
+            else:
+                kwargs[key] = converted
+    if not ok:
+        return None
+    try:
+        return replace(base, **kwargs)
+    except (ValueError, TypeError) as e:
+        errors.append(f"{prefix}: {e}")
+        return None
+
+
+_BAD = object()
+
+
+def _unknown(path: str, key: str, known: Iterable[str]) -> str:
+    close = difflib.get_close_matches(key, list(known), n=1)
+    hint = f"did you mean {close[0]}?" if close else f"known: {', '.join(sorted(known))}"
+    return f"{path}: unknown key ({hint})"
+
+
+def _convert(item: Any, reference: Any, path: str, errors: list[str]) -> Any:
+    """Check a TOML value against the type of its default and convert it (lists to tuples)."""
+    if reference is None:
+        return tuple(item) if isinstance(item, list) else item
+    if isinstance(reference, Enum):
+        try:
+            return type(reference)(item)
+        except ValueError:
+            allowed = ", ".join(str(m.value) for m in type(reference))
+            errors.append(f"{path}: {item!r} is not one of {allowed}")
+            return _BAD
+    if dataclasses.is_dataclass(reference):
+        built = _table(reference, item, path, errors)
+        return _BAD if built is None else built
+    if isinstance(reference, bool):
+        ok = isinstance(item, bool)
+    elif isinstance(reference, int):
+        ok = _is_int(item)
+    elif isinstance(reference, float):
+        ok = _is_real(item)
+        item = float(item) if ok else item
+    elif isinstance(reference, tuple):
+        ok = isinstance(item, list)
+        item = tuple(tuple(x) if isinstance(x, list) else x for x in item) if ok else item
+    elif isinstance(reference, str):
+        ok = isinstance(item, str)
+    else:
+        ok = True
+    if not ok:
+        errors.append(f"{path}: expected {_kind(reference)}, got {item!r}")
+        return _BAD
+    return item
+
+
+def _kind(reference: Any) -> str:
+    if isinstance(reference, bool):
+        return "true or false"
+    if isinstance(reference, int):
+        return "an integer"
+    if isinstance(reference, float):
+        return "a number"
+    if isinstance(reference, tuple):
+        return "a list"
+    return "a string"

@@ -1,0 +1,453 @@
+"""Evolution runs: the generation loop, its run directory, and the Python API.
+
+    run = evolve(RunConfig(population=20), out="runs/first")
+    run.metrics[-1]["best_fitness"]      # per species
+    run.best(species=1)                  # a Genome
+    run = resume("runs/first")           # after an interruption
+    run = open_run("runs/first")         # read only
+
+A run directory holds `config.toml` (the resolved configuration, for people) and `run.db` (the
+record, see `bestiary.store`; its copy of the configuration is the one resume uses).
+
+Each generation: check the viability of members not yet checked (zero fitness, no contest,
+for those that fail); pair the viable ones by the competition pattern; play the contests on
+the evaluator; cut the slowest `straggler_fraction` of them by deterministic cost, and any that
+hit `contest_max_cost`; score; write the generation to run.db in one transaction; breed the
+next. A run killed at any moment resumes from its last complete generation and produces
+exactly what an uninterrupted run would: every random draw comes from a stream named by
+(seed, generation, species, purpose) and every contest is a deterministic function of its two
+genomes and the contest configuration.
+
+Fitness (paper §2, §3): the mean of an individual's counted contest fitnesses (see `patterns`),
+zero when it is not viable, was disqualified in any contest (a physics blow-up or the like),
+played a counted contest that was cut, or had no opponent.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from collections.abc import Sequence
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+from bestiary import __version__
+from bestiary.compute import Check, Evaluator, Match, make_evaluator, stragglers
+from bestiary.evolution import config as config_io
+from bestiary.evolution.config import ConfigError, RunConfig
+from bestiary.evolution.patterns import Outcome, Pairing, Schedule, score
+from bestiary.evolution.population import Individual, Purpose, initial_population, redraw, stream
+from bestiary.evolution.reproduce import next_generation, rank, survivor_count
+from bestiary.genome.io import dumps as genome_dumps
+from bestiary.genome.io import load as genome_load
+from bestiary.genome.io import loads as genome_loads
+from bestiary.genome.model import Genome
+from bestiary.genome.validate import GenomeError
+from bestiary.store import Store, StoreError, decode_genome, encode_genome
+
+CONFIG_NAME = "config.toml"
+NOT_VIABLE = "not viable: "
+
+
+class Progress:
+    """Receives a run's events (the CLI draws progress bars from them); these do nothing."""
+
+    def batch(self, generation: int, label: str, total: int) -> None:
+        """A batch of `total` tasks of `generation` starts (`label` says what it is)."""
+
+    def advance(self, done: int, total: int) -> None:
+        """`done` of the current batch's `total` tasks have finished."""
+
+    def generation(self, metrics: dict[str, Any]) -> None:
+        """A generation was written; `metrics` as in Run.metrics."""
+
+
+# --- the Python API ---
+
+
+class Run:
+    """A run directory, read from its run.db (each call reads afresh, so it follows a run in
+    progress). `metrics` has one dict per complete generation."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        with Store.open(self.path) as store:
+            self.config = _stored_config(store)
+
+    def __repr__(self) -> str:
+        return f"Run({str(self.path)!r}, generations={self.generations}/{self.config.generations})"
+
+    @property
+    def generations(self) -> int:
+        """How many generations are complete."""
+        with Store.open(self.path) as store:
+            return store.last_complete() + 1
+
+    @property
+    def complete(self) -> bool:
+        """Whether every configured generation is written."""
+        return self.generations >= self.config.generations
+
+    @property
+    def metrics(self) -> list[dict[str, Any]]:
+        """Per complete generation: generation, contests, cut, cost, rounds, wall_seconds, and
+        per species (lists indexed by species) best_index, best_fitness, best_distance
+        (metres), mean_fitness, mean_parts, viable, disqualified, cut_individuals."""
+        with Store.open(self.path) as store:
+            return _metrics(store)
+
+    def best(self, generation: int | None = None, species: int = 0) -> Genome:
+        """The genome of the fittest member of `species` in `generation` (default: the last
+        complete one)."""
+        with Store.open(self.path) as store:
+            g = self._generation(store, generation)
+            self._species(species)
+            row = store.query("SELECT best_index FROM species_metrics WHERE generation = ? AND species = ?",
+                              (g, species))
+            return store.genome(g, species, row[0]["best_index"])
+
+    def genome(self, generation: int, species: int, index: int) -> Genome:
+        """The genome of one individual."""
+        with Store.open(self.path) as store:
+            g = self._generation(store, generation)
+            self._species(species)
+            if not 0 <= index < self.config.population:
+                raise ValueError(f"index: {index} is outside [0, {self.config.population - 1}]")
+            return store.genome(g, species, index)
+
+    def individuals(self, generation: int | None = None) -> list[dict[str, Any]]:
+        """Rows of the individuals table (without the genome), of one or all generations."""
+        with Store.open(self.path) as store:
+            rows = store.table("individuals", generation)
+        for row in rows:
+            del row["genome"]
+        return rows
+
+    def contests(self, generation: int | None = None) -> list[dict[str, Any]]:
+        """Rows of the contests table, of one or all generations."""
+        with Store.open(self.path) as store:
+            return store.table("contests", generation)
+
+    def _generation(self, store: Store, generation: int | None) -> int:
+        last = store.last_complete()
+        if last < 0:
+            raise ValueError(f"{self.path}: no generation is complete yet")
+        if generation is None:
+            return last
+        if not 0 <= generation <= last:
+            raise ValueError(f"generation: {generation} is outside the complete generations [0, {last}]")
+        return generation
+
+    def _species(self, species: int) -> None:
+        if not 0 <= species < self.config.species:
+            raise ValueError(f"species: {species} is outside [0, {self.config.species - 1}]")
+
+
+def default_out(root: str | Path = "runs") -> Path:
+    """A new dated run directory name under `root`: runs/20250101-120000 (then -2, -3, ...)."""
+    base = Path(root) / datetime.now().strftime("%Y%m%d-%H%M%S")
+    path, n = base, 1
+    while path.exists():
+        n += 1
+        path = base.with_name(f"{base.name}-{n}")
+    return path
+
+
+def evolve(config: RunConfig, out: str | Path | None = None, evaluator: Evaluator | None = None,
+           progress: Progress | None = None) -> Run:
+    """Run an evolution into a new directory `out` (default: a dated name under runs/).
+
+    An existing non-empty `out` is refused (use `resume`). Without an evaluator, one is made
+    for `config.workers` and closed at the end; a given one is left open.
+    """
+    out = Path(out) if out is not None else default_out()
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise StoreError(f"{out} already exists; use `bestiary resume {out}` to continue a run there")
+    seeds = load_seed_genomes(config)
+    out.mkdir(parents=True, exist_ok=True)
+    config_io.save(config, out / CONFIG_NAME)
+    meta = {"bestiary_version": __version__, "config": config_io.dumps(config), "reproducible": "1",
+            "seed_genomes": json.dumps([None if g is None else genome_dumps(g) for g in seeds])}
+    Store.create(out, meta).close()
+    return _continue(out, evaluator, progress)
+
+
+def resume(path: str | Path, evaluator: Evaluator | None = None, progress: Progress | None = None,
+           *, generations: int | None = None, workers: int | None = None) -> Run:
+    """Continue a run from its last complete generation, exactly as if never interrupted.
+
+    `generations` extends (or shortens) the run's planned length; `workers` overrides the
+    worker count (neither changes the generations already planned).
+    """
+    changes: dict[str, Any] = {}
+    if generations is not None:
+        changes["generations"] = generations
+    if workers is not None:
+        changes["workers"] = workers
+    return _continue(Path(path), evaluator, progress, changes)
+
+
+def open_run(path: str | Path) -> Run:
+    """Open a run directory for reading."""
+    return Run(path)
+
+
+def load_seed_genomes(config: RunConfig) -> list[Genome | None]:
+    """The seed genome of each species (None: random), read from config.seed_genomes."""
+    seeds: list[Genome | None] = [None] * config.species
+    for i, name in enumerate(config.seed_genomes):
+        if name:
+            try:
+                seeds[i] = genome_load(name)
+            except GenomeError as e:
+                raise ConfigError(f"seed_genomes[{i}]: {e}") from None
+    return seeds
+
+
+# --- the generation loop ---
+
+
+def _continue(path: Path, evaluator: Evaluator | None, progress: Progress | None,
+              changes: dict[str, Any] | None = None) -> Run:
+    progress = progress or Progress()
+    with _Lock(path), Store.open(path, write=True) as store:
+        config = _stored_config(store)
+        if changes:
+            config = config_io.from_dict({**config_io.to_dict(config), **changes})
+            store.set_meta("config", config_io.dumps(config))
+            config_io.save(config, path / CONFIG_NAME)
+        seeds = [None if text is None else genome_loads(text)
+                 for text in json.loads(store.meta("seed_genomes") or "[]")]
+        seeds += [None] * (config.species - len(seeds))
+        last = store.last_complete()
+        store.discard_after(last)
+        own = evaluator is None
+        evaluator = evaluator or make_evaluator(config.workers)
+        try:
+            members = _load_population(store, last, config) if last >= 0 else None
+            for g in range(last + 1, config.generations):
+                started = time.perf_counter()
+                if members is None:
+                    members, contests, rounds = _first_generation(config, seeds, evaluator, progress)
+                else:
+                    members = [next_generation(members[s], seed=config.seed, generation=g, species=s,
+                                               survival=config.survival, ratios=config.ratios,
+                                               mutation=config.mutation)
+                               for s in range(config.species)]
+                    contests, rounds = _evaluate(g, members, config, evaluator, progress, 0), 1
+                store.write_generation(*_rows(g, members, contests, rounds, time.perf_counter() - started))
+                # Breed from what was stored, so an uninterrupted run and a resumed one read
+                # the same data.
+                members = _load_population(store, g, config)
+                progress.generation(_metrics(store, g)[0])
+        finally:
+            if own:
+                evaluator.close()
+    return Run(path)
+
+
+def _first_generation(config: RunConfig, seeds: Sequence[Genome | None], evaluator: Evaluator,
+                      progress: Progress) -> tuple[list[list[Individual]], list[dict[str, Any]], int]:
+    """Generation 0, redrawn until each species has enough members of positive fitness to
+    survive, for at most config.initial_rounds evaluation rounds."""
+    members = [initial_population(config.seed, s, config.population, seeds[s], config.random, config.mutation)
+               for s in range(config.species)]
+    needed = survivor_count(config.population, config.survival)
+    for round_ in range(config.initial_rounds):
+        contests = _evaluate(0, members, config, evaluator, progress, round_)
+        if round_ + 1 == config.initial_rounds:
+            break
+        replaced = [redraw(members[s], config.seed, s, round_ + 1, needed, seeds[s], config.random,
+                           config.mutation) for s in range(config.species)]
+        if not any(replaced):
+            break
+    return members, contests, round_ + 1
+
+
+def _evaluate(generation: int, members: list[list[Individual]], config: RunConfig, evaluator: Evaluator,
+              progress: Progress, round_: int) -> list[dict[str, Any]]:
+    """Evaluate one generation in place (fitness, reason, ...); returns its contest records."""
+    cc = config.contest_config
+    unchecked = [m for species in members for m in species if m.viable is None]
+    if unchecked:
+        progress.batch(generation, "viability", len(unchecked))
+        for m, checked in zip(unchecked, evaluator.evaluate([Check(m.genome, cc) for m in unchecked],
+                                                            progress.advance)):
+            m.viable, m.viability, m.parts = checked.reason is None, checked.reason, checked.parts
+
+    eligible = [[i for i, m in enumerate(species) if m.viable] for species in members]
+    schedule = Schedule(config.pattern, eligible,
+                        stream(config.seed, generation, 0, Purpose.PAIRING, round_), config.opponents)
+    played: list[tuple[Pairing, Any, bool, int]] = []  # pairing, result, cut, batch
+    outcomes: list[Outcome] = []
+    batch = 0
+    while pairings := schedule.next_batch(outcomes):
+        label = "contests" if config.pattern != "tournament" else f"tournament round {batch + 1}"
+        if round_:
+            label += f" (redraw {round_})"
+        progress.batch(generation, label, len(pairings))
+        tasks = [Match(members[p.a[0]][p.a[1]].genome, members[p.b[0]][p.b[1]].genome, cc) for p in pairings]
+        results = evaluator.evaluate(tasks, progress.advance)
+        slow = set(stragglers([r.cost for r in results], config.straggler_fraction))
+        outcomes = []
+        for k, (p, r) in enumerate(zip(pairings, results)):
+            cut = k in slow or r.ended == "cut"
+            played.append((p, r, cut, batch))
+            fitness = tuple(0.0 if r.disqualified[side] is not None else r.fitness[side] for side in (0, 1))
+            outcomes.append(Outcome(fitness, valid=not cut))
+        batch += 1
+
+    disqualified: dict[tuple[int, int], str] = {}
+    cut_sides: set[tuple[int, int]] = set()
+    counted: dict[tuple[int, int], int] = {}
+    for p, r, cut, _ in played:
+        for side, who in enumerate((p.a, p.b)):
+            if r.disqualified[side] is not None:
+                disqualified.setdefault(who, r.disqualified[side])
+            elif cut and p.counts[side]:
+                cut_sides.add(who)
+            if p.counts[side]:
+                counted[who] = counted.get(who, 0) + 1
+    fitness = score([p for p, *_ in played], [r.fitness for _, r, *_ in played],
+                    set(disqualified) | cut_sides)
+    for s, species in enumerate(members):
+        for i, m in enumerate(species):
+            who = (s, i)
+            m.contests = counted.get(who, 0)
+            m.fitness = fitness.get(who, 0.0)
+            if not m.viable:
+                m.reason = NOT_VIABLE + str(m.viability)
+            elif who in disqualified:
+                m.reason = f"disqualified: {disqualified[who]}"
+            elif who in cut_sides:
+                m.reason = "cut"
+            elif who not in fitness:
+                m.reason = "no opponent"
+            else:
+                m.reason = None
+
+    return [_contest_row(generation, n, p, r, cut, b) for n, (p, r, cut, b) in enumerate(played)]
+
+
+def _contest_row(generation: int, number: int, p: Pairing, r: Any, cut: bool, batch: int) -> dict[str, Any]:
+    return {
+        "generation": generation, "number": number, "batch": batch,
+        "species_a": p.a[0], "index_a": p.a[1], "species_b": p.b[0], "index_b": p.b[1],
+        "counts_a": int(p.counts[0]), "counts_b": int(p.counts[1]),
+        "fitness_a": float(r.fitness[0]), "fitness_b": float(r.fitness[1]),
+        "distance_a": _real(r.distance[0]), "distance_b": _real(r.distance[1]),
+        "disqualified_a": r.disqualified[0], "disqualified_b": r.disqualified[1],
+        "ended": r.ended, "cost": int(r.cost), "steps": int(r.steps), "sim_time": float(r.sim_time),
+        "cut": int(cut),
+    }
+
+
+def _real(value: Any) -> float | None:
+    return None if value is None or not math.isfinite(value) else float(value)
+
+
+def _rows(generation: int, members: list[list[Individual]], contests: list[dict[str, Any]], rounds: int,
+          wall_seconds: float) -> tuple[dict[str, Any], list[dict[str, Any]], list[dict[str, Any]], list[dict[str, Any]]]:
+    """The rows of one evaluated generation for Store.write_generation."""
+    individuals = [
+        {"generation": generation, "species": s, "idx": i, "genome": encode_genome(m.genome),
+         "operator": m.operator, "parent_a": m.parents[0], "parent_b": m.parents[1],
+         "fitness": float(m.fitness), "viable": int(bool(m.viable)), "reason": m.reason,
+         "parts": m.parts, "contests": m.contests}
+        for s, species in enumerate(members) for i, m in enumerate(species)]
+    species_rows = []
+    for s, species in enumerate(members):
+        best = rank([m.fitness for m in species])[0]
+        distances = [c[f"distance_{side}"] for c in contests for side in "ab"
+                     if c[f"species_{side}"] == s and not c["cut"] and c[f"disqualified_{side}"] is None
+                     and c[f"distance_{side}"] is not None]
+        parts = [m.parts for m in species if m.viable and m.parts is not None]
+        species_rows.append({
+            "generation": generation, "species": s, "best_index": best,
+            "best_fitness": float(species[best].fitness),
+            "best_distance": min(distances) if distances else None,
+            "mean_fitness": sum(m.fitness for m in species) / len(species),
+            "mean_parts": sum(parts) / len(parts) if parts else None,
+            "viable": sum(bool(m.viable) for m in species),
+            "disqualified": sum((m.reason or "").startswith("disqualified") for m in species),
+            "cut": sum(m.reason == "cut" for m in species),
+        })
+    generation_row = {"generation": generation, "complete": 1, "contests": len(contests),
+                      "cut": sum(c["cut"] for c in contests), "cost": sum(c["cost"] for c in contests),
+                      "rounds": rounds, "wall_seconds": wall_seconds}
+    return generation_row, species_rows, individuals, contests
+
+
+def _load_population(store: Store, generation: int, config: RunConfig) -> list[list[Individual]]:
+    """The evaluated members of a stored generation, as the loop left them."""
+    members: list[list[Individual]] = [[] for _ in range(config.species)]
+    for row in store.table("individuals", generation):
+        reason = row["reason"]
+        viable = bool(row["viable"])
+        members[row["species"]].append(Individual(
+            decode_genome(row["genome"]), row["operator"], (row["parent_a"], row["parent_b"]),
+            viable=viable, viability=None if viable else (reason or "")[len(NOT_VIABLE):],
+            parts=row["parts"], fitness=row["fitness"], reason=reason, contests=row["contests"]))
+    if any(len(m) != config.population for m in members):
+        raise StoreError(f"{store.path}: generation {generation} does not hold "
+                         f"{config.species} species of {config.population}")
+    return members
+
+
+def _metrics(store: Store, generation: int | None = None) -> list[dict[str, Any]]:
+    species_rows: dict[int, list[dict[str, Any]]] = {}
+    for row in store.table("species_metrics", generation):
+        species_rows.setdefault(row["generation"], []).append(row)
+    out = []
+    for g in store.table("generations", generation):
+        rows = species_rows.get(g["generation"], [])
+        entry = {k: g[k] for k in ("generation", "contests", "cut", "cost", "rounds", "wall_seconds")}
+        for key in ("best_index", "best_fitness", "best_distance", "mean_fitness", "mean_parts",
+                    "viable", "disqualified"):
+            entry[key] = [r[key] for r in rows]
+        entry["cut_individuals"] = [r["cut"] for r in rows]
+        out.append(entry)
+    return out
+
+
+def _stored_config(store: Store) -> RunConfig:
+    text = store.meta("config")
+    if text is None:
+        raise StoreError(f"{store.path}: no configuration stored")
+    try:
+        return config_io.loads(text, name=f"{store.path} (stored config)")
+    except ConfigError as e:
+        raise StoreError(f"{store.path}: the stored configuration is not valid here: {e}") from None
+
+
+class _Lock:
+    """An exclusive advisory lock on the run directory, so two processes never write one run."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self._fd: int | None = None
+
+    def __enter__(self) -> _Lock:
+        try:
+            import fcntl
+        except ImportError:  # not POSIX: no lock
+            return self
+        if not self.path.is_dir():
+            return self  # Store.open reports it
+        self._fd = os.open(self.path, os.O_RDONLY)
+        try:
+            fcntl.flock(self._fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(self._fd)
+            self._fd = None
+            raise StoreError(f"{self.path} is being written by another process") from None
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+

@@ -1,0 +1,243 @@
+"""run.db: one SQLite database per run, holding everything a run produced.
+
+WAL mode, one transaction per generation: a generation is written whole, after all its
+contests, or not at all, so a run killed at any moment leaves a database whose complete
+generations are exactly those of an uninterrupted run. Users may query it with any SQLite tool.
+
+Schema (version 1):
+
+    meta(key TEXT PRIMARY KEY, value TEXT)
+        schema, bestiary_version, created (UTC, ISO 8601), config (the resolved TOML),
+        reproducible ("1": results are a function of the config), seed_genomes (a JSON list,
+        per species, of the seed genome's JSON text or null)
+    generations(generation PRIMARY KEY, complete, contests, cut, cost, rounds, wall_seconds)
+        contests and cut: contests played and cut; cost: their summed deterministic cost;
+        rounds: evaluation rounds (more than 1 only when generation 0 was redrawn);
+        wall_seconds: elapsed time (the one non-reproducible number)
+    species_metrics(generation, species, best_index, best_fitness, best_distance, mean_fitness,
+                    mean_parts, viable, disqualified, cut)   PRIMARY KEY (generation, species)
+        best_distance: the smallest final distance to the cube (metres) any member reached in a
+        contest that stood; mean_parts: over the viable members; viable, disqualified, cut: how
+        many members were so
+    individuals(generation, species, idx, genome, operator, parent_a, parent_b, fitness,
+                viable, reason, parts, contests)   PRIMARY KEY (generation, species, idx)
+        genome: zlib-compressed genome JSON; operator: random | seed | survivor | asexual |
+        crossover | graft; parent_a/parent_b: indices in the species' previous generation;
+        viable: 1 or 0 (the viability check before contests); reason: why the fitness is zero
+        ("not viable: ...", "disqualified: ...", "cut", "no opponent"), else NULL;
+        parts: parts grown; contests: how many contests counted for its fitness
+    contests(generation, number, batch, species_a, index_a, species_b, index_b, counts_a,
+             counts_b, fitness_a, fitness_b, distance_a, distance_b, disqualified_a,
+             disqualified_b, ended, cost, steps, sim_time, cut)   PRIMARY KEY (generation, number)
+        counts_a/counts_b: whether the result counted for that side's fitness; cut: 1 if the
+        contest was cut (over budget, or among the slowest of its generation)
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+import zlib
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+from bestiary.genome.io import from_dict, to_dict
+from bestiary.genome.model import Genome
+
+SCHEMA_VERSION = 1
+DB_NAME = "run.db"
+
+_SCHEMA = """
+CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE generations (
+    generation INTEGER PRIMARY KEY, complete INTEGER NOT NULL, contests INTEGER NOT NULL,
+    cut INTEGER NOT NULL, cost INTEGER NOT NULL, rounds INTEGER NOT NULL,
+    wall_seconds REAL NOT NULL);
+CREATE TABLE species_metrics (
+    generation INTEGER NOT NULL, species INTEGER NOT NULL, best_index INTEGER NOT NULL,
+    best_fitness REAL NOT NULL, best_distance REAL, mean_fitness REAL NOT NULL,
+    mean_parts REAL, viable INTEGER NOT NULL, disqualified INTEGER NOT NULL, cut INTEGER NOT NULL,
+    PRIMARY KEY (generation, species));
+CREATE TABLE individuals (
+    generation INTEGER NOT NULL, species INTEGER NOT NULL, idx INTEGER NOT NULL,
+    genome BLOB NOT NULL, operator TEXT NOT NULL, parent_a INTEGER, parent_b INTEGER,
+    fitness REAL NOT NULL, viable INTEGER NOT NULL, reason TEXT, parts INTEGER,
+    contests INTEGER NOT NULL,
+    PRIMARY KEY (generation, species, idx));
+CREATE TABLE contests (
+    generation INTEGER NOT NULL, number INTEGER NOT NULL, batch INTEGER NOT NULL,
+    species_a INTEGER NOT NULL, index_a INTEGER NOT NULL,
+    species_b INTEGER NOT NULL, index_b INTEGER NOT NULL,
+    counts_a INTEGER NOT NULL, counts_b INTEGER NOT NULL,
+    fitness_a REAL NOT NULL, fitness_b REAL NOT NULL, distance_a REAL, distance_b REAL,
+    disqualified_a TEXT, disqualified_b TEXT, ended TEXT NOT NULL, cost INTEGER NOT NULL,
+    steps INTEGER NOT NULL, sim_time REAL NOT NULL, cut INTEGER NOT NULL,
+    PRIMARY KEY (generation, number));
+"""
+_TABLES = ("meta", "generations", "species_metrics", "individuals", "contests")
+_COLUMNS = {
+    "generations": ("generation", "complete", "contests", "cut", "cost", "rounds", "wall_seconds"),
+    "species_metrics": ("generation", "species", "best_index", "best_fitness", "best_distance",
+                        "mean_fitness", "mean_parts", "viable", "disqualified", "cut"),
+    "individuals": ("generation", "species", "idx", "genome", "operator", "parent_a", "parent_b",
+                    "fitness", "viable", "reason", "parts", "contests"),
+    "contests": ("generation", "number", "batch", "species_a", "index_a", "species_b", "index_b",
+                 "counts_a", "counts_b", "fitness_a", "fitness_b", "distance_a", "distance_b",
+                 "disqualified_a", "disqualified_b", "ended", "cost", "steps", "sim_time", "cut"),
+}
+
+
+class StoreError(Exception):
+    """A run directory or database that cannot be used, with a message for the user."""
+
+
+def encode_genome(genome: Genome) -> bytes:
+    """Compact genome JSON, zlib-compressed."""
+    return zlib.compress(json.dumps(to_dict(genome), separators=(",", ":")).encode(), 6)
+
+
+def decode_genome(blob: bytes) -> Genome:
+    """The genome stored by encode_genome; StoreError if the stored bytes are damaged."""
+    try:
+        return from_dict(json.loads(zlib.decompress(blob)))
+    except (zlib.error, ValueError, TypeError) as e:  # GenomeError and JSON errors are ValueErrors
+        raise StoreError(f"a stored genome is damaged ({e})") from None
+
+
+class Store:
+    """An open run.db. Use `create` for a new run and `open` for an existing one."""
+
+    def __init__(self, path: Path, connection: sqlite3.Connection) -> None:
+        self.path = path
+        self._db = connection
+
+    @classmethod
+    def create(cls, directory: str | Path, meta: Mapping[str, str]) -> Store:
+        """A new run.db in `directory` (which must not hold one) with the given meta entries."""
+        path = Path(directory) / DB_NAME
+        if path.exists():
+            raise StoreError(f"{path} already exists")
+        db = sqlite3.connect(path, isolation_level=None)
+        db.execute("PRAGMA journal_mode=WAL")
+        db.execute("PRAGMA synchronous=NORMAL")
+        with _transaction(db):
+            for statement in _SCHEMA.split(";"):
+                if statement.strip():
+                    db.execute(statement)
+            entries = {"schema": str(SCHEMA_VERSION),
+                       "created": datetime.now(timezone.utc).isoformat(timespec="seconds"), **meta}
+            db.executemany("INSERT INTO meta VALUES (?, ?)", entries.items())
+        return cls(path, db)
+
+    @classmethod
+    def open(cls, directory: str | Path, write: bool = False) -> Store:
+        """Open the run.db of a run directory; StoreError if missing, damaged or foreign."""
+        directory = Path(directory)
+        path = directory / DB_NAME
+        if not directory.is_dir():
+            raise StoreError(f"{directory}: no such run directory")
+        if not path.is_file():
+            raise StoreError(f"{directory}: not a run directory (no {DB_NAME})")
+        try:
+            db = sqlite3.connect(f"file:{path}?mode={'rw' if write else 'ro'}", uri=True,
+                                 isolation_level=None)
+            names = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+            missing = [t for t in _TABLES if t not in names]
+            if missing:
+                raise StoreError(f"{path} is not a Bestiary run database (no table {missing[0]})")
+            row = db.execute("SELECT value FROM meta WHERE key = 'schema'").fetchone()
+            if row is None or row[0] != str(SCHEMA_VERSION):
+                raise StoreError(f"{path}: schema version {row[0] if row else 'missing'}, "
+                                 f"this Bestiary reads version {SCHEMA_VERSION}")
+            if write:
+                db.execute("PRAGMA synchronous=NORMAL")
+        except sqlite3.DatabaseError as e:
+            raise StoreError(f"{path} is damaged or not a Bestiary run database ({e})") from None
+        return cls(path, db)
+
+    def close(self) -> None:
+        self._db.close()
+
+    def __enter__(self) -> Store:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # --- reading ---
+
+    def query(self, sql: str, params: Sequence[Any] = ()) -> list[dict[str, Any]]:
+        """Rows of a read query as dicts keyed by column; damage is a StoreError."""
+        try:
+            cursor = self._db.execute(sql, params)
+            names = [d[0] for d in cursor.description]
+            return [dict(zip(names, row)) for row in cursor.fetchall()]
+        except sqlite3.DatabaseError as e:
+            raise StoreError(f"{self.path} is damaged ({e})") from None
+
+    def meta(self, key: str) -> str | None:
+        rows = self.query("SELECT value FROM meta WHERE key = ?", (key,))
+        return rows[0]["value"] if rows else None
+
+    def last_complete(self) -> int:
+        """The last complete generation, -1 if none."""
+        rows = self.query("SELECT MAX(generation) AS g FROM generations WHERE complete = 1")
+        return -1 if rows[0]["g"] is None else rows[0]["g"]
+
+    def genome(self, generation: int, species: int, index: int) -> Genome:
+        rows = self.query("SELECT genome FROM individuals WHERE generation = ? AND species = ? AND idx = ?",
+                          (generation, species, index))
+        if not rows:
+            raise StoreError(f"{self.path}: no individual {index} of species {species} in generation {generation}")
+        return decode_genome(rows[0]["genome"])
+
+    def table(self, name: str, generation: int | None = None) -> list[dict[str, Any]]:
+        """All rows of one of the per-generation tables (optionally of one generation), in key order."""
+        if name not in _COLUMNS:
+            raise ValueError(f"no table {name!r}")
+        key = {"generations": "generation", "species_metrics": "generation, species",
+               "individuals": "generation, species, idx", "contests": "generation, number"}[name]
+        where = "" if generation is None else " WHERE generation = ?"
+        return self.query(f"SELECT * FROM {name}{where} ORDER BY {key}",
+                          () if generation is None else (generation,))
+
+    # --- writing ---
+
+    def set_meta(self, key: str, value: str) -> None:
+        with _transaction(self._db):
+            self._db.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (key, value))
+
+    def write_generation(self, generation: Mapping[str, Any], species: Sequence[Mapping[str, Any]],
+                         individuals: Sequence[Mapping[str, Any]], contests: Sequence[Mapping[str, Any]]) -> None:
+        """Write one generation's rows (dicts keyed by column name) in one transaction,
+        replacing any earlier rows of that generation."""
+        g = generation["generation"]
+        with _transaction(self._db):
+            for name in _COLUMNS:
+                self._db.execute(f"DELETE FROM {name} WHERE generation = ?", (g,))
+            for name, rows in (("individuals", individuals), ("contests", contests),
+                               ("species_metrics", species), ("generations", [generation])):
+                columns = _COLUMNS[name]
+                self._db.executemany(
+                    f"INSERT INTO {name} ({', '.join(columns)}) VALUES ({', '.join('?' * len(columns))})",
+                    [tuple(row[c] for c in columns) for row in rows])
+
+    def discard_after(self, generation: int) -> None:
+        """Delete every row of generations after `generation` (leftovers of an older layout)."""
+        with _transaction(self._db):
+            for name in _COLUMNS:
+                self._db.execute(f"DELETE FROM {name} WHERE generation > ?", (generation,))
+
+
+@contextmanager
+def _transaction(db: sqlite3.Connection) -> Iterator[None]:
+    db.execute("BEGIN IMMEDIATE")
+    try:
+        yield
+    except BaseException:
+        db.execute("ROLLBACK")
+        raise
+    db.execute("COMMIT")

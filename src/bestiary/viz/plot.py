@@ -1,0 +1,54 @@
+"""Plots of a run: the paper's Figure 8 (relative fitness of each species' best over the
+generations) with a second panel of each species' best distance to the cube.
+
+Drawn on an Agg canvas directly (no pyplot), so plotting never touches a notebook's or
+program's global matplotlib state and works without a display.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
+
+SPECIES_NAMES = "ABCDEFGHIJKLMNOP"
+
+
+def fitness_figure(metrics: Sequence[Mapping[str, Any]], title: str | None = None) -> Figure:
+    """A two-panel figure from Run.metrics: best relative fitness (0 to 2, ties at 1) and best
+    distance to the cube (metres) of every species, per generation."""
+    figure = Figure(figsize=(8, 6.5), layout="constrained")
+    FigureCanvasAgg(figure)
+    top, bottom = figure.subplots(2, 1, sharex=True)
+    generations = [m["generation"] for m in metrics]
+    species = len(metrics[0]["best_fitness"]) if metrics else 0
+    for s in range(species):
+        name = f"species {SPECIES_NAMES[s]}"
+        top.plot(generations, [m["best_fitness"][s] for m in metrics], marker=".", label=name)
+        distance = [m["best_distance"][s] for m in metrics]
+        bottom.plot(generations, [float("nan") if d is None else d for d in distance], marker=".", label=name)
+    top.axhline(1.0, color="grey", linewidth=0.8, linestyle="--")
+    top.set_ylim(0, 2)
+    top.set_ylabel("relative fitness of the best")
+    top.set_title(title or "Best individual of each species")
+    bottom.set_ylabel("best distance to the cube (m)")
+    bottom.set_xlabel("generation")
+    bottom.set_ylim(bottom=0)
+    bottom.xaxis.set_major_locator(MaxNLocator(integer=True))
+    for axes in (top, bottom):
+        axes.grid(alpha=0.3)
+        if species:
+            axes.legend(loc="best")
+    return figure
+
+
+def plot_fitness(metrics: Sequence[Mapping[str, Any]], out: str | Path, title: str | None = None,
+                 dpi: int = 120) -> Path:
+    """Write `fitness_figure` to an image file (format from the suffix, e.g. .png, .svg)."""
+    out = Path(out)
+    fitness_figure(metrics, title).savefig(out, dpi=dpi)
+    return out

@@ -1,0 +1,330 @@
+"""Evolution runs end to end, mostly on a cheap fake contest: determinism across evaluators,
+exact resume after SIGKILL, straggler cuts, viability culling, initial redraws, seeding."""
+
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from collections import defaultdict
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from bestiary.compute import Check, Checked, ProcessEvaluator, SerialEvaluator
+from bestiary.contest import ContestConfig, ContestResult
+from bestiary.evolution import config as config_io
+from bestiary.evolution.config import ConfigError, RunConfig
+from bestiary.evolution.patterns import expected_contests
+from bestiary.evolution.run import Progress, evolve, open_run, resume
+from bestiary.genome.io import save
+from bestiary.genome.model import Genome
+from bestiary.store import StoreError, decode_genome
+
+ROOT = str(Path(__file__).resolve().parents[2])
+
+
+# --- a fake contest: deterministic, cheap, and rewarding something mutation can change ---
+
+
+def _distance(g: Genome) -> float:
+    return 3.0 / (1.0 + sum(n.dimensions[0] for n in g.nodes))  # longer creatures get closer
+
+
+def _cost(g: Genome) -> int:
+    return 100 * sum(len(n.neurons) + 1 for n in g.nodes) + int(1000 * g.nodes[0].dimensions[1])
+
+
+def fake_task(task):
+    """Stands in for bestiary.compute.perform."""
+    if isinstance(task, Check):
+        g = task.genome
+        return Checked("too tall" if g.nodes[0].dimensions[2] > 0.6 else None, len(g.nodes))
+    da, db = _distance(task.a), _distance(task.b)
+    cost = _cost(task.a) + _cost(task.b)
+    if task.config.max_cost is not None and cost > task.config.max_cost:
+        return ContestResult((0.0, 0.0), (da, db), (None, None), 0.5, 250, "cut", task.config.max_cost)
+    fa = 1.0 + (db - da) / (da + db)
+    return ContestResult((fa, 2.0 - fa), (da, db), (None, None), 1.0, 500, "time", cost)
+
+
+def slow_fake_task(task):
+    """fake_task, slowly: for runs that are killed in the middle."""
+    time.sleep(0.02)
+    return fake_task(task)
+
+
+def unlucky_task(task):
+    """fake_task where most genomes are not viable."""
+    if isinstance(task, Check):
+        return Checked(None if task.genome.nodes[0].dimensions[2] < 0.12 else "unlucky", len(task.genome.nodes))
+    return fake_task(task)
+
+
+SMALL = RunConfig(species=2, population=6, generations=4, seed=3)
+
+
+def run_serial(tmp_path, config=SMALL, name="run", task=fake_task, **kw):
+    return evolve(config, tmp_path / name, evaluator=SerialEvaluator(task), **kw)
+
+
+def snapshot(path):
+    """Everything a run produced, without the one non-reproducible column (wall time)."""
+    db = sqlite3.connect(Path(path) / "run.db")
+    out = {name: db.execute(f"SELECT * FROM {name} ORDER BY 1, 2, 3").fetchall()
+           for name in ("individuals", "contests", "species_metrics")}
+    out["generations"] = db.execute(
+        "SELECT generation, complete, contests, cut, cost, rounds FROM generations ORDER BY 1").fetchall()
+    db.close()
+    return out
+
+
+# --- determinism ---
+
+
+def test_serial_and_two_process_runs_are_identical(tmp_path, monkeypatch):
+    monkeypatch.syspath_prepend(ROOT)  # the workers import fake_task from this module
+    serial = run_serial(tmp_path, name="serial")
+    with ProcessEvaluator(2, fake_task) as pool:
+        parallel = evolve(SMALL, tmp_path / "parallel", evaluator=pool)
+    assert snapshot(serial.path) == snapshot(parallel.path)
+    assert len(snapshot(serial.path)["individuals"]) == 4 * 2 * 6
+    # Something happened: the children differ from their parents.
+    operators = {row["operator"] for row in serial.individuals(3)}
+    assert operators & {"asexual", "crossover", "graft"} and "survivor" in operators
+
+
+def test_a_different_seed_gives_a_different_run(tmp_path):
+    a = run_serial(tmp_path, name="a")
+    b = run_serial(tmp_path, replace(SMALL, seed=4), name="b")
+    assert snapshot(a.path)["individuals"] != snapshot(b.path)["individuals"]
+
+
+def test_run_killed_mid_generation_and_resumed_equals_an_uninterrupted_one(tmp_path):
+    config = replace(SMALL, generations=7)
+    whole = run_serial(tmp_path, config, name="whole")
+    config_io.save(config, tmp_path / "config.toml")
+    out = tmp_path / "killed"
+    script = (
+        "import sys; sys.path.insert(0, sys.argv[1])\n"
+        "from tests.evolution.test_run import slow_fake_task\n"
+        "from bestiary.compute import SerialEvaluator\n"
+        "from bestiary.evolution import config, run\n"
+        "run.evolve(config.load(sys.argv[2]), sys.argv[3], evaluator=SerialEvaluator(slow_fake_task))\n"
+    )
+    child = subprocess.Popen([sys.executable, "-c", script, ROOT, str(tmp_path / "config.toml"), str(out)],
+                             stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    complete = -1
+    while time.monotonic() < deadline and child.poll() is None:
+        if (out / "run.db").exists():
+            try:
+                with sqlite3.connect(out / "run.db", timeout=1) as db:
+                    complete = db.execute("SELECT COUNT(*) FROM generations").fetchone()[0]
+            except sqlite3.OperationalError:
+                pass
+        if complete >= 2:
+            time.sleep(0.15)  # into the middle of the next generation
+            break
+        time.sleep(0.02)
+    assert child.poll() is None, child.stderr.read().decode()
+    os.kill(child.pid, signal.SIGKILL)
+    child.wait()
+    child.stderr.close()
+    interrupted = open_run(out)
+    assert 2 <= interrupted.generations < config.generations
+    resumed = resume(out, evaluator=SerialEvaluator(fake_task))
+    assert resumed.generations == config.generations
+    assert snapshot(resumed.path) == snapshot(whole.path)
+
+
+def test_resume_extends_a_finished_run_as_if_it_had_been_longer(tmp_path):
+    short = run_serial(tmp_path, replace(SMALL, generations=2), name="short")
+    resume(short.path, evaluator=SerialEvaluator(fake_task), generations=4)
+    assert snapshot(short.path) == snapshot(run_serial(tmp_path, name="long").path)
+    assert config_io.load(short.path / "config.toml").generations == 4
+
+
+# --- what a generation records ---
+
+
+@pytest.mark.parametrize("pattern, species", [("all-vs-all", 2), ("random", 2), ("k-random", 3),
+                                               ("tournament", 1), ("all-vs-best", 1), ("all-vs-best", 3)])
+def test_contests_per_generation_follow_the_pattern(tmp_path, pattern, species):
+    config = replace(SMALL, pattern=pattern, species=species, generations=2, opponents=2)
+    run = run_serial(tmp_path, config, task=all_viable_task)
+    for m in run.metrics:
+        assert m["contests"] == expected_contests(pattern, species, 6, 2)
+
+
+def all_viable_task(task):
+    """fake_task with every genome viable."""
+    if isinstance(task, Check):
+        return Checked(None, len(task.genome.nodes))
+    return fake_task(task)
+
+
+def test_fitness_is_the_mean_of_counted_contests_and_the_not_viable_play_none(tmp_path):
+    run = run_serial(tmp_path, replace(SMALL, straggler_fraction=0.0, pattern="k-random", opponents=2))
+    for g in range(run.generations):
+        scores = defaultdict(list)
+        played = set()
+        for c in run.contests(g):
+            for side in "ab":
+                who = (c[f"species_{side}"], c[f"index_{side}"])
+                played.add(who)
+                if c[f"counts_{side}"]:
+                    scores[who].append(c[f"fitness_{side}"])
+        for row in run.individuals(g):
+            who = (row["species"], row["idx"])
+            if not row["viable"]:
+                assert row["fitness"] == 0 and row["reason"] == "not viable: too tall"
+                assert who not in played
+            else:
+                assert row["reason"] is None and row["contests"] == len(scores[who]) >= 2
+                assert row["fitness"] == pytest.approx(sum(scores[who]) / len(scores[who]))
+
+
+def test_stragglers_are_cut_with_zero_fitness_and_recorded(tmp_path):
+    run = run_serial(tmp_path, replace(SMALL, straggler_fraction=0.25, pattern="all-vs-all"))
+    for g, m in enumerate(run.metrics):
+        contests = run.contests(g)
+        cut = [c for c in contests if c["cut"]]
+        assert m["cut"] == len(cut) == int(0.25 * len(contests)) > 0
+        kept_costs = [c["cost"] for c in contests if not c["cut"]]
+        assert min(c["cost"] for c in cut) >= max(kept_costs)
+        rows = {(r["species"], r["idx"]): r for r in run.individuals(g)}
+        for c in cut:
+            for side in "ab":
+                row = rows[(c[f"species_{side}"], c[f"index_{side}"])]
+                assert row["fitness"] == 0 and row["reason"] == "cut"
+        assert sum(m["cut_individuals"]) == sum(r["reason"] == "cut" for r in rows.values())
+
+
+def test_contests_over_the_cost_budget_are_cut(tmp_path):
+    run = run_serial(tmp_path, replace(SMALL, straggler_fraction=0.0, contest_max_cost=1500))
+    contests = run.contests()
+    over = [c for c in contests if c["ended"] == "cut"]
+    assert over and all(c["cut"] for c in over)
+    assert all(c["ended"] != "cut" for c in contests if not c["cut"])
+    for c in over:
+        if c["counts_a"]:
+            (row,) = [r for r in run.individuals(c["generation"])
+                      if (r["species"], r["idx"]) == (c["species_a"], c["index_a"])]
+            assert row["fitness"] == 0 and row["reason"] == "cut"
+
+
+def test_generation_zero_is_redrawn_until_enough_can_survive(tmp_path):
+    config = replace(SMALL, population=10, generations=1)
+    run = run_serial(tmp_path, config, task=unlucky_task)
+    (m,) = run.metrics
+    assert m["rounds"] > 1
+    rows = run.individuals(0)
+    for s in range(2):
+        assert sum(r["fitness"] > 0 for r in rows if r["species"] == s) >= 2  # 10 * 0.2 survive
+    bounded = run_serial(tmp_path, replace(config, initial_rounds=1), name="bounded", task=unlucky_task)
+    assert bounded.metrics[0]["rounds"] == 1
+
+
+def test_seeded_species_start_from_the_seed_and_its_mutants(tmp_path):
+    seed = next(decode_genome(r[0]) for r in sqlite3.connect(run_serial(tmp_path, name="src").path / "run.db")
+                .execute("SELECT genome FROM individuals WHERE generation = 3 AND viable = 1"))
+    save(seed, tmp_path / "seed.json")
+    run = run_serial(tmp_path, replace(SMALL, generations=1, seed_genomes=(str(tmp_path / "seed.json"),)),
+                     name="seeded")
+    assert run.genome(0, 0, 0) == seed
+    mutants = [run.genome(0, 0, i) for i in range(1, 6)]
+    assert all(g != seed for g in mutants)
+    rows = run.individuals(0)
+    assert {r["operator"] for r in rows if r["species"] == 0} == {"seed"}
+    assert {r["operator"] for r in rows if r["species"] == 1} == {"random"}
+
+
+def test_the_run_object_reads_metrics_and_best(tmp_path):
+    events = []
+
+    class Recorder(Progress):
+        def batch(self, generation, label, total):
+            events.append(("batch", generation, label, total))
+
+        def generation(self, metrics):
+            events.append(("generation", metrics["generation"]))
+
+    run = run_serial(tmp_path, progress=Recorder())
+    assert run.complete and run.generations == 4 and len(run.metrics) == 4
+    assert [e[1] for e in events if e[0] == "generation"] == [0, 1, 2, 3]
+    assert all(e[3] > 0 for e in events if e[0] == "batch")
+    for g, m in enumerate(run.metrics):
+        for s in range(2):
+            rows = [r for r in run.individuals(g) if r["species"] == s]
+            best = max(rows, key=lambda r: r["fitness"])
+            assert m["best_fitness"][s] == best["fitness"]
+            assert run.best(g, s) == run.genome(g, s, m["best_index"][s])
+    assert run.best() == run.best(3, 0)
+    with pytest.raises(ValueError, match="generation: 9 is outside"):
+        run.best(9)
+    with pytest.raises(ValueError, match="species: 2 is outside"):
+        run.best(species=2)
+
+
+def test_all_vs_best_survivor_at_index_zero_is_the_previous_best(tmp_path):
+    run = run_serial(tmp_path)
+    for g in range(1, run.generations):
+        previous = run.metrics[g - 1]["best_index"]
+        for s in range(2):
+            assert run.genome(g, s, 0) == run.genome(g - 1, s, previous[s])
+
+
+# --- bad input ---
+
+
+def test_an_existing_run_directory_is_refused_and_left_alone(tmp_path):
+    run = run_serial(tmp_path)
+    before = snapshot(run.path)
+    with pytest.raises(StoreError, match="already exists; use `bestiary resume"):
+        run_serial(tmp_path)
+    assert snapshot(run.path) == before
+
+
+def test_a_bad_seed_genome_is_refused_before_anything_is_written(tmp_path):
+    (tmp_path / "bad.json").write_text("{ not json")
+    with pytest.raises(ConfigError, match=r"seed_genomes\[0\]"):
+        run_serial(tmp_path, replace(SMALL, seed_genomes=(str(tmp_path / "bad.json"),)))
+    assert not (tmp_path / "run").exists()
+
+
+def test_a_damaged_run_db_is_reported(tmp_path):
+    run = run_serial(tmp_path)
+    for suffix in ("-wal", "-shm"):
+        Path(str(run.path / "run.db") + suffix).unlink(missing_ok=True)
+    (run.path / "run.db").write_bytes(b"this is not a database" * 100)
+    with pytest.raises(StoreError, match="damaged or not a Bestiary run database"):
+        open_run(run.path)
+    with pytest.raises(StoreError, match="damaged or not a Bestiary run database"):
+        resume(run.path, evaluator=SerialEvaluator(fake_task))
+    with pytest.raises(StoreError, match="not a run directory"):
+        open_run(tmp_path)
+
+
+def test_a_run_being_written_is_refused(tmp_path):
+    from bestiary.evolution.run import _Lock
+
+    run = run_serial(tmp_path, replace(SMALL, generations=1))
+    with _Lock(run.path), pytest.raises(StoreError, match="being written by another process"):
+        resume(run.path, evaluator=SerialEvaluator(fake_task), generations=2)
+    assert open_run(run.path).config.generations == 1
+
+
+# --- the real contest, once ---
+
+
+def test_a_tiny_real_run_is_identical_on_one_and_two_processes(tmp_path):
+    config = RunConfig(species=2, population=4, generations=2, seed=1,
+                       contest=ContestConfig(seconds=0.5))
+    serial = evolve(config, tmp_path / "serial", evaluator=SerialEvaluator())
+    with ProcessEvaluator(2) as pool:
+        parallel = evolve(config, tmp_path / "parallel", evaluator=pool)
+    assert snapshot(serial.path) == snapshot(parallel.path)
+    assert any(c["ended"] in ("time", "still") for c in serial.contests())

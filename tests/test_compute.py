@@ -1,0 +1,87 @@
+"""Evaluators return results in task order whatever runs them; the straggler rule is a pure
+function of costs."""
+
+import time
+from pathlib import Path
+
+import pytest
+
+from bestiary.compute import (
+    Check,
+    Checked,
+    Match,
+    ProcessEvaluator,
+    SerialEvaluator,
+    default_start_method,
+    make_evaluator,
+    stragglers,
+)
+from bestiary.genome.model import Genome, Node
+
+ROOT = str(Path(__file__).resolve().parents[1])
+
+
+def box(size):
+    return Genome((Node((size, 0.1, 0.1)),))
+
+
+def slow_task(task):
+    """A task function whose run time falls with the task number, so a pool finishes out of order."""
+    if isinstance(task, Check):
+        return Checked(None, round(task.genome.nodes[0].dimensions[0] * 100))
+    size = task.a.nodes[0].dimensions[0]
+    time.sleep(0.05 * (1.0 - size))
+    return (size, task.b.nodes[0].dimensions[0] if task.b is not None else None)
+
+
+TASKS = [Match(box(0.1 + 0.08 * i), box(0.9 - 0.08 * i) if i % 3 else None, None) for i in range(10)]
+
+
+def test_serial_results_in_order_with_progress():
+    calls = []
+    results = SerialEvaluator(slow_task).evaluate(TASKS, lambda done, total: calls.append((done, total)))
+    assert [r[0] for r in results] == pytest.approx([0.1 + 0.08 * i for i in range(10)])
+    assert calls == [(i, 10) for i in range(1, 11)]
+
+
+def test_process_pool_matches_serial_in_task_order(monkeypatch):
+    monkeypatch.syspath_prepend(ROOT)  # so the workers import this module's task function
+    calls = []
+    with ProcessEvaluator(2, slow_task) as pool:
+        results = pool.evaluate(TASKS + [Check(box(0.5), None)], lambda d, t: calls.append(d))
+        again = pool.evaluate(TASKS[:3])  # the same pool serves several batches
+    assert results == SerialEvaluator(slow_task).evaluate(TASKS + [Check(box(0.5), None)])
+    assert results[-1] == Checked(None, 50)
+    assert again == results[:3]
+    assert calls == list(range(1, 12))
+
+
+def test_closed_pool_refuses_work(monkeypatch):
+    monkeypatch.syspath_prepend(ROOT)
+    pool = ProcessEvaluator(1, slow_task)
+    pool.close()
+    with pytest.raises(RuntimeError, match="closed"):
+        pool.evaluate(TASKS)
+
+
+def test_start_method_is_never_fork():
+    assert default_start_method() in ("forkserver", "spawn")
+
+
+def test_make_evaluator_is_serial_for_one_worker():
+    assert isinstance(make_evaluator(1, slow_task), SerialEvaluator)
+    pool = make_evaluator(2, slow_task)
+    try:
+        assert isinstance(pool, ProcessEvaluator) and pool.workers == 2
+    finally:
+        pool.close()
+
+
+def test_stragglers_cut_the_costliest_fraction_deterministically():
+    costs = [5, 90, 7, 90, 1, 60, 3, 2, 8, 4]
+    assert stragglers(costs, 0.2) == [3, 1]  # equal costs: the later contest first
+    assert stragglers(costs, 0.3) == [3, 1, 5]
+    assert stragglers(costs, 0.0) == []
+    assert stragglers(costs, 0.09) == []  # floor(0.9) contests
+    assert stragglers(list(range(300)), 0.02) == [299, 298, 297, 296, 295, 294]
+    assert stragglers([], 0.5) == []

@@ -1,0 +1,125 @@
+"""run.db: schema, atomic generations, genome encoding, and clear errors for damage."""
+
+import sqlite3
+
+import numpy as np
+import pytest
+
+from bestiary.genome.random import random_genome
+from bestiary.store import SCHEMA_VERSION, Store, StoreError, decode_genome, encode_genome
+
+
+def rows(g, cut=0):
+    genome = encode_genome(random_genome(np.random.default_rng(g)))
+    generation = {"generation": g, "complete": 1, "contests": 1, "cut": cut, "cost": 10, "rounds": 1,
+                  "wall_seconds": 0.1}
+    species = [{"generation": g, "species": 0, "best_index": 0, "best_fitness": 1.2, "best_distance": 0.5,
+                "mean_fitness": 1.0, "mean_parts": 2.0, "viable": 2, "disqualified": 0, "cut": 0}]
+    individuals = [{"generation": g, "species": 0, "idx": i, "genome": genome, "operator": "random",
+                    "parent_a": None, "parent_b": None, "fitness": 1.2 - i, "viable": 1, "reason": None,
+                    "parts": 2, "contests": 1} for i in range(2)]
+    contests = [{"generation": g, "number": 0, "batch": 0, "species_a": 0, "index_a": 0, "species_b": 0,
+                 "index_b": 1, "counts_a": 1, "counts_b": 1, "fitness_a": 1.2, "fitness_b": 0.8,
+                 "distance_a": 0.5, "distance_b": 0.7, "disqualified_a": None, "disqualified_b": None,
+                 "ended": "time", "cost": 10, "steps": 5, "sim_time": 0.01, "cut": cut}]
+    return generation, species, individuals, contests
+
+
+def test_genomes_round_trip_compressed():
+    g = random_genome(np.random.default_rng(5))
+    blob = encode_genome(g)
+    assert decode_genome(blob) == g
+    assert blob[:1] == b"x"  # zlib
+
+
+def test_create_write_and_read(tmp_path):
+    with Store.create(tmp_path, {"config": "x = 1"}) as store:
+        assert store.last_complete() == -1
+        store.write_generation(*rows(0))
+        store.write_generation(*rows(1))
+    with Store.open(tmp_path) as store:
+        assert store.meta("schema") == str(SCHEMA_VERSION) and store.meta("config") == "x = 1"
+        assert store.last_complete() == 1
+        assert [r["idx"] for r in store.table("individuals", 1)] == [0, 1]
+        assert store.genome(1, 0, 1) == random_genome(np.random.default_rng(1))
+    db = sqlite3.connect(tmp_path / "run.db")
+    assert db.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+
+
+def test_a_failed_generation_write_leaves_nothing_behind(tmp_path):
+    with Store.create(tmp_path, {}) as store:
+        store.write_generation(*rows(0))
+        generation, species, individuals, contests = rows(1)
+        broken = [dict(c, ended=None) for c in contests]  # NOT NULL violated at the last table but one
+        with pytest.raises(sqlite3.IntegrityError):
+            store.write_generation(generation, species, individuals, broken)
+        assert store.last_complete() == 0
+        assert store.table("individuals", 1) == [] and store.table("contests", 1) == []
+
+
+def test_rewriting_a_generation_replaces_it(tmp_path):
+    with Store.create(tmp_path, {}) as store:
+        store.write_generation(*rows(0))
+        store.write_generation(*rows(0, cut=1))
+        assert [r["cut"] for r in store.table("contests")] == [1]
+
+
+def test_read_only_open_refuses_writes(tmp_path):
+    Store.create(tmp_path, {}).close()
+    with Store.open(tmp_path) as store, pytest.raises(sqlite3.OperationalError):
+        store.write_generation(*rows(0))
+
+
+def test_a_second_database_is_refused(tmp_path):
+    Store.create(tmp_path, {}).close()
+    with pytest.raises(StoreError, match="already exists"):
+        Store.create(tmp_path, {})
+
+
+@pytest.mark.parametrize("damage, message", [
+    (lambda p: p.write_bytes(b"garbage" * 500), "damaged or not a Bestiary run database"),
+    (lambda p: p.write_bytes(b""), "not a Bestiary run database (no table meta)"),
+    (lambda p: sqlite3.connect(p).execute("CREATE TABLE other (x)"), "not a Bestiary run database"),
+])
+def test_damage_is_reported_clearly(tmp_path, damage, message):
+    damage(tmp_path / "run.db")
+    with pytest.raises(StoreError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        Store.open(tmp_path)
+
+
+def test_a_truncated_database_is_reported(tmp_path):
+    with Store.create(tmp_path, {}) as store:
+        for g in range(5):
+            store.write_generation(*rows(g))
+        store._db.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+    path = tmp_path / "run.db"
+    path.write_bytes(path.read_bytes()[: 4096 + 100])
+    with pytest.raises(StoreError, match="damaged"):
+        with Store.open(tmp_path) as store:
+            store.table("individuals")
+
+
+def test_a_newer_schema_is_refused(tmp_path):
+    Store.create(tmp_path, {}).close()
+    db = sqlite3.connect(tmp_path / "run.db")
+    db.execute("UPDATE meta SET value = '99' WHERE key = 'schema'")
+    db.commit()
+    with pytest.raises(StoreError, match="schema version 99"):
+        Store.open(tmp_path)
+
+
+def test_missing_directory_and_database(tmp_path):
+    with pytest.raises(StoreError, match="no such run directory"):
+        Store.open(tmp_path / "nope")
+    with pytest.raises(StoreError, match="not a run directory"):
+        Store.open(tmp_path)
+
+
+def test_a_damaged_genome_is_reported(tmp_path):
+    with Store.create(tmp_path, {}) as store:
+        generation, species, individuals, contests = rows(0)
+        individuals[1]["genome"] = b"x\x9c broken"
+        store.write_generation(generation, species, individuals, contests)
+        assert store.genome(0, 0, 0) == random_genome(np.random.default_rng(0))
+        with pytest.raises(StoreError, match="a stored genome is damaged"):
+            store.genome(0, 0, 1)
