@@ -74,7 +74,7 @@ class ContestConfig:
     still_seconds: float = 1.0  # end early after this long without movement
     still_distance: float = 0.01  # m: "movement" is any box corner moving further
     repel_seconds: float = 0.2  # viability: passive simulation pushing parts apart
-    interpenetration: float = 0.005  # m: deepest overlap of two own parts tolerated after that
+    interpenetration: float = 0.02  # m: deepest overlap of two own parts tolerated after that
     relax_seconds: float = 3.0  # cap on the relaxation
     relax_rest: float = 1e-3  # J/kg: kinetic energy per unit mass counted as at rest
     relax_settle: float = 0.2  # s the creature must stay at rest to end relaxation

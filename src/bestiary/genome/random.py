@@ -44,7 +44,11 @@ from bestiary.genome.model import (
 # brains are not saturated at birth, and child scales that keep bodies from exploding or
 # vanishing down a chain. Mutation may draw outside them, up to the bounds.
 WEIGHT_DRAW = Range(-2.0, 2.0)
-SCALE_DRAW = Range(0.5, 2.0)  # drawn log-uniformly
+SCALE_DRAW = Range(0.4, 1.1)  # drawn log-uniformly: limbs mostly smaller than what they hang from
+# Pitch and yaw of a new connection (radians; roll is drawn over all of ORIENTATION): children
+# start pointing roughly away from their parent. Uniform over all of ORIENTATION, three in four
+# random creatures interpenetrate and are not viable; with this tilt about one in three.
+TILT_DRAW = Range(-0.5, 0.5)
 REFLECTION_P = 0.25
 TERMINAL_ONLY_P = 0.15
 MAX_DRAWN_INSTANCE = 2  # global neurons read one of the first few instances of a node
@@ -133,13 +137,14 @@ def random_node(rng: np.random.Generator, n_nodes: int, size: RandomSize = Rando
 
 
 def random_connection(rng: np.random.Generator, n_nodes: int) -> Connection:
-    """A random connection to one of `n_nodes` nodes: any face, position and orientation,
-    a log-uniform scale in SCALE_DRAW, occasionally reflected or terminal-only."""
+    """A random connection to one of `n_nodes` nodes: any face and position, any roll with
+    pitch and yaw in TILT_DRAW, a log-uniform scale in SCALE_DRAW, occasionally reflected or
+    terminal-only. (Mutation explores all of ORIENTATION and SCALE.)"""
     return Connection(
         child=int(rng.integers(n_nodes)),
         face=int(rng.integers(len(FACES))),
         position=(_uniform(rng, bounds.FACE_POSITION), _uniform(rng, bounds.FACE_POSITION)),
-        orientation=tuple(_uniform(rng, bounds.ORIENTATION) for _ in range(3)),  # type: ignore[arg-type]
+        orientation=(_uniform(rng, bounds.ORIENTATION), _uniform(rng, TILT_DRAW), _uniform(rng, TILT_DRAW)),
         scale=_log_uniform(rng, SCALE_DRAW),
         reflection=bool(rng.random() < REFLECTION_P),
         terminal_only=bool(rng.random() < TERMINAL_ONLY_P),
