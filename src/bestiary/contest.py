@@ -80,6 +80,7 @@ class ContestConfig:
     relax_settle: float = 0.2  # s the creature must stay at rest to end relaxation
     max_parts: int = bounds.MAX_PARTS
     max_cost: int | None = None  # None: unlimited
+    placement_seed: int | None = None  # None: the paper's exact start; else a seeded jitter of it
     # guards (world.guards, whose GuardConfig documents them): SI units
     max_speed: float = GuardConfig.max_speed  # m/s, a root's linear speed
     max_spin: float = GuardConfig.max_spin  # rad/s, a root's spin or any joint rate
@@ -134,6 +135,10 @@ class ContestConfig:
             isinstance(self.max_cost, bool) or not (isinstance(self.max_cost, int) and self.max_cost >= 0)
         ):
             out.append(f"max_cost: {self.max_cost!r} must be None or an integer >= 0")
+        if self.placement_seed is not None and (
+            isinstance(self.placement_seed, bool) or not (isinstance(self.placement_seed, int) and self.placement_seed >= 0)
+        ):
+            out.append(f"placement_seed: {self.placement_seed!r} must be None or an integer >= 0")
         return out
 
     def validate(self) -> None:
@@ -391,13 +396,16 @@ class Arena:
         phase = _run(m, d, self.ticker, PASSIVE, round(config.relax_seconds / config.timestep), budget, stop=REST)
         return _reasons(phase, len(self.creatures))
 
-    def place(self) -> None:
-        """Wedge each relaxed creature into its starting zone, at rest; time restarts at 0."""
+    def place(self, placement_seed: int | None = None) -> None:
+        """Wedge each relaxed creature into its starting zone, at rest; time restarts at 0.
+
+        With a seed, each start is turned and shifted sideways a little (arena.jitter)."""
         m, d = self.model, self.data
         mujoco.mj_forward(m, d)
         for k, c in enumerate(self.creatures):
             com = d.subtree_com[c.root].copy()
-            yaw, offset = arena.placement(self.corners(k), com, k)
+            turn, shift = (0.0, 0.0) if placement_seed is None else arena.jitter(placement_seed, k)
+            yaw, offset = arena.placement(self.corners(k), com, k, turn, shift)
             start = c.qpos.start
             d.qpos[start : start + 7] = arena.transform_free(d.qpos[start : start + 7], yaw, offset)
         cube = m.jnt_qposadr[m.body_jntadr[self.cube_body]]
@@ -435,7 +443,7 @@ def _prepare(phenotypes: tuple[Phenotype, ...], config: ContestConfig, budget: _
     reasons[: len(phenotypes)] = world.relax(config, budget)
     if any(reasons):
         return world, "disqualified"
-    world.place()
+    world.place(config.placement_seed)
     return world, None
 
 

@@ -34,6 +34,20 @@ def test_contest_prints_both_sides_and_the_reacher_wins():
     assert "ended:" in result.output
 
 
+def _fitness_a(output: str) -> float:
+    row = next(line for line in output.splitlines() if line.count("│") >= 5 and line.split("│")[1].strip() == "a")
+    return float(row.split("│")[3])
+
+
+def test_seed_jitters_the_start_reproducibly():
+    runs = {seed: runner.invoke(app, ["contest", REACHER, WORM, "--seconds", "1", *seed]) for seed in ((), ("--seed", "1"))}
+    again = runner.invoke(app, ["contest", REACHER, WORM, "--seconds", "1", "--seed", "1"])
+    assert all(r.exit_code == 0 for r in (*runs.values(), again))
+    assert _fitness_a(runs[("--seed", "1")].output) == _fitness_a(again.output)
+    assert _fitness_a(runs[()].output) != _fitness_a(runs[("--seed", "1")].output)
+    assert runner.invoke(app, ["contest", REACHER, WORM, "--seed", "-3"]).exit_code != 0
+
+
 def test_solo_needs_exactly_one_genome():
     assert runner.invoke(app, ["contest", REACHER, STILL, "--solo"]).exit_code != 0
     assert runner.invoke(app, ["contest", REACHER]).exit_code != 0

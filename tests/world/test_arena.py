@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -61,6 +62,22 @@ def test_the_second_creature_is_turned_half_round(kit):
     cube = world.data.xpos[world.cube_body]
     seen = [r.T @ (cube - world.data.xpos[c.root]) for r, c in zip(rot, world.creatures)]
     np.testing.assert_allclose(seen[0], seen[1], atol=1e-9)
+
+
+def test_a_placement_seed_jitters_the_start_and_keeps_it_wedged(kit):
+    creatures = (kit.box((0.5, 0.4, 0.2)), kit.box((0.3, 0.3, 0.3)))
+    exact = build_arena(*creatures, FAST)
+    seeded = [build_arena(*creatures, replace(FAST, placement_seed=s)) for s in (7, 7, 8)]
+    starts = [w.data.qpos.copy() for w in (exact, *seeded)]
+    assert not np.allclose(starts[0], starts[1])  # jittered
+    np.testing.assert_array_equal(starts[1], starts[2])  # reproducibly
+    assert not np.allclose(starts[1], starts[3])  # per seed
+    for world in seeded:
+        for k in range(2):
+            com = world.data.subtree_com[world.creatures[k].root]
+            assert 0 < abs(com[1]) <= arena.JITTER_SHIFT
+            assert _lowest(world, k) == pytest.approx(0.0, abs=1e-9)
+            assert arena.plane_clearance(world.corners(k), k) == pytest.approx(0.0, abs=1e-9)
 
 
 def test_placement_is_exact_for_a_tilted_box():

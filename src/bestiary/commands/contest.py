@@ -27,6 +27,8 @@ def contest_command(
                                                 show_default=False)] = None,
     solo: Annotated[bool, typer.Option(help="One creature alone with the cube.")] = False,
     seconds: Annotated[float, typer.Option(help="Simulated contest time, seconds.")] = 8.0,
+    seed: Annotated[Optional[int], typer.Option(help="Turn and shift each start a little, seeded, to test "
+                                                "a strategy's robustness (default: the exact start).")] = None,
     video: Annotated[Optional[Path], typer.Option(help="Render the contest to this .mp4 or .gif "
                                                   "(30 frames per second, headless).")] = None,
 ) -> None:
@@ -36,9 +38,9 @@ def contest_command(
 
     if solo == (b is not None):
         raise typer.BadParameter("give two genome files, or one with --solo", param_hint="B")
-    config = ContestConfig(seconds=seconds)
+    config = ContestConfig(seconds=seconds, placement_seed=seed)
     if problems := config.problems():
-        raise typer.BadParameter("; ".join(problems), param_hint="--seconds")
+        raise typer.BadParameter("; ".join(problems), param_hint="--seconds" if "seconds" in problems[0] else "--seed")
     genomes = [load_or_exit(a, err=True)] + ([] if b is None else [load_or_exit(b, err=True)])
     record = Recording() if video else None
     phenotypes = [develop(g) for g in genomes]
@@ -81,8 +83,11 @@ def export_command(
                                                 show_default=False)] = None,
     mjcf: Annotated[Path, typer.Option(help="The MJCF (XML) file to write.")] = Path("creature.xml"),
 ) -> None:
-    """Write an MJCF model that stock MuJoCo loads: one creature on the ground, or the whole
-    arena (ground, cube, both creatures relaxed and placed, keyframe "start") for two."""
+    """Write an MJCF model that stock MuJoCo loads (one creature, or the arena for two).
+
+    One genome: the creature on the ground in its developed pose. Two: the whole arena
+    (ground, cube, both creatures relaxed and placed; the starting state is keyframe "start").
+    """
     from bestiary.develop import develop
     from bestiary.export import arena_xml, creature_xml
 

@@ -31,6 +31,8 @@ CUBE_EDGE = 0.5  # m
 CUBE_MASS = 30.0  # kg
 PLANE_DISTANCE = 1.0  # m from the cube centre to where a starting plane meets the ground
 PLANE_ANGLE = math.radians(45.0)  # slant of the starting planes above the ground
+JITTER_TURN = 0.2  # rad: the largest seeded turn of a starting pose (ContestConfig.placement_seed)
+JITTER_SHIFT = 0.1  # m: the largest seeded sideways shift of a starting pose
 PREFIXES = ("a", "b")
 CUBE = "cube"
 
@@ -96,13 +98,15 @@ def _yaw_matrix(yaw: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def placement(corners: np.ndarray, com: np.ndarray, side: int) -> tuple[float, np.ndarray]:
+def placement(corners: np.ndarray, com: np.ndarray, side: int, turn: float = 0.0,
+              shift: float = 0.0) -> tuple[float, np.ndarray]:  # fmt: skip
     """Wedge a relaxed creature into starting zone `side` (0: -x, 1: +x turned 180 degrees).
 
-    Returns (yaw, offset): rotate the creature about the world z axis through the origin by
-    yaw (radians), then translate by offset (metres).
+    `turn` (radians) and `shift` (metres along y) perturb the start (see `jitter`); the creature
+    is still wedged against ground and plane. Returns (yaw, offset): rotate the creature about
+    the world z axis through the origin by yaw (radians), then translate by offset (metres).
     """
-    yaw = 0.0 if side == 0 else math.pi
+    yaw = (0.0 if side == 0 else math.pi) + turn
     rot = _yaw_matrix(yaw)
     pts = corners.reshape(-1, 3) @ rot.T
     c = rot @ com
@@ -112,7 +116,14 @@ def placement(corners: np.ndarray, com: np.ndarray, side: int) -> tuple[float, n
         dx = -PLANE_DISTANCE - (pts[:, 0] + run).max()
     else:
         dx = PLANE_DISTANCE - (pts[:, 0] - run).min()
-    return yaw, np.array([dx, -c[1], dz])
+    return yaw, np.array([dx, shift - c[1], dz])
+
+
+def jitter(seed: int, side: int) -> tuple[float, float]:
+    """A seeded perturbation of a starting pose: (turn in [-JITTER_TURN, JITTER_TURN] radians,
+    shift in [-JITTER_SHIFT, JITTER_SHIFT] metres), to test a strategy's robustness."""
+    rng = np.random.default_rng([seed, side])
+    return float(rng.uniform(-JITTER_TURN, JITTER_TURN)), float(rng.uniform(-JITTER_SHIFT, JITTER_SHIFT))
 
 
 def transform_free(qpos7: np.ndarray, yaw: float, offset: np.ndarray) -> np.ndarray:
