@@ -1,10 +1,12 @@
 """Does evolution make progress? Each species' best distance to the cube per generation.
 
 Two species of 60 for 30 generations, all vs. best, for three seeds (by default), printed as a
-table per seed: generation, then per species the best relative fitness and the best distance
-to the cube (metres, the smallest final distance any member reached). Progress shows as the
-distances falling over the generations (the relative fitness of the best need not rise: it
-is measured against a co-evolving opponent, as in the paper's Figure 8).
+table per seed: generation, then per species the best relative fitness, the best distance to
+the cube (metres, the smallest final distance any member reached) and the median of its
+members' final distances in their counted contests. Progress shows as the distances falling
+over the generations (the relative fitness of the best need not rise: it is measured against
+a co-evolving opponent, as in the paper's Figure 8). The best distance cannot fall below 0.25 m,
+the cube's half edge (a part touching a face), except by the control credit (at most 0.1 m).
 
     python benchmarks/progress.py                       # 2 x 60, 30 generations, seeds 0 1 2
     python benchmarks/progress.py --quick               # 2 x 10, 5 generations, 2 s contests
@@ -14,6 +16,7 @@ is measured against a co-evolving opponent, as in the paper's Figure 8).
 from __future__ import annotations
 
 import argparse
+import statistics
 import sys
 import tempfile
 import time
@@ -21,7 +24,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from bestiary.evolution.config import RunConfig
-from bestiary.evolution.run import Progress, evolve
+from bestiary.evolution.run import Progress, Run, evolve
 from bestiary.viz.plot import SPECIES_NAMES
 
 
@@ -32,6 +35,16 @@ class Dots(Progress):
 
 def _cell(value: float | None) -> str:
     return f"{value:7.3f}" if value is not None else "      -"
+
+
+def median_distances(run: Run, generation: int, species: int) -> float | None:
+    """The median final distance of a species' members over their counted contests (metres)."""
+    values = []
+    for row in run.contests(generation):
+        for side in "ab":
+            if row[f"species_{side}"] == species and row[f"counts_{side}"] and row[f"distance_{side}"] is not None:
+                values.append(row[f"distance_{side}"])
+    return statistics.median(values) if values else None
 
 
 def main() -> None:
@@ -57,21 +70,26 @@ def main() -> None:
                                generations=args.generations, seed=seed, workers=args.workers)
             config = replace(config, contest=replace(config.contest, seconds=args.seconds))
             started = time.perf_counter()
-            metrics = evolve(config, root / f"seed-{seed}", progress=Dots()).metrics
+            run = evolve(config, root / f"seed-{seed}", progress=Dots())
+            metrics = run.metrics
+            medians = [[median_distances(run, m["generation"], s) for s in range(args.species)] for m in metrics]
             print(file=sys.stderr)
             wall = time.perf_counter() - started
             names = [SPECIES_NAMES[s] for s in range(args.species)]
             print(f"\nseed {seed} ({wall:.0f} s)")
-            print("  gen " + "".join(f"  {n} best  {n} dist" for n in names))
-            for m in metrics:
+            print("  gen " + "".join(f"  {n} best  {n} dist   {n} med" for n in names))
+            for m, med in zip(metrics, medians):
                 print(f"  {m['generation']:>3} " + "".join(
-                    f" {m['best_fitness'][s]:7.3f} {_cell(m['best_distance'][s])}" for s in range(args.species)))
+                    f" {m['best_fitness'][s]:7.3f} {_cell(m['best_distance'][s])} {_cell(med[s])}"
+                    for s in range(args.species)))
             first, last = metrics[0], metrics[-1]
-            summary.append((seed, [(first["best_distance"][s], last["best_distance"][s]) for s in range(args.species)]))
-    print("\nbest distance to the cube, first -> last generation (m)")
-    for seed, pairs in summary:
+            summary.append((seed, [(first["best_distance"][s], last["best_distance"][s], medians[0][s], medians[-1][s])
+                                   for s in range(args.species)]))
+    print("\ndistance to the cube, first -> last generation (m): best, and the median member")
+    for seed, rows in summary:
         print(f"  seed {seed}: " + "   ".join(
-            f"{SPECIES_NAMES[s]} {_cell(a).strip()} -> {_cell(b).strip()}" for s, (a, b) in enumerate(pairs)))
+            f"{SPECIES_NAMES[s]} best {_cell(a).strip()} -> {_cell(b).strip()}, median {_cell(c).strip()} -> {_cell(d).strip()}"
+            for s, (a, b, c, d) in enumerate(rows)))
 
 
 if __name__ == "__main__":
