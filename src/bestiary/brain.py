@@ -211,8 +211,11 @@ def _neuron(op: int, a: float, b: float, c: float, f: np.ndarray, s: int, h: flo
 
 
 @njit(cache=True, fastmath=False, nogil=True)
-def _step(f: np.ndarray, ints: np.ndarray, dt: float) -> None:
-    """Two synchronous substeps of dt/2, then the effectors, all in the packed buffers."""
+def step_kernel(f: np.ndarray, ints: np.ndarray, dt: float) -> None:
+    """Two synchronous substeps of dt/2, then the effectors, all in the packed buffers.
+
+    `Brain.step` is this on `Brain.floats` and `Brain.ints`; compiled loops (world.sensors)
+    call it directly to step brains without returning to Python."""
     if not (dt > 0.0 and dt < math.inf):
         raise ValueError("dt must be a positive, finite number of seconds")
     n = ints[0]
@@ -245,10 +248,10 @@ def _compile_once() -> None:
     with one fixed signature, so that an int or float32 dt is converted instead of compiling
     another specialisation.
     """
-    if _step.signatures:
+    if step_kernel.signatures:
         return
-    _step.compile("void(float64[::1], int64[::1], float64)")
-    _step.disable_compile()
+    step_kernel.compile("void(float64[::1], int64[::1], float64)")
+    step_kernel.disable_compile()
 
 
 class Brain:
@@ -257,7 +260,9 @@ class Brain:
     `signals` is the whole signal vector [0, 1, sensors..., neuron outputs...] (float64);
     `sensors` is a writable (n_parts, SENSORS_PER_PART) view into it that the world fills in
     place; `effectors` (shape (dofs,)) is the buffer `step` refills and returns: weight times
-    source signal, not clamped (the world clamps), NaN read as 0.
+    source signal, not clamped (the world clamps), NaN read as 0. `floats` and `ints` are the
+    packed buffers that `step_kernel` advances (signals, sensors and effectors are views into
+    `floats`).
     """
 
     def __init__(self, wiring: Wiring) -> None:
@@ -268,25 +273,25 @@ class Brain:
         layout = _layout(n_signals, n, dofs)
         weights, state, _, effector_weights, effectors, n_floats = layout[:6]
         ops, sources, effector_sources, n_ints = layout[6:]
-        self._f = np.zeros(n_floats, np.float64)
-        self._f[weights:state] = np.asarray(wiring.weights, np.float64).reshape(-1)
-        self._f[effector_weights:effectors] = wiring.effector_weights
-        self._ints = np.zeros(n_ints, np.int64)
-        self._ints[:_HEADER] = (n, n_signals, dofs)
-        self._ints[ops:sources] = _OP_OF_CODE[np.asarray(wiring.functions, np.int64)]
-        self._ints[sources:effector_sources] = np.asarray(wiring.sources).reshape(-1)
-        self._ints[effector_sources:] = wiring.effector_sources
-        self.signals = self._f[:n_signals]
-        self._state = self._f[state:effector_weights]  # state and scratch
+        self.floats = np.zeros(n_floats, np.float64)
+        self.floats[weights:state] = np.asarray(wiring.weights, np.float64).reshape(-1)
+        self.floats[effector_weights:effectors] = wiring.effector_weights
+        self.ints = np.zeros(n_ints, np.int64)
+        self.ints[:_HEADER] = (n, n_signals, dofs)
+        self.ints[ops:sources] = _OP_OF_CODE[np.asarray(wiring.functions, np.int64)]
+        self.ints[sources:effector_sources] = np.asarray(wiring.sources).reshape(-1)
+        self.ints[effector_sources:] = wiring.effector_sources
+        self.signals = self.floats[:n_signals]
+        self._state = self.floats[state:effector_weights]  # state and scratch
         sensor_slots = slice(FIRST_SENSOR_SLOT, wiring.neuron_slot0)
         self.sensors = self.signals[sensor_slots].reshape(wiring.n_parts, SENSORS_PER_PART)
-        self.effectors = self._f[effectors:]
+        self.effectors = self.floats[effectors:]
         self.reset()
 
     def step(self, dt: float) -> np.ndarray:
         """Advance the brain by one physics step of `dt` seconds (two substeps of dt/2)."""
         try:
-            _step(self._f, self._ints, dt)
+            step_kernel(self.floats, self.ints, dt)
         except ValueError:
             raise ValueError(f"dt: {dt!r} is outside (0, inf) seconds") from None
         return self.effectors

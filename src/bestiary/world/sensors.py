@@ -52,7 +52,7 @@ import numpy as np
 
 from bestiary import brain as _brain_module
 from bestiary.brain import Brain
-from bestiary.brain import _step as _brain_step  # the brain's compiled kernel (see _brain_arrays)
+from bestiary.brain import step_kernel as _brain_step  # the brain's compiled kernel
 from bestiary.genome import model as _model
 from bestiary.world import guards
 from bestiary.world.build import CreatureIndex
@@ -540,13 +540,13 @@ def struct_views(data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray] | None:
 def _brain_arrays(brain: Brain | None) -> tuple[np.ndarray, np.ndarray, int, int]:
     """(floats, ints, sensor offset, effector offset) of a brain's packed buffers.
 
-    The loop steps the brain with bestiary.brain._step(floats, ints, dt), exactly what
+    The loop steps the brain with bestiary.brain.step_kernel(floats, ints, dt), exactly what
     Brain.step does, and addresses its sensors and effectors inside the float buffer (they
     are views into it). A missing brain gets a dummy.
     """
     if brain is None:
         return np.zeros(1), np.zeros(3, dtype=np.int64), 0, 0
-    f, ints = brain._f, brain._ints
+    f, ints = brain.floats, brain.ints
     for name, view in (("sensors", brain.sensors), ("effectors", brain.effectors)):
         if view.size and not np.shares_memory(f, view):
             raise RuntimeError(f"Brain.{name} must be a view into the brain's float buffer")
