@@ -1,17 +1,20 @@
 """Evaluators return results in task order whatever runs them; the straggler rule is a pure
 function of costs."""
 
+import os
 import time
 from pathlib import Path
 
 import pytest
 
 from bestiary.compute import (
+    CRASHED,
     Check,
     Checked,
     Match,
     ProcessEvaluator,
     SerialEvaluator,
+    crashed,
     default_start_method,
     make_evaluator,
     stragglers,
@@ -54,6 +57,27 @@ def test_process_pool_matches_serial_in_task_order(monkeypatch):
     assert results[-1] == Checked(None, 50)
     assert again == results[:3]
     assert calls == list(range(1, 12))
+
+
+def crashing_task(task):
+    """Kills its worker process for a box of size 0.5, like a fatal error in native code."""
+    if task.a.nodes[0].dimensions[0] == 0.5:
+        os._exit(3)
+    return slow_task(task)
+
+
+def test_a_task_that_kills_its_worker_gets_a_crash_result_and_the_rest_stand(monkeypatch):
+    monkeypatch.syspath_prepend(ROOT)
+    tasks = [Match(box(0.1 * i), box(0.2), None) for i in range(1, 8)]  # the fifth is the killer
+    with ProcessEvaluator(2, crashing_task) as pool:
+        results = pool.evaluate(tasks)
+        again = pool.evaluate(tasks[:2])  # the pool was rebuilt and still serves
+    expected = SerialEvaluator(slow_task).evaluate(tasks)
+    assert results[:4] + results[5:] == expected[:4] + expected[5:]
+    assert results[4] == crashed(tasks[4])
+    assert results[4].fitness == (0.0, 0.0) and results[4].disqualified == (CRASHED, CRASHED)
+    assert again == expected[:2]
+    assert crashed(Check(box(0.5), None)) == Checked(CRASHED, 0)
 
 
 def test_closed_pool_refuses_work(monkeypatch):

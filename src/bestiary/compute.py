@@ -12,7 +12,10 @@ An evaluator is built around one *task function* mapping a task to its result; t
 picklable) function instead.
 
 `SerialEvaluator` runs tasks in this process. `ProcessEvaluator` keeps one
-`ProcessPoolExecutor` for the whole run. A cluster evaluator (Ray) fits the same protocol:
+`ProcessPoolExecutor` for the whole run; if a task kills its worker process (a fatal error in
+native code), the pool is rebuilt and the unfinished tasks are rerun one per fresh process, so
+the culprit is found and given `crashed(task)` — zero fitness and a reason — instead of
+crashing the run. A cluster evaluator (Ray) fits the same protocol:
 `evaluate(tasks, progress) -> results in task order` and `close()`.
 
 The straggler cut-off (§7.3) is decided on results, not on wall time: `stragglers` ranks a
@@ -21,11 +24,13 @@ generation's contests by their deterministic `cost` and names the slowest fracti
 
 from __future__ import annotations
 
+import math
 import multiprocessing
 import os
 import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -76,6 +81,20 @@ def perform(task: Task) -> Result:
     if task.b is None:
         return contest.solo(task.a, task.config)
     return contest.contest(task.a, task.b, task.config)
+
+
+CRASHED = "crashed the simulator (its worker process died)"
+
+
+def crashed(task: Task) -> Result:
+    """The result of a task whose process died: not viable, or a contest both sides lose."""
+    if isinstance(task, Check):
+        return Checked(CRASHED, 0)
+    from bestiary.contest import ContestResult
+
+    return ContestResult(fitness=(0.0, 0.0), distance=(math.inf, math.inf),
+                         disqualified=(CRASHED, None if task.b is None else CRASHED),
+                         sim_time=0.0, steps=0, ended="disqualified", cost=0, solo=task.b is None)
 
 
 class Evaluator(Protocol):
@@ -144,10 +163,11 @@ class ProcessEvaluator:
         self.function = function
         self.workers = workers if workers else (os.cpu_count() or 1)
         self.start_method = start_method or default_start_method()
-        context = multiprocessing.get_context(self.start_method)
-        self._pool: ProcessPoolExecutor | None = ProcessPoolExecutor(
-            max_workers=self.workers, mp_context=context,
-            initializer=_init_worker, initargs=(list(sys.path),))
+        self._pool: ProcessPoolExecutor | None = self._new_pool(self.workers)
+
+    def _new_pool(self, workers: int) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context(self.start_method),
+                                   initializer=_init_worker, initargs=(list(sys.path),))
 
     def evaluate(self, tasks: Sequence[Task], progress: ProgressCallback | None = None) -> list[Result]:
         if self._pool is None:
@@ -155,21 +175,41 @@ class ProcessEvaluator:
         futures: dict[Future[Result], int] = {self._pool.submit(self.function, t): i
                                               for i, t in enumerate(tasks)}
         results: list[Result] = [None] * len(tasks)
+        finished = [False] * len(tasks)
         pending = set(futures)
-        done_count = 0
+        broken = False
+
+        def finish(i: int, result: Result) -> None:
+            results[i], finished[i] = result, True
+            if progress is not None:
+                progress(sum(finished), len(tasks))
+
         try:
             while pending:
                 done, pending = wait(pending, return_when=FIRST_COMPLETED)
                 for future in done:
-                    results[futures[future]] = future.result()
-                    done_count += 1
-                    if progress is not None:
-                        progress(done_count, len(tasks))
+                    try:
+                        finish(futures[future], future.result())
+                    except BrokenProcessPool:
+                        broken = True
         except BaseException:
             for future in pending:
                 future.cancel()
             raise
+        if broken:  # a task killed its worker: find it, one task per fresh process
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = self._new_pool(self.workers)
+            for i in (i for i, ok in enumerate(finished) if not ok):
+                finish(i, self._isolated(tasks[i]))
         return results
+
+    def _isolated(self, task: Task) -> Result:
+        """`task` run alone in a new process: its result, or `crashed(task)` if it dies."""
+        with self._new_pool(1) as pool:
+            try:
+                return pool.submit(self.function, task).result()
+            except BrokenProcessPool:
+                return crashed(task)
 
     def close(self) -> None:
         if self._pool is not None:
