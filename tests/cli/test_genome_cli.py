@@ -119,7 +119,8 @@ def test_show_summarises_the_genome(tmp_path: Path) -> None:
 
 
 def test_show_develops_the_genome(tmp_path: Path) -> None:
-    develop = pytest.importorskip("bestiary.develop").develop
+    from bestiary.develop import develop
+
     path = tmp_path / "g.json"
     save(hand_made(), path)
     phenotype = develop(hand_made())

@@ -207,11 +207,8 @@ def describe_input(inp: Input) -> str:
 
 
 def _show_development(console: Console, genome: Genome) -> None:
-    try:
-        from bestiary.develop import develop
-    except ImportError as e:
-        console.print(f"[yellow]development unavailable: {escape(str(e))}[/yellow]")
-        return
+    from bestiary.develop import develop
+
     phenotype: Phenotype = develop(genome)
     body = phenotype.body
     bound = "[red]yes: over the bound, not viable[/red]" if body.over_limit else "no"
