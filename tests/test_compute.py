@@ -92,13 +92,13 @@ def test_start_method_is_never_fork():
     assert default_start_method() in ("forkserver", "spawn")
 
 
-def test_make_evaluator_is_serial_for_one_worker():
-    assert isinstance(make_evaluator(1, slow_task), SerialEvaluator)
-    pool = make_evaluator(2, slow_task)
-    try:
-        assert isinstance(pool, ProcessEvaluator) and pool.workers == 2
-    finally:
-        pool.close()
+def test_make_evaluator_runs_tasks_in_worker_processes_even_for_one():
+    for workers in (1, 2):
+        pool = make_evaluator(workers, slow_task)
+        try:
+            assert isinstance(pool, ProcessEvaluator) and pool.workers == workers
+        finally:
+            pool.close()
 
 
 def test_stragglers_cut_the_costliest_fraction_deterministically():

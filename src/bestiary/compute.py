@@ -223,10 +223,14 @@ class ProcessEvaluator:
         self.close()
 
 
-def make_evaluator(workers: int, function: TaskFunction = perform) -> SerialEvaluator | ProcessEvaluator:
-    """A serial evaluator for one worker, else a process pool (0 = os.cpu_count() workers)."""
-    count = workers or (os.cpu_count() or 1)
-    return SerialEvaluator(function) if count == 1 else ProcessEvaluator(count, function)
+def make_evaluator(workers: int, function: TaskFunction = perform) -> ProcessEvaluator:
+    """The evaluator of a run: a process pool of `workers` (0 = os.cpu_count()), even for one.
+
+    Even one worker runs in its own process, so a task that kills its process (a fatal error
+    in native code) costs that task, not the run. `SerialEvaluator` runs tasks in the calling
+    process, for debugging and tests.
+    """
+    return ProcessEvaluator(workers or (os.cpu_count() or 1), function)
 
 
 def stragglers(costs: Sequence[int], fraction: float) -> list[int]:
