@@ -12,7 +12,7 @@ from rich.markup import escape
 from rich.table import Table
 from rich.tree import Tree
 
-from bestiary.genome.model import FACES, Genome, Input, Source, Where
+from bestiary.genome.model import FACES, SENSORS_PER_PART, Genome, Input, Source, Where
 from bestiary.genome.validate import GenomeError
 
 if TYPE_CHECKING:
@@ -25,6 +25,7 @@ _SENSOR_NAMES = (
     + tuple(f"contact{f}" for f in FACES)
     + ("cube-x", "cube-y", "cube-z", "opponent-x", "opponent-y", "opponent-z")
 )
+assert len(_SENSOR_NAMES) == SENSORS_PER_PART
 
 GenomePath = Annotated[Path, typer.Argument(help="A genome JSON file.", show_default=False)]
 

@@ -20,6 +20,16 @@ ONE_SLOT = 1
 FIRST_SENSOR_SLOT = 2
 
 
+def sensor_slot(part: int, sensor: int) -> int:
+    """The signal slot of sensor `sensor` of part `part`."""
+    return FIRST_SENSOR_SLOT + part * SENSORS_PER_PART + sensor
+
+
+def neuron_slot0(n_parts: int) -> int:
+    """The signal slot of the first neuron of a brain of `n_parts` parts (after all sensors)."""
+    return sensor_slot(n_parts, 0)
+
+
 @dataclass(frozen=True, eq=False)
 class PartInstance:
     """One developed part: a box, its pose, and its joint to the parent.
@@ -89,7 +99,7 @@ class Wiring:
 
     @property
     def neuron_slot0(self) -> int:
-        return FIRST_SENSOR_SLOT + self.n_parts * SENSORS_PER_PART
+        return neuron_slot0(self.n_parts)
 
     @property
     def n_signals(self) -> int:

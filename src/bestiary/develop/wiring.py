@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from bestiary.genome.model import SENSORS_PER_PART, Genome, Input, Source, Where
-from bestiary.develop.phenotype import FIRST_SENSOR_SLOT, ONE_SLOT, ZERO_SLOT, Body, Wiring
+from bestiary.develop.phenotype import ONE_SLOT, ZERO_SLOT, Body, Wiring, neuron_slot0, sensor_slot
 
 _INPUTS = 3  # input slots per neuron: the largest arity
 
@@ -41,7 +41,7 @@ class _Resolver:
         self.neuron_counts = [len(genome.nodes[p.node].neurons) for p in body.parts]
         self.neuron_first = np.concatenate(([0], np.cumsum(self.neuron_counts, dtype=int)))
         self.n_global = len(genome.global_neurons)
-        self.slot0 = FIRST_SENSOR_SLOT + len(body.parts) * SENSORS_PER_PART
+        self.slot0 = neuron_slot0(len(body.parts))
         self.global_slot0 = self.slot0 + int(self.neuron_first[-1])
         self.children: dict[tuple[int, int], int] = {}
         self.instances: dict[int, list[int]] = {}
@@ -78,7 +78,7 @@ class _Resolver:
             return _NOTHING
         if source.source is Source.SENSOR:
             if 0 <= source.index < SENSORS_PER_PART:
-                return FIRST_SENSOR_SLOT + target * SENSORS_PER_PART + source.index, source.weight
+                return sensor_slot(target, source.index), source.weight
             return _NOTHING
         if 0 <= source.index < self.neuron_counts[target]:
             return self.slot0 + int(self.neuron_first[target]) + source.index, source.weight
@@ -90,7 +90,7 @@ def wire(genome: Genome, body: Body) -> Wiring:
     resolver = _Resolver(genome, body)
     owners = [(p, genome.nodes[part.node].neurons) for p, part in enumerate(body.parts)]
     owners.append((None, genome.global_neurons))
-    n = resolver.global_slot0 - resolver.slot0 + resolver.n_global
+    n = int(resolver.neuron_first[-1]) + resolver.n_global
 
     functions = np.zeros(n, dtype=np.int8)
     sources = np.full((n, _INPUTS), ZERO_SLOT, dtype=np.int32)

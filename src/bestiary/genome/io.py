@@ -44,7 +44,7 @@ from bestiary.genome.model import (
     Source,
     Where,
 )
-from bestiary.genome.validate import GenomeError, input_fields, input_kind, validate
+from bestiary.genome.validate import GenomeError, check, input_fields, input_kind
 
 __all__ = ["GenomeError", "dump_text", "dumps", "from_dict", "load", "loads", "save", "to_dict"]
 
@@ -67,9 +67,7 @@ def to_dict(genome: Genome) -> dict[str, Any]:
 
     Raises GenomeError if the genome is invalid: only valid genomes have a file form.
     """
-    errors = validate(genome)
-    if errors:
-        raise GenomeError(errors)
+    check(genome)
     return {
         "format": FORMAT_VERSION,
         "nodes": [_node_dict(n) for n in genome.nodes],
@@ -182,10 +180,7 @@ def from_dict(data: Any) -> Genome:
     if reader.errors:
         raise GenomeError(reader.errors)
     assert genome is not None
-    errors = validate(genome)
-    if errors:
-        raise GenomeError(errors)
-    return genome
+    return check(genome)
 
 
 class _JsonObject(dict):  # type: ignore[type-arg]

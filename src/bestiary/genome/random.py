@@ -106,15 +106,10 @@ def random_genome(rng: np.random.Generator, size: RandomSize = RandomSize()) -> 
     skeleton = tuple(_with_placeholder_neurons(rng, node, size.neurons) for node in morphology)
     global_functions = [_random_function(rng) for _ in range(n_global)]
 
-    nodes = []
-    for i, node in enumerate(skeleton):
-        scope = _node_scope(skeleton, i, n_global)
-        neurons = tuple(_fill(rng, n.function, scope) for n in node.neurons)
-        effectors = tuple(_draw_effector(rng, scope) for _ in range(node.joint.dofs))
-        nodes.append(replace(node, neurons=neurons, effectors=effectors))
+    nodes = tuple(_complete(rng, node, _node_scope(skeleton, i, n_global)) for i, node in enumerate(skeleton))
     scope = _global_scope(skeleton, n_global)
     global_neurons = tuple(_fill(rng, fn, scope) for fn in global_functions)
-    return Genome(nodes=tuple(nodes), global_neurons=global_neurons)
+    return Genome(nodes=nodes, global_neurons=global_neurons)
 
 
 def random_node(rng: np.random.Generator, n_nodes: int, size: RandomSize = RandomSize(),
@@ -131,6 +126,11 @@ def random_node(rng: np.random.Generator, n_nodes: int, size: RandomSize = Rando
     node = _with_placeholder_neurons(rng, _random_morphology(rng, n_nodes, size, root=False), size.neurons)
     scope = _Scope(own_neurons=len(node.neurons), child_neurons=(None,) * len(node.connections),
                    parent_neurons=(), n_global=n_global)
+    return _complete(rng, node, scope)
+
+
+def _complete(rng: np.random.Generator, node: Node, scope: _Scope) -> Node:
+    """`node` with the inputs of its placeholder neurons drawn, and one effector per DOF."""
     neurons = tuple(_fill(rng, n.function, scope) for n in node.neurons)
     effectors = tuple(_draw_effector(rng, scope) for _ in range(node.joint.dofs))
     return replace(node, neurons=neurons, effectors=effectors)
@@ -177,7 +177,8 @@ def random_effectors(rng: np.random.Generator, nodes: Sequence[Node], node_index
     constant, so random creatures move.
     """
     dofs = (nodes[node_index].joint if joint is None else joint).dofs
-    return tuple(random_effector(rng, nodes, node_index, n_global) for _ in range(dofs))
+    scope = _node_scope(nodes, node_index, n_global)
+    return tuple(_draw_effector(rng, scope) for _ in range(dofs))
 
 
 def random_effector(rng: np.random.Generator, nodes: Sequence[Node], node_index: int,

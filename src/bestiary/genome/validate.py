@@ -238,14 +238,12 @@ class _Checker:
                 self.real(f"{path}.limits[{i}]", limit, bounds.JOINT_LIMIT)
         self.integer(f"{path}.recursive_limit", node.recursive_limit,
                      int(bounds.RECURSIVE_LIMIT.low), int(bounds.RECURSIVE_LIMIT.high))
-        connections_ok = self.sequence(f"{path}.connections", node.connections, Connection)
-        if connections_ok:
-            self.count(f"{path}.connections", node.connections, bounds.MAX_CONNECTIONS,
-                       "connections", "MAX_CONNECTIONS")
-            for i, connection in enumerate(node.connections):
-                self.connection(f"{path}.connections[{i}]", connection)
-        if not connections_ok:
+        if not self.sequence(f"{path}.connections", node.connections, Connection):
             return  # CHILD references cannot be checked
+        self.count(f"{path}.connections", node.connections, bounds.MAX_CONNECTIONS,
+                   "connections", "MAX_CONNECTIONS")
+        for i, connection in enumerate(node.connections):
+            self.connection(f"{path}.connections[{i}]", connection)
         if self.sequence(f"{path}.neurons", node.neurons, Neuron):
             self.count(f"{path}.neurons", node.neurons, bounds.MAX_NEURONS, "neurons", "MAX_NEURONS")
             for i, neuron in enumerate(node.neurons):
