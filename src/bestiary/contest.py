@@ -62,7 +62,6 @@ from bestiary.world.guards import GuardConfig
 from bestiary.world.sensors import ACTIVE, PASSIVE, REPEL, REST, STILL, WARNED, Ticker
 
 CONTROL_CREDIT = 0.1  # m, the most a distance is reduced for touching the cube's far side
-ENDINGS = ("time", "still", "disqualified", "not-viable", "cut")
 
 
 @dataclass(frozen=True)
@@ -548,23 +547,26 @@ def _outcome(reasons: list[str | None], solo: bool) -> tuple[float, float]:
 
 
 def run_contest(
-    pa: Phenotype,
-    pb: Phenotype | None,
+    a: Genome | Phenotype,
+    b: Genome | Phenotype | None,
     config: ContestConfig = ContestConfig(),
     record: Recording | None = None,
     on_step: StepCallback | None = None,
 ) -> ContestResult:
-    """Viability, relaxation, placement, simulation and scoring of developed creatures.
+    """Development, viability, relaxation, placement, simulation and scoring.
 
-    pb None runs a solo. `record` receives the arena and qpos frames; `on_step(model, data,
-    step)` is called after every contest physics step (a viewer, or a test tampering with the
-    state). A bad creature is a disqualification, never an exception.
+    Each side is a genome (developed here) or an already developed phenotype; b None runs a
+    solo. `record` receives the arena and qpos frames; `on_step(model, data, step)` is called
+    after every contest physics step (a viewer, or a test tampering with the state). A bad
+    creature is a disqualification, never an exception.
     """
-    config.validate()
-    phenotypes = (pa,) if pb is None else (pa, pb)
-    solo = pb is None
+    solo = b is None
     budget = _Budget(config.max_cost)
     reasons: list[str | None] = [None, None]
+    phenotypes = []
+    for k, creature in enumerate((a,) if solo else (a, b)):
+        phenotype, reasons[k] = _develop(creature)
+        phenotypes.append(phenotype)
 
     def result(ended: str, fit=None, dist=(math.inf, math.inf), reach=(math.inf, math.inf),
                control=(0.0, 0.0), steps: int = 0) -> ContestResult:  # fmt: skip
@@ -581,8 +583,11 @@ def run_contest(
             solo=solo,
         )
 
+    if any(reasons):
+        return result("not-viable")
+    config.validate()
     try:
-        world, ended = _prepare(phenotypes, config, budget, reasons)
+        world, ended = _prepare(tuple(phenotypes), config, budget, reasons)
         if ended:
             return result(ended)
         return _contest(world, config, budget, reasons, result, record, on_step)
@@ -633,20 +638,11 @@ def _contest(world: Arena, config: ContestConfig, budget: _Budget, reasons: list
     return result(ended, fit=fitness(dist[0], dist[1]), dist=dist, reach=reach, control=credit, steps=phase.steps)
 
 
-def contest(a: Genome, b: Genome, config: ContestConfig = ContestConfig()) -> ContestResult:
+def contest(a: Genome | Phenotype, b: Genome | Phenotype, config: ContestConfig = ContestConfig()) -> ContestResult:
     """Develop two genomes and hold their contest (see the module docstring)."""
-    (pa, ra), (pb, rb) = _develop(a), _develop(b)
-    if ra or rb:
-        reasons = [ra, rb]
-        return ContestResult(fitness=_outcome(reasons, False), distance=(math.inf, math.inf),
-                             disqualified=(ra, rb), sim_time=0.0, steps=0, ended="not-viable", cost=0)  # fmt: skip
-    return run_contest(pa, pb, config)
+    return run_contest(a, b, config)
 
 
-def solo(a: Genome, config: ContestConfig = ContestConfig()) -> ContestResult:
+def solo(a: Genome | Phenotype, config: ContestConfig = ContestConfig()) -> ContestResult:
     """One creature alone with the cube, scored against the phantom opponent (module docstring)."""
-    pa, ra = _develop(a)
-    if ra:
-        return ContestResult(fitness=(0.0, 0.0), distance=(math.inf, math.inf), disqualified=(ra, None),
-                             sim_time=0.0, steps=0, ended="not-viable", cost=0, solo=True)  # fmt: skip
-    return run_contest(pa, None, config)
+    return run_contest(a, None, config)

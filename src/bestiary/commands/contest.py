@@ -34,17 +34,22 @@ def contest_command(
 ) -> None:
     """Run the contest for the cube between two creatures (or one, with --solo) and print the scores."""
     from bestiary.contest import ContestConfig, Recording, run_contest
-    from bestiary.develop import develop
+    from bestiary.viz.render import RenderError, check_suffix
 
     if solo == (b is not None):
         raise typer.BadParameter("give two genome files, or one with --solo", param_hint="B")
     config = ContestConfig(seconds=seconds, placement_seed=seed)
     if problems := config.problems():
         raise typer.BadParameter("; ".join(problems), param_hint="--seconds" if "seconds" in problems[0] else "--seed")
+    if video:
+        try:
+            check_suffix(video)
+        except RenderError as e:
+            typer.echo(str(e), err=True)
+            raise typer.Exit(1) from None
     genomes = [load_or_exit(a, err=True)] + ([] if b is None else [load_or_exit(b, err=True)])
     record = Recording() if video else None
-    phenotypes = [develop(g) for g in genomes]
-    result = run_contest(phenotypes[0], phenotypes[1] if b is not None else None, config, record=record)
+    result = run_contest(genomes[0], genomes[1] if b is not None else None, config, record=record)
     _print_result(result, [a] if b is None else [a, b])
     if video:
         _write_video(record, video)
@@ -70,7 +75,7 @@ def _write_video(record, path: Path) -> None:
         typer.echo("video: nothing to render (the contest never started)", err=True)
         raise typer.Exit(1)
     try:
-        out = render_video(record.model, record.qpos, path)
+        out = render_video(record.model, record.qpos, path, fps=record.fps)
     except RenderError as e:
         typer.echo(str(e), err=True)
         raise typer.Exit(1) from None

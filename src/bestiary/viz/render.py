@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-FPS = 30
+SUFFIXES = (".mp4", ".gif")
 _MIN_DISTANCE = 2.5  # metres from the look-at point
 _ELEVATION = -25.0  # degrees
 _AZIMUTH = 120.0  # degrees
@@ -21,18 +21,24 @@ class RenderError(RuntimeError):
     """Rendering is impossible here (no OpenGL context, unknown video format)."""
 
 
+def check_suffix(path: str | Path) -> Path:
+    """`path` as a Path; RenderError naming its suffix unless it is one of SUFFIXES."""
+    path = Path(path)
+    if path.suffix.lower() not in SUFFIXES:
+        raise RenderError(f"video: '{path.suffix}' is not a supported format (use .mp4 or .gif)")
+    return path
+
+
 def render_video(
-    model, frames: np.ndarray, path: str | Path, width: int = 640, height: int = 480
+    model, frames: np.ndarray, path: str | Path, width: int = 640, height: int = 480, fps: float = 30
 ) -> Path:
-    """Render `frames` (one qpos row per video frame, 30 per second) of `model` to `path`.
+    """Render `frames` (one qpos row per video frame, `fps` per second) of `model` to `path`.
 
     The format follows the suffix: .mp4 (H.264 through imageio-ffmpeg) or .gif.
     """
     import mujoco
 
-    path = Path(path)
-    if path.suffix.lower() not in (".mp4", ".gif"):
-        raise RenderError(f"video: '{path.suffix}' is not a supported format (use .mp4 or .gif)")
+    path = check_suffix(path)
     import imageio.v2 as imageio
 
     data = mujoco.MjData(model)
@@ -43,7 +49,7 @@ def render_video(
     camera = mujoco.MjvCamera()
     camera.type = mujoco.mjtCamera.mjCAMERA_FREE
     camera.elevation, camera.azimuth = _ELEVATION, _AZIMUTH
-    kwargs = {"fps": FPS} if path.suffix.lower() == ".mp4" else {"duration": 1000 / FPS, "loop": 0}
+    kwargs = {"fps": fps} if path.suffix.lower() == ".mp4" else {"duration": 1000 / fps, "loop": 0}
     path.parent.mkdir(parents=True, exist_ok=True)
     with imageio.get_writer(path, **kwargs) as writer:
         for qpos in frames:

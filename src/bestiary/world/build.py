@@ -153,10 +153,9 @@ def add_creature(
     spec: mujoco.MjSpec,
     phenotype: Phenotype | Body,
     prefix: str,
-    position: np.ndarray | tuple[float, float, float] = (0.0, 0.0, 0.0),
     rgba: tuple[float, float, float, float] = CREATURE_RGBA[0],
 ) -> None:
-    """Add one creature to `spec` with its root at `position` (metres) in its developed pose."""
+    """Add one creature to `spec` in its developed pose (its root where development put it)."""
     body = phenotype.body if isinstance(phenotype, Phenotype) else phenotype
     parts = body.parts
     bodies: list[mujoco.MjsBody] = []
@@ -165,7 +164,7 @@ def add_creature(
         if part.parent < 0:
             b = spec.worldbody.add_body(
                 name=name,
-                pos=np.asarray(part.position, float) + np.asarray(position, float),
+                pos=np.asarray(part.position, float),
                 quat=_quat(part.rotation),
             )
             b.add_freejoint(name=f"{prefix}/root")
@@ -257,7 +256,6 @@ class CreatureIndex:
     qpos: slice  # the creature's qpos (free joint first)
     dofs: slice  # the creature's qvel / dof range
     actuators: slice  # its actuators, in body order (= the brain's effector order)
-    strength: np.ndarray  # (n_actuators,) N m
     mass: float  # kg
 
     @property
@@ -300,7 +298,6 @@ def index_creature(model: mujoco.MjModel, body: Body, prefix: str) -> CreatureIn
         qpos=slice(q0, q0 + nq),
         dofs=slice(v0, v0 + ndof),
         actuators=act,
-        strength=np.array(model.actuator_gear[act, 0], dtype=float),
         mass=float(model.body_subtreemass[bodies[0]]),
     )
 

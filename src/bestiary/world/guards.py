@@ -16,7 +16,9 @@ Every `interval` steps:
   have done (sum over steps of torque . joint velocity . dt) by more than
   `balance_tolerance` J per kg of moving mass plus `balance_fraction` of the absolute motor
   work. The culprit is the creature whose own energy gain exceeds its own motors' work most.
-- MuJoCo's warning counters (bad qacc etc.), checked from Python.
+
+MuJoCo's warning counters (bad qacc etc.) are checked by the compiled loop after every
+mj_step1 and mj_step2; a raised warning stops the phase (`warning_reason` names it).
 
 Energies as MuJoCo counts them: kinetic 1/2 m v^2 + 1/2 w.I w of each body (from cvel) plus
 1/2 a qdot^2 of each motor rotor (armature), potential m g z of each body's centre of mass;
@@ -76,19 +78,6 @@ class GuardConfig:
     balance_tolerance: float = 0.5
     balance_fraction: float = 0.1
     interval: int = 25
-
-    def problems(self) -> list[str]:
-        """Out-of-range fields, as 'guards.field: value ...' messages (empty: valid)."""
-        out = []
-        for name in ("max_speed", "max_spin", "max_kinetic", "passive_tolerance", "balance_tolerance"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and 0 < value < float("inf")):
-                out.append(f"guards.{name}: {value!r} is outside (0, inf)")
-        if not (isinstance(self.balance_fraction, (int, float)) and 0 <= self.balance_fraction <= 1):
-            out.append(f"guards.balance_fraction: {self.balance_fraction!r} is outside [0, 1]")
-        if not (isinstance(self.interval, int) and 1 <= self.interval <= 1000):
-            out.append(f"guards.interval: {self.interval!r} is outside [1, 1000]")
-        return out
 
 
 def warning_reason(data: mujoco.MjData) -> tuple[str, int, int] | None:

@@ -105,20 +105,20 @@ _BUFFER_FIELDS = ("qpos", "qvel", "xpos", "xmat", "subtree_com", "qfrc_actuator"
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _motion_status(qpos, qvel, q0, q1, v0, v1, max_speed, max_spin):
-    """Guard bits of one creature: qpos[q0:q1], qvel[v0:v1], its free joint first."""
+def _motion_status(buf, q0, q1, v0, v1, max_speed, max_spin):
+    """Guard bits of one creature: its qpos buf[q0:q1] and qvel buf[v0:v1], free joint first."""
     for i in range(q0, q1):
-        if not np.isfinite(qpos[i]):
+        if not np.isfinite(buf[i]):
             return _NON_FINITE
     for i in range(v0, v1):
-        if not np.isfinite(qvel[i]):
+        if not np.isfinite(buf[i]):
             return _NON_FINITE
     status = 0
-    speed2 = qvel[v0] * qvel[v0] + qvel[v0 + 1] * qvel[v0 + 1] + qvel[v0 + 2] * qvel[v0 + 2]
+    speed2 = buf[v0] * buf[v0] + buf[v0 + 1] * buf[v0 + 1] + buf[v0 + 2] * buf[v0 + 2]
     if speed2 > max_speed * max_speed:
         status |= _TOO_FAST
     for i in range(v0 + 3, v1):
-        if abs(qvel[i]) > max_spin:
+        if abs(buf[i]) > max_spin:
             status |= _TOO_SPINNING
             break
     return status
@@ -342,7 +342,8 @@ def _slow_checks(buf, I, F, S, mode, step):
 
 @numba.njit(cache=True, nogil=True)
 def _check(buf, I, F, S, mode, step):
-    """Guards on the current state (after mj_step1) and the motors' work; guard bits and flags."""
+    """Guards on the current state (after mj_step1) and, in ACTIVE mode (whose energy balance
+    alone reads it), the motors' work; guard bits and flags."""
     status = 0
     cre, qpos, qvel, qfrc = I[_O_CRE], I[_B_QPOS], I[_B_QVEL], I[_B_QFRC]
     work, workabs = I[_S_WORK], I[_S_WORKABS]
@@ -350,15 +351,15 @@ def _check(buf, I, F, S, mode, step):
     for c in range(I[_NCRE]):
         row = cre + _KCOLS * c
         v0, v1 = qvel + I[row + _K_V0], qvel + I[row + _K_V1]
-        bits = _motion_status(buf, buf, qpos + I[row + _K_Q0], qpos + I[row + _K_Q1], v0, v1,
-                              F[_MAXSPEED], F[_MAXSPIN])  # fmt: skip
+        bits = _motion_status(buf, qpos + I[row + _K_Q0], qpos + I[row + _K_Q1], v0, v1, F[_MAXSPEED], F[_MAXSPIN])
         status |= bits << (8 * c)
-        # the motors' work over the step just taken: its torque times the velocity it produced
-        power = 0.0
-        for i in range(v0 + 6, v1):
-            power += buf[qfrc - qvel + i] * buf[i]
-        S[work + c] += power * dt
-        S[workabs + c] += abs(power) * dt
+        if mode == ACTIVE:
+            # the motors' work over the step just taken: its torque times the velocity it produced
+            power = 0.0
+            for i in range(v0 + 6, v1):
+                power += buf[qfrc - qvel + i] * buf[i]
+            S[work + c] += power * dt
+            S[workabs + c] += abs(power) * dt
     if mode != REPEL and step % I[_INTERVAL] == 0:
         status |= _slow_checks(buf, I, F, S, mode, step)
     return status
@@ -542,7 +543,7 @@ def _brain_arrays(brain: Brain | None) -> tuple[np.ndarray, np.ndarray, int, int
 
     The loop steps the brain with bestiary.brain.step_kernel(floats, ints, dt), exactly what
     Brain.step does, and addresses its sensors and effectors inside the float buffer (they
-    are views into it). A missing brain gets a dummy.
+    are views into it). None (the empty second slot of a solo) gets a dummy.
     """
     if brain is None:
         return np.zeros(1), np.zeros(3, dtype=np.int64), 0, 0
@@ -562,8 +563,8 @@ class Ticker:
     runs physics steps step0 .. step0+n-1 of the phase (module docstring) and returns
     (result, steps taken): the guard bits of each creature (`bits(result, c)`) and the REST,
     STILL and WARNED flags; it stops at the first guard bit or `stop` flag, before the step
-    in which it was found. `final=True` then checks the final state too. `brains[c]` None:
-    that creature is passive.
+    in which it was found. `final=True` then checks the final state too. `brains[c]` is
+    creature c's brain; it is stepped only in ACTIVE mode.
     """
 
     def __init__(
@@ -571,7 +572,7 @@ class Ticker:
         model: mujoco.MjModel,
         data: mujoco.MjData,
         creatures: Sequence[CreatureIndex],
-        brains: Sequence[Brain | None],
+        brains: Sequence[Brain],
         cube_body: int,
         guard: GuardConfig,
         still_distance: float = 0.01,
@@ -580,12 +581,13 @@ class Ticker:
         relax_settle: float = 0.2,
     ) -> None:
         if not 1 <= len(creatures) <= 2 or len(brains) != len(creatures):
-            raise ValueError("creatures: one or two, with one brain (or None) each")
+            raise ValueError("creatures: one or two, with one brain each")
+        for k, b_ in enumerate(brains):
+            if b_ is None:
+                raise ValueError(f"brains[{k}]: None; every creature needs a brain")
         _quiet_mujoco()
         self.model, self.data = model, data
         self.creatures = tuple(creatures)
-        self.brains = tuple(brains)
-        self.interval = guard.interval  # steps between the slower checks
         self.buf, offsets = buffer_view(data, _BUFFER_FIELDS)
         self.cf, self.ci, columns = contact_views(data)
         if _STEPS is None:
@@ -606,14 +608,14 @@ class Ticker:
         for k, c in enumerate(creatures):
             b_ = brains[k]
             n_act = c.actuators.stop - c.actuators.start
-            if b_ is not None and b_.sensors.shape != (c.n_parts, SENSORS_PER_PART):
+            if b_.sensors.shape != (c.n_parts, SENSORS_PER_PART):
                 raise ValueError(f"brains[{k}].sensors: shape {b_.sensors.shape} does not fit {c.n_parts} parts")
-            if b_ is not None and b_.effectors.shape != (n_act,):
+            if b_.effectors.shape != (n_act,):
                 raise ValueError(f"brains[{k}].effectors: shape {b_.effectors.shape} does not fit {n_act} motors")
             _, _, sens0, eff0 = arrays[k]
             other = creatures[1 - k].root if n_cre == 2 else -1
             table.append([c.qpos.start, c.qpos.stop, c.dofs.start, c.dofs.stop, c.actuators.start,
-                          c.actuators.stop if b_ is not None else c.actuators.start, other, sens0, eff0])  # fmt: skip
+                          c.actuators.stop, other, sens0, eff0])  # fmt: skip
             first = len(parts)
             for i in range(c.n_parts):
                 b = int(c.bodies[i])
@@ -674,12 +676,6 @@ class Ticker:
                                 self.buf, self.cf, self.ci, self.I, self.F, self.S, self.fa, self.ia,
                                 self.fb, self.ib, mode, step0, n, stop, final)  # fmt: skip
         return int(result), int(done)
-
-    @property
-    def work(self) -> np.ndarray:
-        """(creatures,) work done by each creature's motors in this phase so far, J."""
-        at = self.I[_S_WORK]
-        return self.S[at : at + len(self.creatures)]
 
     def energies(self) -> tuple[float, np.ndarray, np.ndarray]:
         """(world mechanical energy, kinetic per creature, potential per creature), J, from the
