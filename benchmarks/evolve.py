@@ -21,10 +21,9 @@ import os
 import sys
 import tempfile
 import time
-from dataclasses import replace
 from pathlib import Path
 
-from bestiary.evolution.config import RunConfig
+from _common import add_run_options, run_config
 from bestiary.evolution.patterns import expected_contests
 from bestiary.evolution.run import Progress, evolve
 
@@ -41,20 +40,14 @@ class Lines(Progress):
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--species", type=int, default=2)
-    parser.add_argument("--population", type=int, default=60)
-    parser.add_argument("--generations", type=int, default=10)
-    parser.add_argument("--seconds", type=float, default=8.0, help="simulated seconds per contest")
-    parser.add_argument("--workers", type=int, default=0, help="0: one per CPU")
+    add_run_options(parser, population=60, generations=10)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--quick", action="store_true", help="2 x 12, 3 generations, 2 s contests")
     parser.add_argument("--out", type=Path, help="run directory (default: a temporary one)")
     args = parser.parse_args()
     if args.quick:
         args.population, args.generations, args.seconds = 12, 3, 2.0
-    config = RunConfig(species=args.species, population=args.population, generations=args.generations,
-                       pattern="all-vs-best", seed=args.seed, workers=args.workers)
-    config = replace(config, contest=replace(config.contest, seconds=args.seconds))
+    config = run_config(args, args.seed, pattern="all-vs-best")
     workers = args.workers or os.cpu_count()
     print(f"evolve: {args.species} species x {args.population}, {args.generations} generations, "
           f"all-vs-best, {args.seconds:g} s contests, {workers} workers")

@@ -20,11 +20,11 @@ import statistics
 import sys
 import tempfile
 import time
-from dataclasses import replace
+from collections.abc import Sequence
 from pathlib import Path
 
-from bestiary.evolution.config import RunConfig
-from bestiary.evolution.run import Progress, Run, evolve
+from _common import add_run_options, run_config
+from bestiary.evolution.run import Progress, evolve
 from bestiary.viz.plot import SPECIES_NAMES
 
 
@@ -37,10 +37,11 @@ def _cell(value: float | None) -> str:
     return f"{value:7.3f}" if value is not None else "      -"
 
 
-def median_distances(run: Run, generation: int, species: int) -> float | None:
-    """The median final distance of a species' members over their counted contests (metres)."""
+def median_distances(contests: Sequence[dict], species: int) -> float | None:
+    """The median final distance of a species' members over their counted contests (metres),
+    from one generation's rows of the contests table."""
     values = []
-    for row in run.contests(generation):
+    for row in contests:
         for side in "ab":
             if row[f"species_{side}"] == species and row[f"counts_{side}"] and row[f"distance_{side}"] is not None:
                 values.append(row[f"distance_{side}"])
@@ -49,12 +50,8 @@ def median_distances(run: Run, generation: int, species: int) -> float | None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--species", type=int, default=2)
-    parser.add_argument("--population", type=int, default=60)
-    parser.add_argument("--generations", type=int, default=30)
+    add_run_options(parser, population=60, generations=30)
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    parser.add_argument("--seconds", type=float, default=8.0, help="simulated seconds per contest")
-    parser.add_argument("--workers", type=int, default=0, help="0: one per CPU")
     parser.add_argument("--quick", action="store_true", help="2 x 10, 5 generations, 2 s contests")
     parser.add_argument("--out", type=Path, help="keep the runs in this directory (one per seed)")
     args = parser.parse_args()
@@ -66,13 +63,15 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         root = args.out or Path(tmp)
         for seed in args.seeds:
-            config = RunConfig(species=args.species, population=args.population,
-                               generations=args.generations, seed=seed, workers=args.workers)
-            config = replace(config, contest=replace(config.contest, seconds=args.seconds))
+            config = run_config(args, seed)
             started = time.perf_counter()
             run = evolve(config, root / f"seed-{seed}", progress=Dots())
             metrics = run.metrics
-            medians = [[median_distances(run, m["generation"], s) for s in range(args.species)] for m in metrics]
+            contests: dict[int, list[dict]] = {}
+            for row in run.contests():
+                contests.setdefault(row["generation"], []).append(row)
+            medians = [[median_distances(contests.get(m["generation"], []), s) for s in range(args.species)]
+                       for m in metrics]
             print(file=sys.stderr)
             wall = time.perf_counter() - started
             names = [SPECIES_NAMES[s] for s in range(args.species)]

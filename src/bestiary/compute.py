@@ -74,10 +74,15 @@ ProgressCallback = Callable[[int, int], None]  # (tasks done, tasks in the batch
 def perform(task: Task) -> Result:
     """The default task function: the real viability check and contest."""
     from bestiary import contest
-    from bestiary.develop.body import grow
+    from bestiary.develop import develop, grow
 
     if isinstance(task, Check):
-        return Checked(contest.viability(task.genome, task.config), len(grow(task.genome).parts))
+        try:
+            phenotype = develop(task.genome)
+        except Exception:  # cannot develop: as before, viability says why
+            return Checked(contest.viability(task.genome, task.config), len(grow(task.genome).parts))
+        parts = len(phenotype.body.parts)
+        return Checked(contest.viability(phenotype, task.config), parts)
     if task.b is None:
         return contest.solo(task.a, task.config)
     return contest.contest(task.a, task.b, task.config)
@@ -114,7 +119,6 @@ class SerialEvaluator:
 
     def __init__(self, function: TaskFunction = perform) -> None:
         self.function = function
-        self.workers = 1
 
     def evaluate(self, tasks: Sequence[Task], progress: ProgressCallback | None = None) -> list[Result]:
         results = []
@@ -230,7 +234,7 @@ def make_evaluator(workers: int, function: TaskFunction = perform) -> ProcessEva
     in native code) costs that task, not the run. `SerialEvaluator` runs tasks in the calling
     process, for debugging and tests.
     """
-    return ProcessEvaluator(workers or (os.cpu_count() or 1), function)
+    return ProcessEvaluator(workers, function)
 
 
 def stragglers(costs: Sequence[int], fraction: float) -> list[int]:

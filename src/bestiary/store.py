@@ -225,12 +225,6 @@ class Store:
                     f"INSERT INTO {name} ({', '.join(columns)}) VALUES ({', '.join('?' * len(columns))})",
                     [tuple(row[c] for c in columns) for row in rows])
 
-    def discard_after(self, generation: int) -> None:
-        """Delete every row of generations after `generation` (leftovers of an older layout)."""
-        with _transaction(self._db):
-            for name in _COLUMNS:
-                self._db.execute(f"DELETE FROM {name} WHERE generation > ?", (generation,))
-
 
 @contextmanager
 def _transaction(db: sqlite3.Connection) -> Iterator[None]:

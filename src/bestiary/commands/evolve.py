@@ -8,7 +8,6 @@ that shows evolution happening in about 2 minutes on a 2-core machine. Values co
 from __future__ import annotations
 
 import math
-import time
 from pathlib import Path
 from typing import Annotated, Any, Optional
 
@@ -122,7 +121,7 @@ def evolve_command(
     out = out if out is not None else default_out()
     _err().print(f"Evolving into [bold]{escape(str(out))}[/bold]: {_summary(run_config)}")
     try:
-        with _Bars(run_config) as bars:
+        with _Bars() as bars:
             run = evolve(run_config, out, progress=bars)
     except (ConfigError, StoreError, ValueError) as e:
         raise _fail(str(e), 2 if isinstance(e, ConfigError) else 1) from None
@@ -156,7 +155,7 @@ def resume_command(
             _err().print(f"{escape(str(run))} is complete ({before.generations} generations); nothing to do.")
             return
         _err().print(f"Resuming {escape(str(run))} at generation {before.generations}: {_summary(config)}")
-        with _Bars(config) as bars:
+        with _Bars() as bars:
             done = resume(run, progress=bars, generations=generations, workers=workers)
     except (ConfigError, StoreError, ValueError) as e:
         raise _fail(str(e), 2 if isinstance(e, ConfigError) else 1) from None
@@ -272,13 +271,11 @@ class _Rate(ProgressColumn):
 class _Bars:
     """Draws the run's progress: a bar for the batch under way and one line per generation."""
 
-    def __init__(self, config: Any) -> None:
-        self.config = config
+    def __init__(self) -> None:
         self.bar = RichBar(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), _Rate(),
                            TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn(),
                            console=_err(), transient=True)
         self.task: Any = None
-        self.started = time.perf_counter()
 
     def __enter__(self) -> _Bars:
         self.bar.start()

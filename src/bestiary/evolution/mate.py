@@ -18,8 +18,8 @@ import numpy as np
 from bestiary.genome import bounds
 from bestiary.genome.model import Genome, Node
 from bestiary.genome.random import random_connection
-from bestiary.evolution.mutate import repair
-from bestiary.evolution.prune import prune, prune_nodes, reachable_nodes
+from bestiary.evolution.mutate import tidy
+from bestiary.evolution.prune import prune, reachable_nodes
 
 
 def crossover(a: Genome, b: Genome, rng: np.random.Generator, points: Sequence[int] | None = None) -> Genome:
@@ -60,7 +60,7 @@ def crossover(a: Genome, b: Genome, rng: np.random.Generator, points: Sequence[i
     )
     p = int(rng.integers(max(len(a.global_neurons), len(b.global_neurons)) + 1))
     global_neurons = a.global_neurons[:p] + b.global_neurons[p:]
-    return prune(repair(prune_nodes(Genome(nodes=nodes, global_neurons=global_neurons)), rng))
+    return prune(tidy(Genome(nodes=nodes, global_neurons=global_neurons), rng))
 
 
 def graft(a: Genome, b: Genome, rng: np.random.Generator) -> Genome:
@@ -101,4 +101,4 @@ def graft(a: Genome, b: Genome, rng: np.random.Generator) -> Genome:
     connections[k] = replace(connections[k], child=offset)
     nodes[i] = replace(nodes[i], connections=tuple(connections))
     child = Genome(nodes=tuple(nodes + grafted), global_neurons=a.global_neurons)
-    return prune(repair(prune_nodes(child), rng))
+    return prune(tidy(child, rng))

@@ -229,6 +229,12 @@ def repair(genome: Genome, rng: np.random.Generator) -> Genome:
     return Genome(nodes=tuple(nodes), global_neurons=tuple(global_neurons))
 
 
+def tidy(genome: Genome, rng: np.random.Generator) -> Genome:
+    """`genome` after a change of topology: its unreachable nodes removed (`prune_nodes`), then
+    the neural inputs that made invalid re-drawn (`repair`)."""
+    return repair(prune_nodes(genome), rng)
+
+
 def _redraw(rng: np.random.Generator, nodes: list[Node], node_index: int, n_global: int,
             neuron: int, k: int) -> Node:
     """nodes[node_index] with input k of its neuron `neuron` (-1: effector k) re-drawn at random,
@@ -275,7 +281,7 @@ class _Mutator:
         self.changes += old != new
 
     def genome(self, genome: Genome) -> Genome:
-        genome = repair(prune_nodes(self.outer(genome)), self.rng)
+        genome = tidy(self.outer(genome), self.rng)
         return prune(self.inner(genome))
 
     # --- scalar kinds ---

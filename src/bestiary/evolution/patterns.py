@@ -149,15 +149,13 @@ def random_opponents(eligible: Sequence[Sequence[int]], k: int, rng: np.random.G
         order: list[Who] = []
         for s, members in enumerate(eligible):
             order += [(s, members[j]) for j in rng.permutation(len(members))]
+        half = len(order) // 2
         if len(eligible) == 1:
             # One species: shuffling it is the whole permutation; pair neighbours.
-            half = len(order) // 2
             pairs = [(order[2 * j], order[2 * j + 1]) for j in range(half)]
-            rest = order[2 * half:]
         else:
-            half = len(order) // 2
             pairs = [(order[j], order[j + half]) for j in range(half)]
-            rest = order[2 * half:]
+        rest = order[2 * half:]
         for who in rest:
             others = [o for o in order if o != who and (len(eligible) == 1 or o[0] != who[0])]
             if others:

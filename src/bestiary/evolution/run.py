@@ -219,11 +219,11 @@ def _continue(path: Path, evaluator: Evaluator | None, progress: Progress | None
             config = config_io.from_dict({**config_io.to_dict(config), **changes})
             store.set_meta("config", config_io.dumps(config))
             config_io.save(config, path / CONFIG_NAME)
-        seeds = [None if text is None else genome_loads(text)
-                 for text in json.loads(store.meta("seed_genomes") or "[]")]
-        seeds += [None] * (config.species - len(seeds))
+        stored_seeds = store.meta("seed_genomes")
+        if stored_seeds is None:
+            raise StoreError(f"{path}: run.db is damaged: its meta table has no seed_genomes entry")
+        seeds = [None if text is None else genome_loads(text) for text in json.loads(stored_seeds)]
         last = store.last_complete()
-        store.discard_after(last)
         own = evaluator is None
         evaluator = evaluator or make_evaluator(config.workers)
         try:
@@ -238,11 +238,12 @@ def _continue(path: Path, evaluator: Evaluator | None, progress: Progress | None
                                                mutation=config.mutation)
                                for s in range(config.species)]
                     contests, rounds = _evaluate(g, members, config, evaluator, progress, 0), 1
-                store.write_generation(*_rows(g, members, contests, rounds, time.perf_counter() - started))
+                rows = _rows(g, members, contests, rounds, time.perf_counter() - started)
+                store.write_generation(*rows)
                 # Breed from what was stored, so an uninterrupted run and a resumed one read
                 # the same data.
                 members = _load_population(store, g, config)
-                progress.generation(_metrics(store, g)[0])
+                progress.generation(_metrics_entry(rows[0], rows[1]))
         finally:
             if own:
                 evaluator.close()
@@ -401,16 +402,19 @@ def _metrics(store: Store, generation: int | None = None) -> list[dict[str, Any]
     species_rows: dict[int, list[dict[str, Any]]] = {}
     for row in store.table("species_metrics", generation):
         species_rows.setdefault(row["generation"], []).append(row)
-    out = []
-    for g in store.table("generations", generation):
-        rows = species_rows.get(g["generation"], [])
-        entry = {k: g[k] for k in ("generation", "contests", "cut", "cost", "rounds", "wall_seconds")}
-        for key in ("best_index", "best_fitness", "best_distance", "mean_fitness", "mean_parts",
-                    "viable", "disqualified"):
-            entry[key] = [r[key] for r in rows]
-        entry["cut_individuals"] = [r["cut"] for r in rows]
-        out.append(entry)
-    return out
+    return [_metrics_entry(g, species_rows.get(g["generation"], []))
+            for g in store.table("generations", generation)]
+
+
+def _metrics_entry(gen_row: dict[str, Any], species_rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """One generation's entry of Run.metrics, from its generations row and its species_metrics
+    rows (in species order)."""
+    entry = {k: gen_row[k] for k in ("generation", "contests", "cut", "cost", "rounds", "wall_seconds")}
+    for key in ("best_index", "best_fitness", "best_distance", "mean_fitness", "mean_parts",
+                "viable", "disqualified"):
+        entry[key] = [r[key] for r in species_rows]
+    entry["cut_individuals"] = [r["cut"] for r in species_rows]
+    return entry
 
 
 def _stored_config(store: Store) -> RunConfig:
