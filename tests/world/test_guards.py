@@ -60,8 +60,8 @@ def test_the_passive_energy_guard_catches_a_leak(kit):
 
 
 def _contest_with(kit, creature: int, change, config=SHORT):
-    """A contest of an arm against a box in which, from step 10 on, `change` tampers with the
-    velocities (qvel, free joint first) of one creature after every step."""
+    """A contest of an arm against a box in which, from step 10 on, `change(data, c)` tampers with
+    one creature (c: its CreatureIndex) after every step."""
     a, b = develop(kit.limb(effector=0.3)), develop(kit.box())
     worlds = []
     saved = C.Arena.of
@@ -72,7 +72,7 @@ def _contest_with(kit, creature: int, change, config=SHORT):
 
     def on_step(model, data, step):
         if step >= 10:
-            change(data.qvel[worlds[-1].creatures[creature].dofs])
+            change(data, worlds[-1].creatures[creature])
 
     C.Arena.of = of
     try:
@@ -81,20 +81,26 @@ def _contest_with(kit, creature: int, change, config=SHORT):
         C.Arena.of = saved
 
 
-def _lift(v):
-    v[2] += 0.05
+def _lift(data, c):
+    # an invisible hand: an upward force of 1.05 x the creature's weight at its root
+    data.xfrc_applied[c.root, 2] = 1.05 * c.mass * 9.81
 
 
-def _fling(v):
-    v[0] = 100.0
+def _fling(data, c):
+    data.xfrc_applied[c.root, 0] = 2000.0 * c.mass  # 2000 m/s^2
 
 
-def _spin(v):
-    v[3] = 1000.0
+def _spin(data, c):
+    data.xfrc_applied[c.root, 5] = 1e5
 
 
-def _poison(v):
-    v[0] = np.nan
+def _poison(data, c):
+    data.qvel[c.dofs.start] = np.nan
+
+
+def _leak(data, c):
+    # energy from nowhere inside the creature: its joints sped up after every step
+    data.qvel[c.dofs.start + 6 : c.dofs.stop] += 0.5
 
 
 @pytest.mark.parametrize(
@@ -105,6 +111,7 @@ def _poison(v):
         (0, _fling, ("absurd speed",)),
         (1, _spin, ("absurd angular speed",)),
         (1, _poison, ("non-finite state", "MuJoCo warning mjWARN_BADQVEL")),
+        (0, _leak, ("energy leak (gained more energy than its motors supplied)",)),
     ],
 )
 def test_a_cheat_or_blow_up_disqualifies_the_culprit(kit, creature, change, reasons):

@@ -9,7 +9,7 @@ import pytest
 from bestiary.contest import ContestConfig
 from bestiary.genome.model import (CONTACT_SENSOR_0, FACES, PHOTO_SENSOR_0, Connection, Genome, Input,
                                    JointType, Node, Source)  # fmt: skip
-from bestiary.world.sensors import ACTIVE
+from bestiary.world.sensors import REPEL, ACTIVE
 
 SIZE = np.array([0.4, 0.3, 0.2])
 
@@ -130,9 +130,23 @@ def test_sensors_of_the_second_creature_go_to_its_own_brain(kit):
 
 
 def test_sensing_does_not_change_the_physics(kit):
-    # the compiled loop (step1, sensors, brains, step2) equals plain mj_step for a passive world
-    world = kit.scene(kit.limb(limit=2.0), config=ContestConfig())
-    kit.set_root(world, 0, (-2.0, 0.0, 0.5))
+    # sensors and brains (ACTIVE) leave a passive world's trajectory exactly as the bare loop
+    # (REPEL: step1, momentum projection, step2) computes it
+    worlds = [kit.scene(kit.limb(limit=2.0), config=ContestConfig()) for _ in range(2)]
+    for world in worlds:
+        kit.set_root(world, 0, (-2.0, 0.0, 0.5))
+        mujoco.mj_forward(world.model, world.data)
+        world.ticker.start()
+    worlds[0].ticker.advance(ACTIVE, 0, 200)
+    worlds[1].ticker.advance(REPEL, 0, 200)
+    assert worlds[0].data.qpos[2] < 0.45  # it fell
+    np.testing.assert_array_equal(worlds[0].data.qpos, worlds[1].data.qpos)
+
+
+def test_without_creatures_moving_the_loop_is_mujocos_step(kit):
+    # a lone box in free fall: the projection has nothing to correct, so the loop is mj_step
+    world = kit.scene(kit.box(), config=ContestConfig())
+    kit.set_root(world, 0, (-2.0, 0.0, 3.0))
     m, d = world.model, world.data
     mujoco.mj_forward(m, d)
     twin = mujoco.MjData(m)
@@ -141,7 +155,8 @@ def test_sensing_does_not_change_the_physics(kit):
     world.ticker.advance(ACTIVE, 0, 200)
     for _ in range(200):
         mujoco.mj_step(m, twin)
-    np.testing.assert_array_equal(d.qpos, twin.qpos)
+    np.testing.assert_allclose(d.qpos, twin.qpos, atol=1e-12)
+    assert d.qpos[2] < 2.9
 
 
 def test_a_mirrored_part_swaps_its_y_contact_faces(kit):

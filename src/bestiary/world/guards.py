@@ -75,8 +75,8 @@ class GuardConfig:
     max_spin: float = 500.0
     max_kinetic: float = 450.0
     passive_tolerance: float = 0.05
-    balance_tolerance: float = 0.5
-    balance_fraction: float = 0.1
+    balance_tolerance: float = 1.0
+    balance_fraction: float = 0.0
     interval: int = 25
 
 

@@ -83,23 +83,24 @@ _GUARD_MASK = (1 << 16) - 1
 # each sub-table starts in the int table (_O_), float table (_F_) and state array (_S_)
 (_NPARTS, _NCRE, _NBODY, _CUBE, _INTERVAL, _STILL_STEPS, _SETTLE,
  _B_QPOS, _B_QVEL, _B_XPOS, _B_XMAT, _B_SUBCOM, _B_QFRC, _B_CTRL, _B_XIPOS, _B_XIMAT, _B_CVEL,
+ _B_QCON, _B_QAPP, _B_XFRC, _B_QPAS, _B_QDMP, _CUBE_V0,
  _C_GEOM, _C_EXCLUDE, _C_FRAME,
  _O_PARTS, _O_GEOMPART, _O_CRE, _O_OWNER, _O_ROOTID,
- _F_BMASS, _F_BINERTIA, _F_HALF, _F_CMASS, _F_ARMATURE,
- _S_WORK, _S_WORKABS, _S_OWN0, _S_KIN, _S_POT, _S_QUIET, _S_ANCHOR, _S_TOUCH,
- _IHEADER) = range(39)  # fmt: skip
+ _F_BMASS, _F_BINERTIA, _F_HALF, _F_CMASS, _F_ARMATURE, _F_DAMPING,
+ _S_WORK, _S_MOTOR, _S_OWN0, _S_KIN, _S_POT, _S_QUIET, _S_ANCHOR, _S_TOUCH, _S_MOM, _S_CORR, _S_LOW, _PROJECT,
+ _IHEADER) = range(50)  # fmt: skip
 # part table columns
 _P_BODY, _P_CRE, _P_ROW, _P_MIRROR, _P_Q, _PCOLS = 0, 1, 2, 3, 4, 7
 # creature table columns
-_K_Q0, _K_Q1, _K_V0, _K_V1, _K_A0, _K_A1, _K_OPP, _K_SENS, _K_EFF, _KCOLS = range(10)
+_K_Q0, _K_Q1, _K_V0, _K_V1, _K_A0, _K_A1, _K_OPP, _K_SENS, _K_EFF, _K_ROOT, _KCOLS = range(11)
 # float table header
 (_DT, _MAXSPEED, _MAXSPIN, _MAXKIN, _PASSIVE, _BALANCE, _FRACTION, _STILL, _REST, _GRAVITY,
- _MASS, _FHEADER) = range(12)  # fmt: skip
+ _MASS, _GRAVITY_NOW, _FHEADER) = range(13)  # fmt: skip
 # state header
-_E0, _ANCHOR_STEP, _SHEADER = 0, 1, 2
+_E0, _ANCHOR_STEP, _WORLD_WORK, _PEAK, _SHEADER = 0, 1, 2, 3, 4
 
 _BUFFER_FIELDS = ("qpos", "qvel", "xpos", "xmat", "subtree_com", "qfrc_actuator", "ctrl", "xipos",
-                  "ximat", "cvel")  # fmt: skip
+                  "ximat", "cvel", "qfrc_constraint", "qfrc_applied", "xfrc_applied", "qfrc_passive", "qfrc_damper")  # fmt: skip
 # ---------------------------------------------------------------------------------------------
 # compiled pieces; `buf` is the flat view of mjData's buffer, I/F/S the tables of `Ticker`
 
@@ -245,7 +246,7 @@ def _energy(buf, I, F, S):
     cvel, xipos, ximat, subcom = I[_B_CVEL], I[_B_XIPOS], I[_B_XIMAT], I[_B_SUBCOM]
     owner, rootid, bmass, binertia = I[_O_OWNER], I[_O_ROOTID], I[_F_BMASS], I[_F_BINERTIA]
     kin, pot = I[_S_KIN], I[_S_POT]
-    g = F[_GRAVITY]
+    g = F[_GRAVITY_NOW]
     for c in range(n_cre):
         S[kin + c] = 0.0
         S[pot + c] = 0.0
@@ -297,7 +298,8 @@ def _slow_checks(buf, I, F, S, mode, step):
     """Energy guards, rest and stillness; returns guard bits and flags."""
     status = 0
     n_cre = I[_NCRE]
-    kin, pot, own0, work, workabs, cmass = I[_S_KIN], I[_S_POT], I[_S_OWN0], I[_S_WORK], I[_S_WORKABS], I[_F_CMASS]
+    kin, pot, own0, work, motor, cmass = I[_S_KIN], I[_S_POT], I[_S_OWN0], I[_S_WORK], I[_S_MOTOR], I[_F_CMASS]
+    low = I[_S_LOW]
     total = _energy(buf, I, F, S)
     quiet = I[_S_QUIET]
     if step == 0:
@@ -305,7 +307,9 @@ def _slow_checks(buf, I, F, S, mode, step):
         for c in range(n_cre):
             S[own0 + c] = S[kin + c] + S[pot + c]
             S[quiet + c] = 0.0
+            S[low + c] = 0.0
         S[_ANCHOR_STEP] = 0.0
+        S[_PEAK] = -np.inf
         _displacement(buf, I, F, S, True)
         return 0
     for c in range(n_cre):
@@ -321,17 +325,17 @@ def _slow_checks(buf, I, F, S, mode, step):
         if resting:
             status |= REST
         return status
-    w, wabs = 0.0, 0.0
     for c in range(n_cre):
-        w += S[work + c]
-        wabs += S[workabs + c]
-    if total - S[_E0] - w > F[_BALANCE] * F[_MASS] + F[_FRACTION] * wabs:
-        culprit, surplus = 0, -np.inf
-        for c in range(n_cre):
-            s = S[kin + c] + S[pot + c] - S[own0 + c] - S[work + c]
-            if s > surplus:
-                culprit, surplus = c, s
-        status |= _ENERGY_LEAK << (8 * culprit)
+        # the energy balance: what the creature gained beyond the work of the honest forces
+        # acting on it (motors, damping, contacts, limits: `_work`), per kg of its own mass
+        surplus = (S[kin + c] + S[pot + c] - S[own0 + c] - S[work + c]) / F[cmass + c]
+        # measured from its lowest value so far: the integrator's own dissipation (the balance
+        # only ever drifts down on its own) must not hide a later gain
+        S[low + c] = min(S[low + c], surplus)
+        rise = surplus - S[low + c]
+        S[_PEAK] = max(S[_PEAK], rise)
+        if rise > F[_BALANCE] + F[_FRACTION] * abs(S[motor + c]) / F[cmass + c]:
+            status |= _ENERGY_LEAK << (8 * c)
     if _displacement(buf, I, F, S, False) > F[_STILL]:
         _displacement(buf, I, F, S, True)
         S[_ANCHOR_STEP] = step
@@ -342,27 +346,213 @@ def _slow_checks(buf, I, F, S, mode, step):
 
 @numba.njit(cache=True, nogil=True)
 def _check(buf, I, F, S, mode, step):
-    """Guards on the current state (after mj_step1) and, in ACTIVE mode (whose energy balance
-    alone reads it), the motors' work; guard bits and flags."""
+    """Guards on the current state (after mj_step1); guard bits and flags."""
     status = 0
-    cre, qpos, qvel, qfrc = I[_O_CRE], I[_B_QPOS], I[_B_QVEL], I[_B_QFRC]
-    work, workabs = I[_S_WORK], I[_S_WORKABS]
-    dt = F[_DT]
+    cre, qpos, qvel = I[_O_CRE], I[_B_QPOS], I[_B_QVEL]
     for c in range(I[_NCRE]):
         row = cre + _KCOLS * c
         v0, v1 = qvel + I[row + _K_V0], qvel + I[row + _K_V1]
         bits = _motion_status(buf, qpos + I[row + _K_Q0], qpos + I[row + _K_Q1], v0, v1, F[_MAXSPEED], F[_MAXSPIN])
         status |= bits << (8 * c)
-        if mode == ACTIVE:
-            # the motors' work over the step just taken: its torque times the velocity it produced
-            power = 0.0
-            for i in range(v0 + 6, v1):
-                power += buf[qfrc - qvel + i] * buf[i]
-            S[work + c] += power * dt
-            S[workabs + c] += abs(power) * dt
     if mode != REPEL and step % I[_INTERVAL] == 0:
         status |= _slow_checks(buf, I, F, S, mode, step)
     return status
+
+
+@numba.njit(cache=True, nogil=True)
+def _work(buf, I, F, S):
+    """After mj_step2: the work of every honest force over the step just taken, each force
+    times the velocity it produced (the energy balance's budget, module docstring of guards).
+
+    Per creature: motors, passive forces, joint damping as the implicit integrator applies it
+    (-b v at the new velocity) and constraints (contacts, joint limits); the cube's
+    constraint work goes to the world's. Applied forces (qfrc_applied, xfrc_applied) are not
+    honest sources and are left out: an energy leak through them is what the guard finds."""
+    cre, qvel, act, qpas, qdmp, qcon = I[_O_CRE], I[_B_QVEL], I[_B_QFRC], I[_B_QPAS], I[_B_QDMP], I[_B_QCON]
+    work, motor, damping, dt = I[_S_WORK], I[_S_MOTOR], I[_F_DAMPING], F[_DT]
+    for c in range(I[_NCRE]):
+        row = cre + _KCOLS * c
+        v0, v1 = I[row + _K_V0], I[row + _K_V1]
+        total, motors = 0.0, 0.0
+        for i in range(v0, v1):
+            v = buf[qvel + i]
+            m = buf[act + i] * v
+            motors += m
+            total += m + (buf[qpas + i] - buf[qdmp + i] + buf[qcon + i]) * v - F[damping + i] * v * v
+        S[work + c] += total * dt
+        S[motor + c] += motors * dt
+    v0 = I[_CUBE_V0]
+    if v0 >= 0:
+        total = 0.0
+        for i in range(v0, v0 + 6):
+            total += (buf[qpas + i] + buf[qcon + i]) * buf[qvel + i]
+        S[_WORLD_WORK] += total * dt
+
+
+@numba.njit(cache=True, nogil=True)
+def _momenta(buf, I, F, c, out):
+    """Creature c's linear momentum (kg m/s), angular momentum about its centre of mass
+    (kg m^2/s) and inertia tensor about it (row-major) into out[0:3], out[3:6], out[6:15];
+    from the current kinematics and velocities (after mj_step1)."""
+    cvel, xipos, ximat, subcom = I[_B_CVEL], I[_B_XIPOS], I[_B_XIMAT], I[_B_SUBCOM]
+    owner, bmass, binertia = I[_O_OWNER], I[_F_BMASS], I[_F_BINERTIA]
+    root = I[I[_O_CRE] + _KCOLS * c + _K_ROOT]
+    cx = subcom + 3 * root
+    for i in range(15):
+        out[i] = 0.0
+    for b in range(1, I[_NBODY]):
+        if I[owner + b] != c:
+            continue
+        v, x, r, m = cvel + 6 * b, xipos + 3 * b, ximat + 9 * b, F[bmass + b]
+        wx, wy, wz = buf[v], buf[v + 1], buf[v + 2]
+        rx, ry, rz = buf[x] - buf[cx], buf[x + 1] - buf[cx + 1], buf[x + 2] - buf[cx + 2]
+        # cvel's linear part is the velocity of the point at the tree's centre of mass
+        vx = buf[v + 3] + wy * rz - wz * ry
+        vy = buf[v + 4] + wz * rx - wx * rz
+        vz = buf[v + 5] + wx * ry - wy * rx
+        out[0] += m * vx
+        out[1] += m * vy
+        out[2] += m * vz
+        # world inertia R diag(I) R^T, its product with w, and the parallel-axis term
+        i0 = binertia + 3 * b
+        for a in range(3):
+            for e in range(3):
+                t = (buf[r + 3 * a] * F[i0] * buf[r + 3 * e] + buf[r + 3 * a + 1] * F[i0 + 1] * buf[r + 3 * e + 1]
+                     + buf[r + 3 * a + 2] * F[i0 + 2] * buf[r + 3 * e + 2])  # fmt: skip
+                out[6 + 3 * a + e] += t
+        out[3] += m * (ry * vz - rz * vy)
+        out[4] += m * (rz * vx - rx * vz)
+        out[5] += m * (rx * vy - ry * vx)
+        r2 = rx * rx + ry * ry + rz * rz
+        out[6] += m * (r2 - rx * rx)
+        out[7] -= m * rx * ry
+        out[8] -= m * rx * rz
+        out[9] -= m * ry * rx
+        out[10] += m * (r2 - ry * ry)
+        out[11] -= m * ry * rz
+        out[12] -= m * rz * rx
+        out[13] -= m * rz * ry
+        out[14] += m * (r2 - rz * rz)
+        # spin part: (R diag(I) R^T) w, accumulated separately from the tensor above
+        for a in range(3):
+            out[3 + a] += ((buf[r + 3 * a] * F[i0] * (buf[r] * wx + buf[r + 3] * wy + buf[r + 6] * wz))
+                           + (buf[r + 3 * a + 1] * F[i0 + 1] * (buf[r + 1] * wx + buf[r + 4] * wy + buf[r + 7] * wz))
+                           + (buf[r + 3 * a + 2] * F[i0 + 2] * (buf[r + 2] * wx + buf[r + 5] * wy + buf[r + 8] * wz)))  # fmt: skip
+
+
+@numba.njit(cache=True, nogil=True)
+def _conserve(buf, I, F, S, step, tmp):
+    """Momentum projection, after mj_step1: internal forces cannot move a centre of mass.
+
+    At step 0 each creature's momenta become the reference. Later the reference has grown by
+    the external impulses of every step (`_external`), and the root's velocity is corrected so
+    that the creature's angular momentum about its centre of mass, then its linear momentum,
+    equal the reference exactly: the first-order integrator's momentum error is removed at
+    every step (module docstring)."""
+    cre, qpos, qvel, xpos, xmat, subcom = I[_O_CRE], I[_B_QPOS], I[_B_QVEL], I[_B_XPOS], I[_B_XMAT], I[_B_SUBCOM]
+    mom, corr = I[_S_MOM], I[_S_CORR]
+    for c in range(I[_NCRE]):
+        _momenta(buf, I, F, c, tmp)
+        ref = mom + 9 * c
+        if I[_PROJECT] == 0:
+            continue
+        if step == 0:
+            for i in range(6):
+                S[ref + i] = tmp[i]
+            cx = subcom + 3 * I[cre + _KCOLS * c + _K_ROOT]
+            for i in range(3):
+                S[ref + 6 + i] = buf[cx + i]
+            continue
+        row = cre + _KCOLS * c
+        root, v0 = I[row + _K_ROOT], qvel + I[row + _K_V0]
+        mass = F[I[_F_CMASS] + c]
+        # angular: solve Ic dw = Lref - L (Cramer's rule on the symmetric 3x3 tensor)
+        a, b_, c_, d, e, f = tmp[6], tmp[7], tmp[8], tmp[10], tmp[11], tmp[14]
+        det = a * (d * f - e * e) - b_ * (b_ * f - e * c_) + c_ * (b_ * e - d * c_)
+        lx, ly, lz = S[ref + 3] - tmp[3], S[ref + 4] - tmp[4], S[ref + 5] - tmp[5]
+        wx = wy = wz = 0.0
+        if det > 1e-300:
+            wx = (lx * (d * f - e * e) - b_ * (ly * f - e * lz) + c_ * (ly * e - d * lz)) / det
+            wy = (a * (ly * f - e * lz) - lx * (b_ * f - e * c_) + c_ * (b_ * lz - ly * c_)) / det
+            wz = (a * (d * lz - ly * e) - b_ * (b_ * lz - ly * c_) + lx * (b_ * e - d * c_)) / det
+        r = xmat + 9 * root
+        # the free joint's angular velocity is in the root's frame: add R^T dw
+        buf[v0 + 3] += buf[r] * wx + buf[r + 3] * wy + buf[r + 6] * wz
+        buf[v0 + 4] += buf[r + 1] * wx + buf[r + 4] * wy + buf[r + 7] * wz
+        buf[v0 + 5] += buf[r + 2] * wx + buf[r + 5] * wy + buf[r + 8] * wz
+        # that turned the whole creature about its root's origin, moving its centre of mass
+        x, cx = xpos + 3 * root, subcom + 3 * root
+        dx, dy, dz = buf[cx] - buf[x], buf[cx + 1] - buf[x + 1], buf[cx + 2] - buf[x + 2]
+        px = tmp[0] + mass * (wy * dz - wz * dy)
+        py = tmp[1] + mass * (wz * dx - wx * dz)
+        pz = tmp[2] + mass * (wx * dy - wy * dx)
+        ux, uy, uz = (S[ref] - px) / mass, (S[ref + 1] - py) / mass, (S[ref + 2] - pz) / mass
+        buf[v0] += ux
+        buf[v0 + 1] += uy
+        buf[v0 + 2] += uz
+        # position: the centre of mass moves by the corrected velocity (semi-implicit Euler, as
+        # MuJoCo moves a free body); the integrator's position update of the joints moved it
+        # otherwise (a second-order error that does not average out), so the whole creature is
+        # shifted onto the reference (this step's kinematics stay those before the shift)
+        q0, dt = qpos + I[row + _K_Q0], F[_DT]
+        for i in range(3):
+            S[ref + 6 + i] += dt * S[ref + i] / mass
+            buf[q0 + i] += S[ref + 6 + i] - buf[cx + i]
+        size = np.sqrt(ux * ux + uy * uy + uz * uz)
+        if size > S[corr + c]:
+            S[corr + c] = size
+
+
+@numba.njit(cache=True, nogil=True)
+def _external(buf, I, F, S):
+    """After mj_step2: add the step's external impulses to each creature's momentum reference.
+
+    On the root's free joint the generalized forces of internal pairs (own contacts, joint
+    limits, motors, damping) cancel, so its rows of qfrc_constraint + qfrc_applied +
+    qfrc_passive are the external force (world frame) and torque about the root's origin (root
+    frame); xfrc_applied (at each body's centre of mass) and gravity are added."""
+    cre, xpos, xmat, subcom, xipos = I[_O_CRE], I[_B_XPOS], I[_B_XMAT], I[_B_SUBCOM], I[_B_XIPOS]
+    qcon, qapp, qpas, xfrc, owner = I[_B_QCON], I[_B_QAPP], I[_B_QPAS], I[_B_XFRC], I[_O_OWNER]
+    mom, dt, g = I[_S_MOM], F[_DT], F[_GRAVITY_NOW]
+    for c in range(I[_NCRE]):
+        row = cre + _KCOLS * c
+        root, v0 = I[row + _K_ROOT], I[row + _K_V0]
+        x, r, cx = xpos + 3 * root, xmat + 9 * root, subcom + 3 * root
+        a, p_, q_ = qcon + v0, qapp + v0, qpas + v0
+        fx, fy, fz = buf[a] + buf[p_] + buf[q_], buf[a + 1] + buf[p_ + 1] + buf[q_ + 1], buf[a + 2] + buf[p_ + 2] + buf[q_ + 2]
+        mx, my, mz = buf[a + 3] + buf[p_ + 3] + buf[q_ + 3], buf[a + 4] + buf[p_ + 4] + buf[q_ + 4], buf[a + 5] + buf[p_ + 5] + buf[q_ + 5]
+        # torque about the root's origin in world frame
+        tx = buf[r] * mx + buf[r + 1] * my + buf[r + 2] * mz
+        ty = buf[r + 3] * mx + buf[r + 4] * my + buf[r + 5] * mz
+        tz = buf[r + 6] * mx + buf[r + 7] * my + buf[r + 8] * mz
+        for b in range(1, I[_NBODY]):
+            if I[owner + b] != c:
+                continue
+            q = xfrc + 6 * b
+            bx, by, bz = buf[q], buf[q + 1], buf[q + 2]
+            if bx == 0.0 and by == 0.0 and bz == 0.0 and buf[q + 3] == 0.0 and buf[q + 4] == 0.0 and buf[q + 5] == 0.0:
+                continue
+            p = xipos + 3 * b
+            rx, ry, rz = buf[p] - buf[x], buf[p + 1] - buf[x + 1], buf[p + 2] - buf[x + 2]
+            fx += bx
+            fy += by
+            fz += bz
+            tx += buf[q + 3] + ry * bz - rz * by
+            ty += buf[q + 4] + rz * bx - rx * bz
+            tz += buf[q + 5] + rx * by - ry * bx
+        # about the centre of mass: tau_c = tau_root - (c - root) x F (gravity has no moment there)
+        dx, dy, dz = buf[cx] - buf[x], buf[cx + 1] - buf[x + 1], buf[cx + 2] - buf[x + 2]
+        tx -= dy * fz - dz * fy
+        ty -= dz * fx - dx * fz
+        tz -= dx * fy - dy * fx
+        ref = mom + 9 * c
+        mass = F[I[_F_CMASS] + c]
+        S[ref] += dt * fx
+        S[ref + 1] += dt * fy
+        S[ref + 2] += dt * (fz - mass * g)
+        S[ref + 3] += dt * tx
+        S[ref + 4] += dt * ty
+        S[ref + 5] += dt * tz
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -380,7 +570,7 @@ def _make_advance(tag: str):
     the brain changes."""
 
     @numba.njit(cache=True)
-    def advance(step1, step2, model, data, ncon, warn, buf, cf, ci, I, F, S, fa, ia, fb, ib,
+    def advance(step1, step2, model, data, ncon, warn, buf, cf, ci, I, F, S, tmp, fa, ia, fb, ib,
                 mode, step0, n, stop, final):  # fmt: skip
         assert len(tag) > 0
         halt = _GUARD_MASK | stop
@@ -390,6 +580,7 @@ def _make_advance(tag: str):
             step1(model, data)
             if _warned(warn):
                 return WARNED, k
+            _conserve(buf, I, F, S, step0 + k, tmp)
             status = _check(buf, I, F, S, mode, step0 + k)
             if status & halt:
                 return status, k
@@ -405,10 +596,14 @@ def _make_advance(tag: str):
             step2(model, data)
             if _warned(warn):
                 return WARNED, k + 1
+            _external(buf, I, F, S)
+            if mode == ACTIVE:
+                _work(buf, I, F, S)
         if final:
             step1(model, data)  # the final state's kinematics, for its guards
             if _warned(warn):
                 return WARNED, n
+            _conserve(buf, I, F, S, step0 + n, tmp)
             return _check(buf, I, F, S, mode, step0 + n), n
         return 0, n
 
@@ -579,6 +774,7 @@ class Ticker:
         still_seconds: float = 1.0,
         relax_rest: float = 1e-3,
         relax_settle: float = 0.2,
+        conserve_momentum: bool = True,
     ) -> None:
         if not 1 <= len(creatures) <= 2 or len(brains) != len(creatures):
             raise ValueError("creatures: one or two, with one brain each")
@@ -615,7 +811,7 @@ class Ticker:
             _, _, sens0, eff0 = arrays[k]
             other = creatures[1 - k].root if n_cre == 2 else -1
             table.append([c.qpos.start, c.qpos.stop, c.dofs.start, c.dofs.stop, c.actuators.start,
-                          c.actuators.stop, other, sens0, eff0])  # fmt: skip
+                          c.actuators.stop, other, sens0, eff0, c.root])  # fmt: skip
             first = len(parts)
             for i in range(c.n_parts):
                 b = int(c.bodies[i])
@@ -629,10 +825,12 @@ class Ticker:
         header = np.zeros(_IHEADER, np.int64)
         header[_NPARTS], header[_NCRE], header[_NBODY] = n_parts, n_cre, model.nbody
         header[_CUBE] = max(int(cube_body), 0)
+        header[_CUBE_V0] = int(model.body_dofadr[cube_body]) if cube_body > 0 else -1
         header[_INTERVAL] = guard.interval
+        header[_PROJECT] = int(conserve_momentum)
         header[_STILL_STEPS] = round(still_seconds / dt)
         header[_SETTLE] = max(1, int(np.ceil(relax_settle / (guard.interval * dt))))
-        for slot, name in zip(range(_B_QPOS, _B_CVEL + 1), _BUFFER_FIELDS):
+        for slot, name in zip(range(_B_QPOS, _B_QDMP + 1), _BUFFER_FIELDS):
             header[slot] = offsets[name]
         header[_C_GEOM], header[_C_EXCLUDE], header[_C_FRAME] = columns["geom"], columns["exclude"], columns["frame"]
         at = _IHEADER
@@ -642,38 +840,61 @@ class Ticker:
 
         half = np.concatenate([c.half_size.ravel() for c in creatures])
         sections_f = [model.body_mass.astype(float), model.body_inertia.astype(float).ravel(), half,
-                      np.array([c.mass for c in creatures]), model.dof_armature.astype(float)]  # fmt: skip
+                      np.array([c.mass for c in creatures]), model.dof_armature.astype(float),
+                      model.dof_damping.astype(float)]  # fmt: skip
         f_head = np.zeros(_FHEADER)
         f_head[_DT], f_head[_MAXSPEED], f_head[_MAXSPIN] = dt, guard.max_speed, guard.max_spin
         f_head[_MAXKIN], f_head[_PASSIVE] = guard.max_kinetic, guard.passive_tolerance
         f_head[_BALANCE], f_head[_FRACTION] = guard.balance_tolerance, guard.balance_fraction
         f_head[_STILL], f_head[_REST] = still_distance, relax_rest
-        f_head[_GRAVITY] = -float(model.opt.gravity[2])
+        f_head[_GRAVITY] = f_head[_GRAVITY_NOW] = -float(model.opt.gravity[2])
         f_head[_MASS] = float(model.body_mass[1:].sum())
         at_f = _FHEADER
-        for slot, section in zip(range(_F_BMASS, _F_ARMATURE + 1), sections_f):
+        for slot, section in zip(range(_F_BMASS, _F_DAMPING + 1), sections_f):
             header[slot] = at_f
             at_f += len(section)
 
-        sizes = [n_cre, n_cre, n_cre, n_cre, n_cre, n_cre, 24 * n_parts, 6 * n_parts]
+        sizes = [n_cre, n_cre, n_cre, n_cre, n_cre, n_cre, 24 * n_parts, 6 * n_parts, 9 * n_cre, n_cre, n_cre]
         at_s = _SHEADER
-        for slot, size in zip(range(_S_WORK, _S_TOUCH + 1), sizes):
+        for slot, size in zip(range(_S_WORK, _S_LOW + 1), sizes):
             header[slot] = at_s
             at_s += size
 
         self.I = np.concatenate([header, *sections_i])
         self.F = np.concatenate([f_head, *sections_f])
         self.S = np.zeros(at_s)
+        self._tmp = np.zeros(15)  # scratch of the momentum projection
 
     def start(self) -> None:
-        """Begin a phase: zero the motor work, energies and anchors (the next step is step 0)."""
+        """Begin a phase: zero the motor work, energies, anchors and momentum references (the
+        next step is step 0); gravity as the model's flags have it now."""
         self.S[:] = 0.0
+        m, I, F = self.model, self.I, self.F
+        off = m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_GRAVITY
+        F[_GRAVITY_NOW] = 0.0 if off else F[_GRAVITY]
+        # masses as the model has them now (a caller may have changed them since)
+        n_cre = len(self.creatures)
+        F[I[_F_BMASS] : I[_F_BMASS] + m.nbody] = m.body_mass
+        F[I[_F_BINERTIA] : I[_F_BINERTIA] + 3 * m.nbody] = m.body_inertia.ravel()
+        F[I[_F_CMASS] : I[_F_CMASS] + n_cre] = [m.body_subtreemass[c.root] for c in self.creatures]
+        F[_MASS] = float(m.body_mass[1:].sum())
+
+    def balance_peak(self) -> float:
+        """The largest energy surplus of the phase so far (world energy gained beyond the work of
+        its honest forces), J per kg of moving mass: how close the phase came to the guard."""
+        return float(self.S[_PEAK])
+
+    def corrections(self) -> np.ndarray:
+        """Per creature, the largest momentum correction of the phase so far, m/s (module
+        docstring: momentum)."""
+        at = self.I[_S_CORR]
+        return self.S[at : at + len(self.creatures)].copy()
 
     def advance(self, mode: int, step0: int, n: int, stop: int = 0, final: bool = False) -> tuple[int, int]:
         """Run up to n physics steps (class docstring); (result, steps taken)."""
         ncon, warn = self._struct
         result, done = _advance(_STEPS[0], _STEPS[1], self.model._address, self.data._address, ncon, warn,
-                                self.buf, self.cf, self.ci, self.I, self.F, self.S, self.fa, self.ia,
+                                self.buf, self.cf, self.ci, self.I, self.F, self.S, self._tmp, self.fa, self.ia,
                                 self.fb, self.ib, mode, step0, n, stop, final)  # fmt: skip
         return int(result), int(done)
 

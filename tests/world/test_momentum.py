@@ -1,0 +1,120 @@
+"""Momentum honesty: internal forces never move a creature's centre of mass (issue 7).
+
+MuJoCo's first-order integrator does not conserve momentum: a free-floating creature whose motors
+reverse at full strength drifts, its centre of mass moving by centimetres per second. The compiled
+loop projects every creature's momenta back onto what the external forces allow (world.sensors,
+`_conserve`), so no drive can propel a creature through space. These tests drive creatures with
+saturated square-wave motors in space (no gravity, no ground) and in the air.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from bestiary.contest import Arena, ContestConfig
+from bestiary.develop import develop
+from bestiary.genome.drive import oscillating
+from bestiary.genome.model import JointType
+from bestiary.world.sensors import ACTIVE, Ticker
+
+
+def _in_space(world: Arena) -> None:
+    """No gravity and no ground: the creature floats free."""
+    m = world.model
+    m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_GRAVITY)
+    ground = m.geom("ground").id
+    m.geom_contype[ground] = m.geom_conaffinity[ground] = 0
+
+
+def _flail(world: Arena, seconds: float, conserve: bool = True) -> tuple[float, float, float]:
+    """Run creature 0 for `seconds`; (largest centre-of-mass velocity change m/s, largest spin
+    change rad/s, centre-of-mass displacement beyond its initial velocity's, m)."""
+    m, d = world.model, world.data
+    config = ContestConfig()
+    ticker = Ticker(m, d, world.creatures, world.brains, world.cube_body, config.guard_config,
+                    conserve_momentum=conserve)  # fmt: skip
+    c = world.creatures[0]
+    mujoco.mj_forward(m, d)
+    mujoco.mj_subtreeVel(m, d)
+    v0, com0 = d.subtree_linvel[c.root].copy(), d.subtree_com[c.root].copy()
+    inertia = _inertia(m, d, c)
+    l0 = d.subtree_angmom[c.root].copy()
+    ticker.start()
+    worst_v = worst_w = 0.0
+    steps, chunk = round(seconds / m.opt.timestep), 25
+    for k in range(0, steps, chunk):
+        result, _ = ticker.advance(ACTIVE, k, chunk, final=True)
+        assert result & 0xFFFF == 0
+        mujoco.mj_forward(m, d)
+        mujoco.mj_subtreeVel(m, d)
+        worst_v = max(worst_v, float(np.linalg.norm(d.subtree_linvel[c.root] - v0)))
+        spin = np.linalg.solve(inertia, d.subtree_angmom[c.root] - l0)
+        worst_w = max(worst_w, float(np.linalg.norm(spin)))
+    moved = float(np.linalg.norm(d.subtree_com[c.root] - com0 - v0 * steps * m.opt.timestep))
+    return worst_v, worst_w, moved
+
+
+def _inertia(m, d, c) -> np.ndarray:
+    """The creature's inertia tensor about its centre of mass now, kg m^2."""
+    com = d.subtree_com[c.root]
+    total = np.zeros((3, 3))
+    for b in c.bodies:
+        r = d.xipos[b] - com
+        rot = d.ximat[b].reshape(3, 3)
+        total += rot @ np.diag(m.body_inertia[b]) @ rot.T + m.body_mass[b] * (r @ r * np.eye(3) - np.outer(r, r))
+    return total
+
+
+def _flailer(kit):
+    """A heavy block swinging a long arm on a spherical joint, every motor saturated."""
+    genome = kit.limb(joint=JointType.SPHERICAL, limit=2.0, root=(0.3, 0.3, 0.3), child=(0.8, 0.15, 0.1),
+                      grandchild=None)  # fmt: skip
+    world = kit.scene(develop(oscillating(genome, frequency=3.0)))
+    kit.set_root(world, 0, (-3.0, 0.0, 2.0))
+    return world
+
+
+def test_without_the_projection_a_flailing_creature_propels_itself(kit):
+    # the cheat the projection exists for: the integrator alone lets internal forces move it
+    world = _flailer(kit)
+    _in_space(world)
+    worst_v, _, moved = _flail(world, 4.0, conserve=False)
+    assert worst_v > 0.01 or moved > 0.02
+
+
+@pytest.mark.parametrize("frequency", [1.0, 3.0, 7.0])
+def test_internal_forces_cannot_move_a_centre_of_mass_in_space(kit, frequency):
+    genome = kit.limb(joint=JointType.SPHERICAL, limit=2.0, root=(0.3, 0.3, 0.3), child=(0.8, 0.15, 0.1))
+    world = kit.scene(develop(oscillating(genome, frequency=frequency)))
+    kit.set_root(world, 0, (-3.0, 0.0, 2.0))
+    _in_space(world)
+    worst_v, worst_w, moved = _flail(world, 8.0)
+    assert worst_v <= 0.01  # m/s, issue 7's bound
+    assert worst_w <= 0.01  # rad/s
+    assert moved <= 1e-3  # m
+
+
+def test_a_creature_in_free_fall_keeps_the_momentum_gravity_gives_it(kit):
+    # airborne with gravity: the centre of mass falls exactly as g says, whatever the motors do
+    world = _flailer(kit)
+    world.model.geom_contype[world.model.geom("ground").id] = 0
+    world.model.geom_conaffinity[world.model.geom("ground").id] = 0
+    m, d = world.model, world.data
+    config = ContestConfig()
+    ticker = Ticker(m, d, world.creatures, world.brains, world.cube_body, config.guard_config)
+    c = world.creatures[0]
+    mujoco.mj_forward(m, d)
+    com0 = d.subtree_com[c.root].copy()
+    ticker.start()
+    steps = 500  # 1 s
+    result, _ = ticker.advance(ACTIVE, 0, steps, final=True)
+    assert result & 0xFFFF == 0
+    mujoco.mj_forward(m, d)
+    mujoco.mj_subtreeVel(m, d)
+    dt = m.opt.timestep
+    assert d.subtree_linvel[c.root] == pytest.approx([0.0, 0.0, -9.81 * steps * dt], abs=1e-9)
+    # semi-implicit Euler, as MuJoCo moves a free body: z drops by g dt^2 n (n + 1) / 2
+    drop = 9.81 * dt * dt * steps * (steps + 1) / 2
+    assert d.subtree_com[c.root] - com0 == pytest.approx([0.0, 0.0, -drop], abs=1e-9)
