@@ -124,8 +124,10 @@ class ContestConfig:
         }
         for name, (low, high) in ranges.items():
             value = getattr(self, name)
-            if isinstance(value, bool) or not (isinstance(value, (int, float)) and low <= value <= high):
-                out.append(f"{name}: {value!r} is outside [{low:g}, {high:g}]")
+            open_low = name == "seconds"  # a contest of no time decides nothing
+            if isinstance(value, bool) or not (isinstance(value, (int, float)) and low <= value <= high
+                                               and not (open_low and value == low)):
+                out.append(f"{name}: {value!r} is outside {'(' if open_low else '['}{low:g}, {high:g}]")
         for name, (low, high) in (("max_parts", (1, 1000)), ("guard_interval", (1, 1000))):
             value = getattr(self, name)
             if isinstance(value, bool) or not (isinstance(value, int) and low <= value <= high):

@@ -98,7 +98,7 @@ def test_evolve_help_shows_the_run_config_defaults() -> None:
     (["--population", "1"], "population: 1 is outside [2, 10000]"),
     (["--survival", "1.5"], "survival: 1.5 is outside (0, 1)"),
     (["--pattern", "tournament"], "pattern: 'tournament' needs species = 1"),
-    (["--seconds", "-2"], "contest.seconds: -2.0 is outside [0, 600]"),
+    (["--seconds", "-2"], "contest.seconds: -2.0 is outside (0, 600]"),
     (["--species", "1", "--seed-genome", "a.json", "--seed-genome", "b.json"], "seed_genomes: 2 files for 1 species"),
 ])
 def test_bad_options_are_named_and_nothing_is_written(tmp_path: Path, args: list[str], message: str) -> None:

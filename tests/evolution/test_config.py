@@ -56,7 +56,15 @@ def test_load_resolves_seed_genomes_relative_to_the_file(tmp_path):
     ('seed_genomes = ["a", "b", "c"]', "seed_genomes: 3 files for 2 species"),
     ("seed_genomes = 3", "seed_genomes: expected a list of file names, got 3"),
     ("populaton = 5", "populaton: unknown key (did you mean population?)"),
-    ("[contest]\nseconds = -1.0", "contest.seconds: -1.0 is outside [0, 600]"),
+    ("[contest]\nseconds = -1.0", "contest.seconds: -1.0 is outside (0, 600]"),
+    ("[contest]\nseconds = 0.0", "contest.seconds: 0.0 is outside (0, 600]"),
+    ('pattern = "k-random"\npopulation = 4\nopponents = 99',
+     "opponents: 99 is outside [1, 4] (k-random: at most the possible opponents of an individual, "
+     "the members of the other species)"),
+    ('pattern = "k-random"\nspecies = 3\npopulation = 4\nopponents = 9', "opponents: 9 is outside [1, 8]"),
+    ('pattern = "k-random"\nspecies = 1\npopulation = 4\nopponents = 4',
+     "opponents: 4 is outside [1, 3] (k-random: at most the possible opponents of an individual, "
+     "population - 1, with one species)"),
     ("[contest]\nsecond = 1.0", "contest.second: unknown key (did you mean seconds?)"),
     ("[contest]\nmax_cost = 5", "contest.max_cost: set it as the top-level key contest_max_cost"),
     ('[contest]\nseconds = "long"', "contest.seconds: expected a number, got 'long'"),
@@ -86,3 +94,20 @@ def test_python_construction_is_checked_too():
 def test_a_missing_file_is_a_config_error(tmp_path):
     with pytest.raises(ConfigError, match="no such file"):
         config_io.load(tmp_path / "nope.toml")
+
+
+@pytest.mark.parametrize("settings", [
+    dict(pattern="k-random", species=1, population=4, opponents=3),
+    dict(pattern="k-random", species=2, population=4, opponents=4),
+    dict(pattern="k-random", species=3, population=4, opponents=8),
+    dict(pattern="all-vs-best", species=2, population=2),  # opponents (default 3) means nothing here
+    dict(contest=ContestConfig(seconds=1e-3)),
+])
+def test_the_limits_themselves_are_accepted(settings):
+    RunConfig(**settings)
+
+
+def test_one_bad_number_is_not_reported_twice():
+    with pytest.raises(ConfigError) as e:
+        RunConfig(pattern="k-random", population=4, opponents=101)
+    assert e.value.errors == ["opponents: 101 is outside [1, 100]"]

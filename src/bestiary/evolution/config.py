@@ -51,7 +51,8 @@ class RunConfig:
     species, population: how many species and the fixed size of each (individuals compete only
         against other species when there are several).
     generations: generations to evaluate (numbered 0 to generations - 1).
-    pattern: competition pattern (see `patterns`); opponents: k for "k-random".
+    pattern: competition pattern (see `patterns`); opponents: k for "k-random" (at most the
+        possible opponents: population - 1 with one species, else the other species' members).
     survival: the fraction that survives each generation (§7; the paper used 1/5).
     asexual, crossover, graft: chances of each way of making a child (sum 1; paper 40/30/30).
     seed: the run's random seed.
@@ -147,6 +148,13 @@ def _check(c: RunConfig) -> list[str]:
     elif c.pattern == Pattern.TOURNAMENT.value and c.species != 1:
         errors.append(f"pattern: 'tournament' needs species = 1, not {c.species} "
                       "(paper §3: it does not apply easily to several species)")
+    elif c.pattern == Pattern.K_RANDOM.value and not any(e.startswith(("species", "population", "opponents"))
+                                                         for e in errors):
+        possible = c.population - 1 if c.species == 1 else (c.species - 1) * c.population
+        if c.opponents > possible:
+            among = "population - 1, with one species" if c.species == 1 else "the members of the other species"
+            errors.append(f"opponents: {c.opponents} is outside [1, {possible}] (k-random: at most the "
+                          f"possible opponents of an individual, {among})")
     if not isinstance(c.seed_genomes, tuple) or not all(isinstance(p, str) for p in c.seed_genomes):
         errors.append(f"seed_genomes: expected a list of file names, got {c.seed_genomes!r}")
     elif _is_int(c.species) and len(c.seed_genomes) > c.species:
