@@ -1,12 +1,21 @@
-"""run.db: schema, atomic generations, genome encoding, and clear errors for damage."""
+"""run.db: schema, atomic generations, genome encoding, old schemas, and clear errors for damage."""
 
+import json
+import shutil
 import sqlite3
+import zlib
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from bestiary.genome.io import to_dict
 from bestiary.genome.random import random_genome
 from bestiary.store import SCHEMA_VERSION, Store, StoreError, decode_genome, encode_genome
+
+# A run directory written by Bestiary 0.1.0 with schema 1 (zlib genome blobs): 2 species of 4,
+# 2 generations, seed 3, on tests/evolution/test_run.py's fake contest.
+SCHEMA_1_RUN = Path(__file__).parent / "data" / "run-schema-1"
 
 
 def rows(g, cut=0):
@@ -25,11 +34,21 @@ def rows(g, cut=0):
     return generation, species, individuals, contests
 
 
-def test_genomes_round_trip_compressed():
+def test_genomes_are_stored_as_json_text_of_the_file_form():
     g = random_genome(np.random.default_rng(5))
-    blob = encode_genome(g)
-    assert decode_genome(blob) == g
-    assert blob[:1] == b"x"  # zlib
+    text = encode_genome(g)
+    assert isinstance(text, str) and json.loads(text) == to_dict(g)
+    assert decode_genome(text) == g
+    assert decode_genome(zlib.compress(text.encode())) == g  # schema 1's form
+
+
+def test_a_plain_sqlite_client_reads_the_genomes(tmp_path):
+    with Store.create(tmp_path, {}) as store:
+        store.write_generation(*rows(0))
+    db = sqlite3.connect(tmp_path / "run.db")
+    (dimensions,), = db.execute("SELECT json_extract(genome, '$.nodes[0].dimensions') FROM individuals "
+                                "WHERE idx = 1").fetchall()
+    assert json.loads(dimensions) == list(random_genome(np.random.default_rng(0)).nodes[0].dimensions)
 
 
 def test_create_write_and_read(tmp_path):
@@ -113,13 +132,69 @@ def test_missing_directory_and_database(tmp_path):
         Store.open(tmp_path / "nope")
     with pytest.raises(StoreError, match="not a run directory"):
         Store.open(tmp_path)
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(StoreError, match=r"file: not a directory \(a run directory holds run.db\)"):
+        Store.open(tmp_path / "file")
 
 
-def test_a_damaged_genome_is_reported(tmp_path):
+@pytest.mark.parametrize("damaged, error", [(b"x\x9c broken", "Error -3"), ('{"format": 1, "nod', "Unterminated string")])
+def test_a_damaged_genome_is_reported_with_the_run_and_the_individual(tmp_path, damaged, error):
     with Store.create(tmp_path, {}) as store:
         generation, species, individuals, contests = rows(0)
-        individuals[1]["genome"] = b"x\x9c broken"
+        individuals[1]["genome"] = damaged
         store.write_generation(generation, species, individuals, contests)
         assert store.genome(0, 0, 0) == random_genome(np.random.default_rng(0))
-        with pytest.raises(StoreError, match="a stored genome is damaged"):
-            store.genome(0, 0, 1)
+        expected = f"{tmp_path}: the stored genome of individual 1 of species 0 in generation 0 is damaged ({error}"
+        for read in (lambda: store.genome(0, 0, 1), lambda: store.decode(store.table("individuals")[1])):
+            with pytest.raises(StoreError) as e:
+                read()
+            assert str(e.value).startswith(expected) and "\n" not in str(e.value)
+
+
+# --- schema 1 (zlib blobs, before genomes were JSON text) ---
+
+
+@pytest.fixture
+def schema_1_run(tmp_path):
+    return Path(shutil.copytree(SCHEMA_1_RUN, tmp_path / "old"))
+
+
+def test_a_schema_1_database_is_read(schema_1_run):
+    with Store.open(schema_1_run) as store:
+        assert store.schema == 1 and store.last_complete() == 1
+        rows_ = store.table("individuals")
+        assert len(rows_) == 2 * 2 * 4 and all(isinstance(r["genome"], bytes) for r in rows_)
+        genomes = [store.decode(r) for r in rows_]
+        assert store.genome(1, 1, 3) == genomes[-1]
+        assert len({encode_genome(g) for g in genomes}) > 4  # real, distinct genomes
+
+
+def test_upgrading_a_schema_1_database_keeps_every_genome_as_json_text(schema_1_run):
+    with Store.open(schema_1_run) as store:
+        before = [store.decode(r) for r in store.table("individuals")]
+    with Store.open(schema_1_run, write=True) as store:
+        with pytest.raises(StoreError, match="schema version 1; upgrade"):
+            store.write_generation(*rows(2))
+        store.upgrade()
+        assert store.schema == SCHEMA_VERSION
+        store.upgrade()  # nothing left to do
+    with Store.open(schema_1_run) as store:
+        assert store.meta("schema") == str(SCHEMA_VERSION)
+        assert [store.decode(r) for r in store.table("individuals")] == before
+    db = sqlite3.connect(schema_1_run / "run.db")
+    assert {t for (t,) in db.execute("SELECT typeof(genome) FROM individuals")} == {"text"}
+    assert db.execute("SELECT json_extract(genome, '$.format') FROM individuals LIMIT 1").fetchone() == (1,)
+
+
+def test_an_upgrade_that_meets_a_damaged_genome_changes_nothing(schema_1_run):
+    db = sqlite3.connect(schema_1_run / "run.db")
+    db.execute("UPDATE individuals SET genome = x'789c00' WHERE generation = 1 AND species = 0 AND idx = 2")
+    db.commit()
+    db.close()
+    with Store.open(schema_1_run, write=True) as store:
+        with pytest.raises(StoreError, match="individual 2 of species 0 in generation 1 is damaged"):
+            store.upgrade()
+        assert store.schema == 1
+    db = sqlite3.connect(schema_1_run / "run.db")
+    assert db.execute("SELECT value FROM meta WHERE key = 'schema'").fetchone() == ("1",)
+    assert {t for (t,) in db.execute("SELECT typeof(genome) FROM individuals")} == {"blob"}

@@ -2,14 +2,22 @@
 
 WAL mode, one transaction per generation: a generation is written whole, after all its
 contests, or not at all, so a run killed at any moment leaves a database whose complete
-generations are exactly those of an uninterrupted run. Users may query it with any SQLite tool.
+generations are exactly those of an uninterrupted run. Users may query it with any SQLite tool:
+genomes are stored as JSON text (the genome file format of `bestiary.genome.io`, compact), so
+SQLite's JSON functions read them, e.g.
 
-Schema (version 1):
+    sqlite3 run.db "SELECT json_extract(genome, '$.nodes[0].dimensions') FROM individuals LIMIT 3"
+
+Schema (version 2):
 
     meta(key TEXT PRIMARY KEY, value TEXT)
-        schema, bestiary_version, created (UTC, ISO 8601), config (the resolved TOML),
-        reproducible ("1": results are a function of the config), seed_genomes (a JSON list,
-        per species, of the seed genome's JSON text or null)
+        schema, created (UTC, ISO 8601), config (the resolved TOML), seed_genomes (a JSON list,
+        per species, of the seed genome's JSON text or null);
+        physics_version, bestiary_version, mujoco_version, numba_version, numpy_version (the
+        environment that wrote the run, see `bestiary.versions`);
+        reproducible ("1": results are a function of the config; "0" once the run was resumed
+        under a different environment by force), not_reproducible (only then: why, and from which
+        generation on, one sentence per forced resume)
     generations(generation PRIMARY KEY, complete, contests, cut, cost, rounds, wall_seconds)
         contests and cut: contests played and cut; cost: their summed deterministic cost;
         rounds: evaluation rounds (more than 1 only when generation 0 was redrawn);
@@ -21,7 +29,7 @@ Schema (version 1):
         many members were so
     individuals(generation, species, idx, genome, operator, parent_a, parent_b, fitness,
                 viable, reason, parts, contests)   PRIMARY KEY (generation, species, idx)
-        genome: zlib-compressed genome JSON; operator: random | seed | survivor | asexual |
+        genome: the genome as compact JSON text; operator: random | seed | survivor | asexual |
         crossover | graft; parent_a/parent_b: indices in the species' previous generation;
         viable: 1 or 0 (the viability check before contests); reason: why the fitness is zero
         ("not viable: ...", "disqualified: ...", "cut", "no opponent"), else NULL;
@@ -31,6 +39,10 @@ Schema (version 1):
              disqualified_b, ended, cost, steps, sim_time, cut)   PRIMARY KEY (generation, number)
         counts_a/counts_b: whether the result counted for that side's fitness; cut: 1 if the
         contest was cut (over budget, or among the slowest of its generation)
+
+Version 1 (Bestiary 0.1.0 before this change) is version 2 with each genome a zlib-compressed
+BLOB of the same JSON and no environment entries in meta. Both are read; `Store.upgrade`
+rewrites a version-1 database as version 2 (in one transaction) before a resumed run writes to it.
 """
 
 from __future__ import annotations
@@ -47,7 +59,8 @@ from typing import Any
 from bestiary.genome.io import from_dict, to_dict
 from bestiary.genome.model import Genome
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+READABLE_SCHEMAS = (1, 2)
 DB_NAME = "run.db"
 
 _SCHEMA = """
@@ -63,7 +76,7 @@ CREATE TABLE species_metrics (
     PRIMARY KEY (generation, species));
 CREATE TABLE individuals (
     generation INTEGER NOT NULL, species INTEGER NOT NULL, idx INTEGER NOT NULL,
-    genome BLOB NOT NULL, operator TEXT NOT NULL, parent_a INTEGER, parent_b INTEGER,
+    genome TEXT NOT NULL, operator TEXT NOT NULL, parent_a INTEGER, parent_b INTEGER,
     fitness REAL NOT NULL, viable INTEGER NOT NULL, reason TEXT, parts INTEGER,
     contests INTEGER NOT NULL,
     PRIMARY KEY (generation, species, idx));
@@ -94,24 +107,31 @@ class StoreError(Exception):
     """A run directory or database that cannot be used, with a message for the user."""
 
 
-def encode_genome(genome: Genome) -> bytes:
-    """Compact genome JSON, zlib-compressed."""
-    return zlib.compress(json.dumps(to_dict(genome), separators=(",", ":")).encode(), 6)
+def encode_genome(genome: Genome) -> str:
+    """The genome as stored: compact JSON text of its file form."""
+    return json.dumps(to_dict(genome), separators=(",", ":"))
 
 
-def decode_genome(blob: bytes) -> Genome:
-    """The genome stored by encode_genome; StoreError if the stored bytes are damaged."""
+def decode_genome(stored: str | bytes, where: str = "a stored genome") -> Genome:
+    """The genome stored by encode_genome (text), or by schema 1 (zlib-compressed bytes);
+    StoreError "`where` is damaged (...)" if it cannot be read back."""
     try:
-        return from_dict(json.loads(zlib.decompress(blob)))
-    except (zlib.error, ValueError, TypeError) as e:  # GenomeError and JSON errors are ValueErrors
-        raise StoreError(f"a stored genome is damaged ({e})") from None
+        return from_dict(json.loads(_genome_text(stored)))
+    # GenomeError and JSON errors are ValueErrors; absurd nesting is a RecursionError.
+    except (zlib.error, ValueError, TypeError, RecursionError) as e:
+        raise StoreError(f"{where} is damaged ({e})") from None
+
+
+def _genome_text(stored: str | bytes) -> str:
+    return zlib.decompress(stored).decode() if isinstance(stored, bytes) else stored
 
 
 class Store:
     """An open run.db. Use `create` for a new run and `open` for an existing one."""
 
-    def __init__(self, path: Path, connection: sqlite3.Connection) -> None:
+    def __init__(self, path: Path, connection: sqlite3.Connection, schema: int = SCHEMA_VERSION) -> None:
         self.path = path
+        self.schema = schema
         self._db = connection
 
     @classmethod
@@ -137,8 +157,10 @@ class Store:
         """Open the run.db of a run directory; StoreError if missing, damaged or foreign."""
         directory = Path(directory)
         path = directory / DB_NAME
-        if not directory.is_dir():
+        if not directory.exists():
             raise StoreError(f"{directory}: no such run directory")
+        if not directory.is_dir():
+            raise StoreError(f"{directory}: not a directory (a run directory holds {DB_NAME})")
         if not path.is_file():
             raise StoreError(f"{directory}: not a run directory (no {DB_NAME})")
         try:
@@ -149,14 +171,15 @@ class Store:
             if missing:
                 raise StoreError(f"{path} is not a Bestiary run database (no table {missing[0]})")
             row = db.execute("SELECT value FROM meta WHERE key = 'schema'").fetchone()
-            if row is None or row[0] != str(SCHEMA_VERSION):
-                raise StoreError(f"{path}: schema version {row[0] if row else 'missing'}, "
-                                 f"this Bestiary reads version {SCHEMA_VERSION}")
+            schema = next((v for v in READABLE_SCHEMAS if row is not None and row[0] == str(v)), None)
+            if schema is None:
+                raise StoreError(f"{path}: schema version {row[0] if row else 'missing'}, this Bestiary "
+                                 f"reads versions {', '.join(map(str, READABLE_SCHEMAS))}")
             if write:
                 db.execute("PRAGMA synchronous=NORMAL")
         except sqlite3.DatabaseError as e:
             raise StoreError(f"{path} is damaged or not a Bestiary run database ({e})") from None
-        return cls(path, db)
+        return cls(path, db, schema)
 
     def close(self) -> None:
         self._db.close()
@@ -192,7 +215,16 @@ class Store:
                           (generation, species, index))
         if not rows:
             raise StoreError(f"{self.path}: no individual {index} of species {species} in generation {generation}")
-        return decode_genome(rows[0]["genome"])
+        return decode_genome(rows[0]["genome"], self._where(generation, species, index))
+
+    def decode(self, row: Mapping[str, Any]) -> Genome:
+        """The genome of a row of the individuals table; a damaged one is a StoreError naming
+        the run, generation, species and individual."""
+        return decode_genome(row["genome"], self._where(row["generation"], row["species"], row["idx"]))
+
+    def _where(self, generation: int, species: int, index: int) -> str:
+        return (f"{self.path.parent}: the stored genome of individual {index} of species {species} "
+                f"in generation {generation}")
 
     def table(self, name: str, generation: int | None = None) -> list[dict[str, Any]]:
         """All rows of one of the per-generation tables (optionally of one generation), in key order."""
@@ -206,14 +238,38 @@ class Store:
 
     # --- writing ---
 
-    def set_meta(self, key: str, value: str) -> None:
+    def upgrade(self) -> None:
+        """Rewrite a schema-1 database as the current schema (genomes as JSON text), in one
+        transaction; nothing to do for a current one."""
+        if self.schema == SCHEMA_VERSION:
+            return
         with _transaction(self._db):
-            self._db.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (key, value))
+            generations = [r[0] for r in self._db.execute("SELECT DISTINCT generation FROM individuals")]
+            for g in generations:  # a generation at a time, to bound memory
+                rows = self._db.execute("SELECT species, idx, genome FROM individuals WHERE generation = ?",
+                                        (g,)).fetchall()
+                updates = []
+                for species, idx, stored in rows:
+                    try:
+                        updates.append((_genome_text(stored), g, species, idx))
+                    except (zlib.error, UnicodeDecodeError) as e:
+                        raise StoreError(f"{self._where(g, species, idx)} is damaged ({e})") from None
+                self._db.executemany("UPDATE individuals SET genome = ? WHERE generation = ? AND species = ? "
+                                     "AND idx = ?", updates)
+            self._db.execute("UPDATE meta SET value = ? WHERE key = 'schema'", (str(SCHEMA_VERSION),))
+        self.schema = SCHEMA_VERSION
+
+    def set_meta(self, entries: Mapping[str, str]) -> None:
+        """Set meta entries, all in one transaction."""
+        with _transaction(self._db):
+            self._db.executemany("INSERT OR REPLACE INTO meta VALUES (?, ?)", entries.items())
 
     def write_generation(self, generation: Mapping[str, Any], species: Sequence[Mapping[str, Any]],
                          individuals: Sequence[Mapping[str, Any]], contests: Sequence[Mapping[str, Any]]) -> None:
         """Write one generation's rows (dicts keyed by column name) in one transaction,
         replacing any earlier rows of that generation."""
+        if self.schema != SCHEMA_VERSION:
+            raise StoreError(f"{self.path}: schema version {self.schema}; upgrade() it before writing")
         g = generation["generation"]
         with _transaction(self._db):
             for name in _COLUMNS:

@@ -46,7 +46,7 @@ from bestiary.genome.io import load as genome_load
 from bestiary.genome.io import loads as genome_loads
 from bestiary.genome.model import Genome
 from bestiary.genome.validate import GenomeError
-from bestiary.store import Store, StoreError, decode_genome, encode_genome
+from bestiary.store import Store, StoreError, encode_genome
 
 CONFIG_NAME = "config.toml"
 NOT_VIABLE = "not viable: "
@@ -217,13 +217,15 @@ def _continue(path: Path, evaluator: Evaluator | None, progress: Progress | None
         config = _stored_config(store)
         if changes:
             config = config_io.from_dict({**config_io.to_dict(config), **changes})
-            store.set_meta("config", config_io.dumps(config))
+            store.set_meta({"config": config_io.dumps(config)})
             config_io.save(config, path / CONFIG_NAME)
         stored_seeds = store.meta("seed_genomes")
         if stored_seeds is None:
             raise StoreError(f"{path}: run.db is damaged: its meta table has no seed_genomes entry")
         seeds = [None if text is None else genome_loads(text) for text in json.loads(stored_seeds)]
         last = store.last_complete()
+        if last + 1 < config.generations:
+            store.upgrade()  # a schema-1 run.db is rewritten before it is written to
         own = evaluator is None
         evaluator = evaluator or make_evaluator(config.workers)
         try:
@@ -389,7 +391,7 @@ def _load_population(store: Store, generation: int, config: RunConfig) -> list[l
         reason = row["reason"]
         viable = bool(row["viable"])
         members[row["species"]].append(Individual(
-            decode_genome(row["genome"]), row["operator"], (row["parent_a"], row["parent_b"]),
+            store.decode(row), row["operator"], (row["parent_a"], row["parent_b"]),
             viable=viable, viability=None if viable else (reason or "")[len(NOT_VIABLE):],
             parts=row["parts"], fitness=row["fitness"], reason=reason, contests=row["contests"]))
     if any(len(m) != config.population for m in members):
