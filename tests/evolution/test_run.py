@@ -328,3 +328,98 @@ def test_a_tiny_real_run_is_identical_on_one_and_two_processes(tmp_path):
         parallel = evolve(config, tmp_path / "parallel", evaluator=pool)
     assert snapshot(serial.path) == snapshot(parallel.path)
     assert any(c["ended"] in ("time", "still") for c in serial.contests())
+
+
+# --- the run directory appears whole, or not at all ---
+
+
+def test_a_run_directory_is_never_left_half_made(tmp_path):
+    """Kill evolve between making the run directory and committing run.db's schema (SIGKILL,
+    from inside the schema's transaction): no run directory is left; evolve then makes it and
+    resume, meanwhile, says there is no run."""
+    out = tmp_path / "runs" / "killed"
+    script = (
+        "import os, signal, sys; sys.path.insert(0, sys.argv[1])\n"
+        "from contextlib import contextmanager\n"
+        "from tests.evolution.test_run import SMALL, fake_task\n"
+        "from bestiary import store\n"
+        "from bestiary.compute import SerialEvaluator\n"
+        "from bestiary.evolution import run\n"
+        "@contextmanager\n"
+        "def killed(db):\n"
+        "    os.kill(os.getpid(), signal.SIGKILL)\n"
+        "    yield\n"
+        "store._transaction = killed\n"
+        "run.evolve(SMALL, sys.argv[2], evaluator=SerialEvaluator(fake_task))\n"
+    )
+    child = subprocess.run([sys.executable, "-c", script, ROOT, str(out)], capture_output=True, timeout=120)
+    assert child.returncode == -signal.SIGKILL, child.stderr.decode()
+    partial = [p for p in out.parent.iterdir() if p.name.startswith(".killed.")]
+    assert len(partial) == 1 and (partial[0] / "run.db").exists()  # the kill happened mid-creation
+    assert not out.exists()
+    with pytest.raises(StoreError, match="no such run directory"):
+        resume(out, evaluator=SerialEvaluator(fake_task))
+    made = run_serial(tmp_path, name="runs/killed")
+    assert made.complete and snapshot(made.path) == snapshot(run_serial(tmp_path, name="whole").path)
+
+
+@pytest.mark.parametrize("failure", [OSError(28, "No space left on device"), KeyboardInterrupt()])
+def test_a_failure_while_making_the_run_directory_leaves_nothing_behind(tmp_path, monkeypatch, failure):
+    import bestiary.store
+
+    def fail(*args, **kwargs):
+        raise failure
+
+    monkeypatch.setattr(bestiary.store.Store, "create", fail)
+    with pytest.raises(StoreError if isinstance(failure, OSError) else KeyboardInterrupt) as e:
+        run_serial(tmp_path, name="new/deeper/run")
+    if isinstance(failure, OSError):
+        assert str(e.value) == (f"cannot create the run directory {tmp_path / 'new/deeper/run'}: "
+                                "No space left on device")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_empty_directory_is_filled(tmp_path):
+    (tmp_path / "run").mkdir()
+    assert run_serial(tmp_path).complete
+
+
+def test_a_new_run_directory_has_the_permissions_of_any_new_directory(tmp_path):
+    umask = os.umask(0o022)
+    try:
+        run = run_serial(tmp_path, replace(SMALL, generations=1))
+    finally:
+        os.umask(umask)
+    assert run.path.stat().st_mode & 0o777 == 0o755
+
+
+@pytest.mark.parametrize("under", ["file/run", "file/deeper/run"])
+def test_a_run_directory_under_a_file_is_refused_clearly(tmp_path, under):
+    (tmp_path / "file").write_text("not a directory")
+    with pytest.raises(StoreError) as e:
+        run_serial(tmp_path, name=under)
+    assert str(e.value) == f"cannot create the run directory {tmp_path / under}: {tmp_path / 'file'} is not a directory"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
+
+
+def test_a_run_directory_where_writing_is_not_permitted_is_refused_clearly(tmp_path, monkeypatch):
+    """Root may write anywhere, so the refusal of the file system is simulated: every directory
+    made under read-only/ is refused as a read-only directory refuses it (EACCES)."""
+    import errno
+
+    (tmp_path / "read-only").mkdir()
+    real_mkdir = os.mkdir
+
+    def mkdir(path, *args, **kwargs):
+        if str(path).startswith(str(tmp_path / "read-only")):
+            raise PermissionError(errno.EACCES, "Permission denied", str(path))
+        return real_mkdir(path, *args, **kwargs)
+
+    monkeypatch.setattr(os, "mkdir", mkdir)
+    for name in ("read-only/run", "read-only/new/run"):
+        with pytest.raises(StoreError) as e:
+            run_serial(tmp_path, name=name)
+        assert str(e.value) == (f"cannot create the run directory {tmp_path / name}: "
+                                f"no permission to write in {tmp_path / 'read-only'}")
+    assert list((tmp_path / "read-only").iterdir()) == []
+

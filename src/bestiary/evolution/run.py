@@ -7,7 +7,9 @@
     run = open_run("runs/first")         # read only
 
 A run directory holds `config.toml` (the resolved configuration, for people) and `run.db` (the
-record, see `bestiary.store`; its copy of the configuration is the one resume uses).
+record, see `bestiary.store`; its copy of the configuration is the one resume uses). It appears
+whole: both files are written into a hidden sibling directory that is then renamed into place, so
+an interrupted `evolve` leaves either a run directory or none.
 
 Each generation: check the viability of members not yet checked (zero fitness, no contest,
 for those that fail); pair the viable ones by the competition pattern; play the contests on
@@ -25,9 +27,13 @@ played a counted contest that was cut, or had no opponent.
 
 from __future__ import annotations
 
+import errno
 import json
 import math
 import os
+import secrets
+import shutil
+import sqlite3
 import time
 from collections.abc import Sequence
 from datetime import datetime
@@ -164,14 +170,12 @@ def evolve(config: RunConfig, out: str | Path | None = None, evaluator: Evaluato
     for `config.workers` and closed at the end; a given one is left open.
     """
     out = Path(out) if out is not None else default_out()
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+    if _occupied(out):
         raise StoreError(f"{out} already exists; use `bestiary resume {out}` to continue a run there")
     seeds = load_seed_genomes(config)
-    out.mkdir(parents=True, exist_ok=True)
-    config_io.save(config, out / CONFIG_NAME)
     meta = {"bestiary_version": __version__, "config": config_io.dumps(config), "reproducible": "1",
             "seed_genomes": json.dumps([None if g is None else genome_dumps(g) for g in seeds])}
-    Store.create(out, meta).close()
+    _create(out, config, meta)
     return _continue(out, evaluator, progress)
 
 
@@ -207,6 +211,65 @@ def load_seed_genomes(config: RunConfig) -> list[Genome | None]:
     return seeds
 
 
+# --- the run directory ---
+
+
+def _occupied(out: Path) -> bool:
+    """Whether `out` exists as anything but an empty directory."""
+    try:
+        return out.exists() and (not out.is_dir() or any(out.iterdir()))
+    except OSError:
+        return True
+
+
+def _create(out: Path, config: RunConfig, meta: dict[str, str]) -> None:
+    """Make the run directory `out` (an empty directory there is replaced) holding config.toml
+    and run.db, atomically: both are written into a hidden sibling that is renamed to `out` once
+    complete. On failure, a StoreError naming the path; nothing is left behind (not even the
+    missing parent directories this made)."""
+    final = out.resolve() if out.is_symlink() else out  # a link to an empty directory: fill the target
+    made = [p for p in (final.parent, *final.parent.parents) if not p.exists()]  # deepest first
+    partial: Path | None = None
+    try:
+        try:
+            final.parent.mkdir(parents=True, exist_ok=True)
+            partial = final.parent / f".{final.name}.{os.getpid()}-{secrets.token_hex(4)}.creating"
+            partial.mkdir()  # not tempfile.mkdtemp: the run directory gets the umask's permissions
+            config_io.save(config, partial / CONFIG_NAME)
+            Store.create(partial, meta).close()
+            os.rename(partial, final)
+            partial = None
+        except (OSError, sqlite3.Error) as e:
+            raise StoreError(_cannot_create(out, e)) from None
+    except BaseException:
+        if partial is not None:
+            shutil.rmtree(partial, ignore_errors=True)
+        for directory in made:
+            try:
+                directory.rmdir()
+            except OSError:
+                break
+        raise
+
+
+def _cannot_create(out: Path, error: OSError | sqlite3.Error) -> str:
+    """A one-line reason why the run directory `out` could not be made."""
+    code = error.errno if isinstance(error, OSError) else None
+    if code in (errno.EEXIST, errno.ENOTEMPTY) and _occupied(out):
+        return f"{out} already exists; use `bestiary resume {out}` to continue a run there"
+    blocking = next((p for p in (*reversed(out.parents), out) if p.exists() and not p.is_dir()), None)
+    nearest = next((p for p in out.parents if p.is_dir()), Path("."))
+    if blocking is not None:
+        reason = f"{blocking} is not a directory"
+    elif code in (errno.EACCES, errno.EPERM):
+        reason = f"no permission to write in {nearest}"
+    elif code == errno.EROFS:
+        reason = f"{nearest} is on a read-only file system"
+    else:
+        reason = (error.strerror if isinstance(error, OSError) else None) or str(error)
+    return f"cannot create the run directory {out}: {reason}"
+
+
 # --- the generation loop ---
 
 
@@ -217,15 +280,16 @@ def _continue(path: Path, evaluator: Evaluator | None, progress: Progress | None
         config = _stored_config(store)
         if changes:
             config = config_io.from_dict({**config_io.to_dict(config), **changes})
+        last = store.last_complete()
+        if last + 1 < config.generations:
+            store.upgrade()  # a schema-1 run.db is rewritten before it is written to
+        if changes:
             store.set_meta({"config": config_io.dumps(config)})
             config_io.save(config, path / CONFIG_NAME)
         stored_seeds = store.meta("seed_genomes")
         if stored_seeds is None:
             raise StoreError(f"{path}: run.db is damaged: its meta table has no seed_genomes entry")
         seeds = [None if text is None else genome_loads(text) for text in json.loads(stored_seeds)]
-        last = store.last_complete()
-        if last + 1 < config.generations:
-            store.upgrade()  # a schema-1 run.db is rewritten before it is written to
         own = evaluator is None
         evaluator = evaluator or make_evaluator(config.workers)
         try:
