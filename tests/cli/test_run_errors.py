@@ -1,5 +1,5 @@
 """Run directories through the CLI: each bad command line gets one clear line and exit 1 or 2,
-never a traceback."""
+never a traceback; resume under another environment is refused, forced, and shown by status."""
 
 from __future__ import annotations
 
@@ -84,3 +84,32 @@ def test_best_on_a_damaged_genome_names_the_run_and_the_individual(copy: Path) -
     assert (f"error: {copy}: the stored genome of individual {index} of species 1 in generation 1 is damaged "
             "(Error -3 ") in error_line(result)
 
+
+def test_resume_under_another_environment_is_refused_then_forced_and_status_says_so(
+        copy: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from bestiary import versions
+
+    real = versions.environment()
+    monkeypatch.setattr(versions, "environment", lambda: {**real, "physics": "2", "numba": "0.1"})
+    assert "reproducible" not in run("status", copy).output.lower()
+
+    refused = run("resume", copy, "--generations", "3")
+    assert refused.exit_code == 1
+    line = error_line(refused)
+    assert f"(physics 1 -> 2, numba {real['numba']} -> 0.1)" in line and f"bestiary resume {copy} --force" in line
+    assert "2 of 2 generations complete" in run("status", copy).output
+
+    forced = run("resume", copy, "--generations", "3", "--force")
+    assert forced.exit_code == 0, printed(forced)
+    status = run("status", copy)
+    assert status.exit_code == 0 and "3 of 3 generations complete" in status.output
+    (line,) = [x for x in status.output.splitlines() if "reproducible" in x.lower()]
+    assert line.startswith(f"Not reproducible: generations from 2 were run with physics 1 -> 2, numba {real['numba']} "
+                           "-> 0.1 (resumed by force on ")
+
+
+def test_resume_in_the_same_environment_needs_no_force(copy: Path) -> None:
+    result = run("resume", copy, "--generations", "3")
+    assert result.exit_code == 0, printed(result)
+    status = run("status", copy)
+    assert "3 of 3 generations complete" in status.output and "reproducible" not in status.output.lower()

@@ -423,3 +423,88 @@ def test_a_run_directory_where_writing_is_not_permitted_is_refused_clearly(tmp_p
                                 f"no permission to write in {tmp_path / 'read-only'}")
     assert list((tmp_path / "read-only").iterdir()) == []
 
+
+# --- the environment a run was written under ---
+
+
+def other_environment(monkeypatch, **changes):
+    """Make bestiary.versions.environment() report `changes` from now on."""
+    from bestiary import versions
+
+    real = versions.environment()
+    monkeypatch.setattr(versions, "environment", lambda: {**real, **changes})
+    return real
+
+
+def meta(path, key):
+    with sqlite3.connect(Path(path) / "run.db") as db:
+        row = db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
+    return None if row is None else row[0]
+
+
+def test_a_run_records_its_environment(tmp_path):
+    from importlib.metadata import version
+
+    from bestiary import __version__
+    from bestiary.versions import PHYSICS_VERSION
+
+    run = run_serial(tmp_path, replace(SMALL, generations=1))
+    assert meta(run.path, "physics_version") == str(PHYSICS_VERSION)
+    assert meta(run.path, "bestiary_version") == __version__
+    for name in ("mujoco", "numba", "numpy"):
+        assert meta(run.path, f"{name}_version") == version(name)
+    assert meta(run.path, "reproducible") == "1" and run.reproducible and run.reproducibility_note is None
+
+
+def test_resume_under_another_environment_is_refused_and_changes_nothing(tmp_path, monkeypatch):
+    run = run_serial(tmp_path, replace(SMALL, generations=2))
+    before, config_text = snapshot(run.path), (run.path / "config.toml").read_text()
+    real = other_environment(monkeypatch, physics="2", mujoco="4.0.2")
+    with pytest.raises(StoreError) as e:
+        resume(run.path, evaluator=SerialEvaluator(fake_task), generations=4)
+    assert str(e.value) == (
+        f"{run.path} was written under another environment (physics 1 -> 2, mujoco {real['mujoco']} -> 4.0.2); "
+        f"`bestiary resume {run.path} --force` (or resume(..., force=True)) continues it, marked as no longer "
+        "reproducible")
+    assert snapshot(run.path) == before and (run.path / "config.toml").read_text() == config_text
+    assert meta(run.path, "physics_version") == "1" and open_run(run.path).reproducible
+    # A complete run has nothing to resume, so nothing to refuse.
+    assert resume(run.path, evaluator=SerialEvaluator(fake_task)).reproducible
+
+
+def test_forced_resume_continues_and_marks_the_run(tmp_path, monkeypatch):
+    run = run_serial(tmp_path, replace(SMALL, generations=2))
+    other_environment(monkeypatch, physics="2")
+    forced = resume(run.path, evaluator=SerialEvaluator(fake_task), generations=3, force=True)
+    assert forced.generations == 3 and not forced.reproducible
+    assert meta(run.path, "reproducible") == "0" and meta(run.path, "physics_version") == "2"
+    assert forced.reproducibility_note.startswith("generations from 2 were run with physics 1 -> 2 (resumed by force on ")
+    # The fake contest does not depend on the physics: the run went on exactly as before.
+    assert snapshot(run.path) == snapshot(run_serial(tmp_path, replace(SMALL, generations=3), name="whole").path)
+    # The run now follows the new environment; going back is another change.
+    resume(run.path, evaluator=SerialEvaluator(fake_task), generations=4)
+    monkeypatch.undo()
+    with pytest.raises(StoreError, match=r"\(physics 2 -> 1\)"):
+        resume(run.path, evaluator=SerialEvaluator(fake_task), generations=5)
+    resume(run.path, evaluator=SerialEvaluator(fake_task), generations=5, force=True)
+    note = open_run(run.path).reproducibility_note
+    assert "generations from 2 were run with physics 1 -> 2" in note and "; generations from 4 were run with physics 2 -> 1" in note
+
+
+def test_an_old_run_without_the_record_counts_as_another_environment(tmp_path):
+    """A run.db of schema 1 (Bestiary 0.1.0, no environment entries): read as it is, refused by
+    resume, then forced: it is upgraded and continues as a run made today would have."""
+    import shutil
+
+    from bestiary.versions import PHYSICS_VERSION, environment
+
+    old = Path(shutil.copytree(Path(ROOT) / "tests" / "data" / "run-schema-1", tmp_path / "old"))
+    config = replace(SMALL, population=4, generations=2)
+    assert open_run(old).config == config and open_run(old).generations == 2
+    with pytest.raises(StoreError, match=rf"\(physics unknown -> {PHYSICS_VERSION}, "
+                                         rf"mujoco unknown -> {environment()['mujoco']}, "):
+        resume(old, evaluator=SerialEvaluator(fake_task), generations=3)
+    resume(old, evaluator=SerialEvaluator(fake_task), generations=3, force=True)
+    assert meta(old, "schema") == "2" and not open_run(old).reproducible
+    new = run_serial(tmp_path, replace(config, generations=3), name="new")
+    assert snapshot(old) == snapshot(new.path)

@@ -138,6 +138,9 @@ def resume_command(
                                                        show_default=False)] = None,
     workers: Annotated[Optional[int], typer.Option(help="Worker processes, 0 for one per CPU.",
                                                    show_default=False)] = None,
+    force: Annotated[bool, typer.Option("--force", help="Continue even under another physics version or "
+                                        "other library versions than the run was written with; the run "
+                                        "is then marked as no longer reproducible.")] = False,
 ) -> None:
     """Continue a run from its last complete generation, exactly as if never interrupted."""
     from bestiary.evolution.config import ConfigError
@@ -156,7 +159,7 @@ def resume_command(
             return
         _err().print(f"Resuming {escape(str(run))} at generation {before.generations}: {_summary(config)}")
         with _Bars() as bars:
-            done = resume(run, progress=bars, generations=generations, workers=workers)
+            done = resume(run, progress=bars, generations=generations, workers=workers, force=force)
     except (ConfigError, StoreError, ValueError) as e:
         raise _fail(str(e), 2 if isinstance(e, ConfigError) else 1) from None
     except KeyboardInterrupt:
@@ -172,11 +175,14 @@ def status_command(run: RunDir) -> None:
     try:
         opened = open_run(run)
         metrics = opened.metrics
+        not_reproducible = opened.reproducibility_note
     except (StoreError, ValueError) as e:
         raise _fail(str(e)) from None
     config = opened.config
     _out().print(f"[bold]{escape(str(run))}[/bold]: {_summary(config)}")
     _out().print(f"{len(metrics)} of {config.generations} generations complete.")
+    if not_reproducible is not None:
+        _out().print(f"Not reproducible: {escape(not_reproducible)}.")
     table = Table(box=None, padding=(0, 1), collapse_padding=True, pad_edge=False,
                   caption="fit: best relative fitness; dist: best distance to the cube (m); "
                           "parts: mean parts of the viable; ok: viable members")

@@ -9,7 +9,9 @@
 A run directory holds `config.toml` (the resolved configuration, for people) and `run.db` (the
 record, see `bestiary.store`; its copy of the configuration is the one resume uses). It appears
 whole: both files are written into a hidden sibling directory that is then renamed into place, so
-an interrupted `evolve` leaves either a run directory or none.
+an interrupted `evolve` leaves either a run directory or none. run.db records the environment
+(`bestiary.versions`); `resume` refuses another one unless forced, which marks the run as no
+longer reproducible.
 
 Each generation: check the viability of members not yet checked (zero fitness, no contest,
 for those that fail); pair the viable ones by the competition pattern; play the contests on
@@ -40,7 +42,7 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-from bestiary import __version__
+from bestiary import versions
 from bestiary.compute import Check, Evaluator, Match, make_evaluator, stragglers
 from bestiary.evolution import config as config_io
 from bestiary.evolution.config import ConfigError, RunConfig
@@ -96,6 +98,19 @@ class Run:
     def complete(self) -> bool:
         """Whether every configured generation is written."""
         return self.generations >= self.config.generations
+
+    @property
+    def reproducible(self) -> bool:
+        """False once the run was resumed under another environment by force."""
+        with Store.open(self.path) as store:
+            return store.meta("reproducible") != "0"
+
+    @property
+    def reproducibility_note(self) -> str | None:
+        """Why the run is no longer reproducible (from which generation, what changed); None
+        while it is."""
+        with Store.open(self.path) as store:
+            return None if store.meta("reproducible") != "0" else store.meta("not_reproducible") or "unknown"
 
     @property
     def metrics(self) -> list[dict[str, Any]]:
@@ -173,25 +188,29 @@ def evolve(config: RunConfig, out: str | Path | None = None, evaluator: Evaluato
     if _occupied(out):
         raise StoreError(f"{out} already exists; use `bestiary resume {out}` to continue a run there")
     seeds = load_seed_genomes(config)
-    meta = {"bestiary_version": __version__, "config": config_io.dumps(config), "reproducible": "1",
-            "seed_genomes": json.dumps([None if g is None else genome_dumps(g) for g in seeds])}
+    meta = {"config": config_io.dumps(config), "reproducible": "1",
+            "seed_genomes": json.dumps([None if g is None else genome_dumps(g) for g in seeds]),
+            **_version_entries(versions.environment())}
     _create(out, config, meta)
     return _continue(out, evaluator, progress)
 
 
 def resume(path: str | Path, evaluator: Evaluator | None = None, progress: Progress | None = None,
-           *, generations: int | None = None, workers: int | None = None) -> Run:
+           *, generations: int | None = None, workers: int | None = None, force: bool = False) -> Run:
     """Continue a run from its last complete generation, exactly as if never interrupted.
 
     `generations` extends (or shortens) the run's planned length; `workers` overrides the
-    worker count (neither changes the generations already planned).
+    worker count (neither changes the generations already planned). A run written under another
+    environment (`bestiary.versions`; a run.db that predates the record counts as another) is
+    refused with a StoreError saying what differs, unless `force`: it then continues and is
+    marked as no longer reproducible (Run.reproducible, Run.reproducibility_note).
     """
     changes: dict[str, Any] = {}
     if generations is not None:
         changes["generations"] = generations
     if workers is not None:
         changes["workers"] = workers
-    return _continue(Path(path), evaluator, progress, changes)
+    return _continue(Path(path), evaluator, progress, changes, force)
 
 
 def open_run(path: str | Path) -> Run:
@@ -270,19 +289,50 @@ def _cannot_create(out: Path, error: OSError | sqlite3.Error) -> str:
     return f"cannot create the run directory {out}: {reason}"
 
 
+def _version_entries(environment: dict[str, str]) -> dict[str, str]:
+    """run.db's meta entries for an environment: physics_version, bestiary_version, ..."""
+    return {f"{name}_version": value for name, value in environment.items()}
+
+
+def _environment_changes(store: Store, force: bool) -> str:
+    """What differs between the environment that wrote the run and this one ("" if nothing);
+    unless `force`, a difference is a StoreError saying what it is."""
+    current = versions.environment()
+    recorded = {name: store.meta(key) for name, key in zip(current, _version_entries(current))}
+    differs = ", ".join(versions.differences(recorded, current))
+    if differs and not force:
+        run = store.path.parent
+        raise StoreError(f"{run} was written under another environment ({differs}); `bestiary resume {run} "
+                         "--force` (or resume(..., force=True)) continues it, marked as no longer reproducible")
+    return differs
+
+
+def _mark_not_reproducible(store: Store, generation: int, differs: str) -> None:
+    """Record that generations from `generation` on run under this environment, which differs
+    from the recorded one by `differs`, and make this one the recorded environment."""
+    note = f"generations from {generation} were run with {differs} (resumed by force on " \
+           f"{datetime.now().date().isoformat()})"
+    earlier = store.meta("not_reproducible")
+    store.set_meta({"reproducible": "0", "not_reproducible": f"{earlier}; {note}" if earlier else note,
+                    **_version_entries(versions.environment())})
+
+
 # --- the generation loop ---
 
 
 def _continue(path: Path, evaluator: Evaluator | None, progress: Progress | None,
-              changes: dict[str, Any] | None = None) -> Run:
+              changes: dict[str, Any] | None = None, force: bool = False) -> Run:
     progress = progress or Progress()
     with _Lock(path), Store.open(path, write=True) as store:
         config = _stored_config(store)
         if changes:
             config = config_io.from_dict({**config_io.to_dict(config), **changes})
         last = store.last_complete()
-        if last + 1 < config.generations:
-            store.upgrade()  # a schema-1 run.db is rewritten before it is written to
+        if last + 1 < config.generations:  # generations will be written: checked before any change
+            differs = _environment_changes(store, force)
+            store.upgrade()
+            if differs:
+                _mark_not_reproducible(store, last + 1, differs)
         if changes:
             store.set_meta({"config": config_io.dumps(config)})
             config_io.save(config, path / CONFIG_NAME)
