@@ -7,7 +7,11 @@
     run = open_run("runs/first")         # read only
 
 A run directory holds `config.toml` (the resolved configuration, for people) and `run.db` (the
-record, see `bestiary.store`; its copy of the configuration is the one resume uses).
+record, see `bestiary.store`; its copy of the configuration is the one resume uses). It appears
+whole: both files are written into a hidden sibling directory that is then renamed into place, so
+an interrupted `evolve` leaves either a run directory or none. run.db records the environment
+(`bestiary.versions`); `resume` refuses another one unless forced, which marks the run as no
+longer reproducible.
 
 Each generation: check the viability of members not yet checked (zero fitness, no contest,
 for those that fail); pair the viable ones by the competition pattern; play the contests on
@@ -25,16 +29,20 @@ played a counted contest that was cut, or had no opponent.
 
 from __future__ import annotations
 
+import errno
 import json
 import math
 import os
+import secrets
+import shutil
+import sqlite3
 import time
 from collections.abc import Sequence
 from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-from bestiary import __version__
+from bestiary import versions
 from bestiary.compute import Check, Evaluator, Match, make_evaluator, stragglers
 from bestiary.evolution import config as config_io
 from bestiary.evolution.config import ConfigError, RunConfig
@@ -46,7 +54,7 @@ from bestiary.genome.io import load as genome_load
 from bestiary.genome.io import loads as genome_loads
 from bestiary.genome.model import Genome
 from bestiary.genome.validate import GenomeError
-from bestiary.store import Store, StoreError, decode_genome, encode_genome
+from bestiary.store import Store, StoreError, encode_genome
 
 CONFIG_NAME = "config.toml"
 NOT_VIABLE = "not viable: "
@@ -90,6 +98,19 @@ class Run:
     def complete(self) -> bool:
         """Whether every configured generation is written."""
         return self.generations >= self.config.generations
+
+    @property
+    def reproducible(self) -> bool:
+        """False once the run was resumed under another environment by force."""
+        with Store.open(self.path) as store:
+            return store.meta("reproducible") != "0"
+
+    @property
+    def reproducibility_note(self) -> str | None:
+        """Why the run is no longer reproducible (from which generation, what changed); None
+        while it is."""
+        with Store.open(self.path) as store:
+            return None if store.meta("reproducible") != "0" else store.meta("not_reproducible") or "unknown"
 
     @property
     def metrics(self) -> list[dict[str, Any]]:
@@ -164,30 +185,32 @@ def evolve(config: RunConfig, out: str | Path | None = None, evaluator: Evaluato
     for `config.workers` and closed at the end; a given one is left open.
     """
     out = Path(out) if out is not None else default_out()
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+    if _occupied(out):
         raise StoreError(f"{out} already exists; use `bestiary resume {out}` to continue a run there")
     seeds = load_seed_genomes(config)
-    out.mkdir(parents=True, exist_ok=True)
-    config_io.save(config, out / CONFIG_NAME)
-    meta = {"bestiary_version": __version__, "config": config_io.dumps(config), "reproducible": "1",
-            "seed_genomes": json.dumps([None if g is None else genome_dumps(g) for g in seeds])}
-    Store.create(out, meta).close()
+    meta = {"config": config_io.dumps(config), "reproducible": "1",
+            "seed_genomes": json.dumps([None if g is None else genome_dumps(g) for g in seeds]),
+            **_version_entries(versions.environment())}
+    _create(out, config, meta)
     return _continue(out, evaluator, progress)
 
 
 def resume(path: str | Path, evaluator: Evaluator | None = None, progress: Progress | None = None,
-           *, generations: int | None = None, workers: int | None = None) -> Run:
+           *, generations: int | None = None, workers: int | None = None, force: bool = False) -> Run:
     """Continue a run from its last complete generation, exactly as if never interrupted.
 
     `generations` extends (or shortens) the run's planned length; `workers` overrides the
-    worker count (neither changes the generations already planned).
+    worker count (neither changes the generations already planned). A run written under another
+    environment (`bestiary.versions`; a run.db that predates the record counts as another) is
+    refused with a StoreError saying what differs, unless `force`: it then continues and is
+    marked as no longer reproducible (Run.reproducible, Run.reproducibility_note).
     """
     changes: dict[str, Any] = {}
     if generations is not None:
         changes["generations"] = generations
     if workers is not None:
         changes["workers"] = workers
-    return _continue(Path(path), evaluator, progress, changes)
+    return _continue(Path(path), evaluator, progress, changes, force)
 
 
 def open_run(path: str | Path) -> Run:
@@ -207,23 +230,116 @@ def load_seed_genomes(config: RunConfig) -> list[Genome | None]:
     return seeds
 
 
+# --- the run directory ---
+
+
+def _occupied(out: Path) -> bool:
+    """Whether `out` exists as anything but an empty directory."""
+    try:
+        return out.exists() and (not out.is_dir() or any(out.iterdir()))
+    except OSError:
+        return True
+
+
+def _create(out: Path, config: RunConfig, meta: dict[str, str]) -> None:
+    """Make the run directory `out` (an empty directory there is replaced) holding config.toml
+    and run.db, atomically: both are written into a hidden sibling that is renamed to `out` once
+    complete. On failure, a StoreError naming the path; nothing is left behind (not even the
+    missing parent directories this made)."""
+    final = out.resolve() if out.is_symlink() else out  # a link to an empty directory: fill the target
+    made = [p for p in (final.parent, *final.parent.parents) if not p.exists()]  # deepest first
+    partial: Path | None = None
+    try:
+        try:
+            final.parent.mkdir(parents=True, exist_ok=True)
+            partial = final.parent / f".{final.name}.{os.getpid()}-{secrets.token_hex(4)}.creating"
+            partial.mkdir()  # not tempfile.mkdtemp: the run directory gets the umask's permissions
+            config_io.save(config, partial / CONFIG_NAME)
+            Store.create(partial, meta).close()
+            os.rename(partial, final)
+            partial = None
+        except (OSError, sqlite3.Error) as e:
+            raise StoreError(_cannot_create(out, e)) from None
+    except BaseException:
+        if partial is not None:
+            shutil.rmtree(partial, ignore_errors=True)
+        for directory in made:
+            try:
+                directory.rmdir()
+            except OSError:
+                break
+        raise
+
+
+def _cannot_create(out: Path, error: OSError | sqlite3.Error) -> str:
+    """A one-line reason why the run directory `out` could not be made."""
+    code = error.errno if isinstance(error, OSError) else None
+    if code in (errno.EEXIST, errno.ENOTEMPTY) and _occupied(out):
+        return f"{out} already exists; use `bestiary resume {out}` to continue a run there"
+    blocking = next((p for p in (*reversed(out.parents), out) if p.exists() and not p.is_dir()), None)
+    nearest = next((p for p in out.parents if p.is_dir()), Path("."))
+    if blocking is not None:
+        reason = f"{blocking} is not a directory"
+    elif code in (errno.EACCES, errno.EPERM):
+        reason = f"no permission to write in {nearest}"
+    elif code == errno.EROFS:
+        reason = f"{nearest} is on a read-only file system"
+    else:
+        reason = (error.strerror if isinstance(error, OSError) else None) or str(error)
+    return f"cannot create the run directory {out}: {reason}"
+
+
+def _version_entries(environment: dict[str, str]) -> dict[str, str]:
+    """run.db's meta entries for an environment: physics_version, bestiary_version, ..."""
+    return {f"{name}_version": value for name, value in environment.items()}
+
+
+def _environment_changes(store: Store, force: bool) -> str:
+    """What differs between the environment that wrote the run and this one ("" if nothing);
+    unless `force`, a difference is a StoreError saying what it is."""
+    current = versions.environment()
+    recorded = {name: store.meta(key) for name, key in zip(current, _version_entries(current))}
+    differs = ", ".join(versions.differences(recorded, current))
+    if differs and not force:
+        run = store.path.parent
+        raise StoreError(f"{run} was written under another environment ({differs}); `bestiary resume {run} "
+                         "--force` (or resume(..., force=True)) continues it, marked as no longer reproducible")
+    return differs
+
+
+def _mark_not_reproducible(store: Store, generation: int, differs: str) -> None:
+    """Record that generations from `generation` on run under this environment, which differs
+    from the recorded one by `differs`, and make this one the recorded environment."""
+    note = f"generations from {generation} were run with {differs} (resumed by force on " \
+           f"{datetime.now().date().isoformat()})"
+    earlier = store.meta("not_reproducible")
+    store.set_meta({"reproducible": "0", "not_reproducible": f"{earlier}; {note}" if earlier else note,
+                    **_version_entries(versions.environment())})
+
+
 # --- the generation loop ---
 
 
 def _continue(path: Path, evaluator: Evaluator | None, progress: Progress | None,
-              changes: dict[str, Any] | None = None) -> Run:
+              changes: dict[str, Any] | None = None, force: bool = False) -> Run:
     progress = progress or Progress()
     with _Lock(path), Store.open(path, write=True) as store:
         config = _stored_config(store)
         if changes:
             config = config_io.from_dict({**config_io.to_dict(config), **changes})
-            store.set_meta("config", config_io.dumps(config))
+        last = store.last_complete()
+        if last + 1 < config.generations:  # generations will be written: checked before any change
+            differs = _environment_changes(store, force)
+            store.upgrade()
+            if differs:
+                _mark_not_reproducible(store, last + 1, differs)
+        if changes:
+            store.set_meta({"config": config_io.dumps(config)})
             config_io.save(config, path / CONFIG_NAME)
         stored_seeds = store.meta("seed_genomes")
         if stored_seeds is None:
             raise StoreError(f"{path}: run.db is damaged: its meta table has no seed_genomes entry")
         seeds = [None if text is None else genome_loads(text) for text in json.loads(stored_seeds)]
-        last = store.last_complete()
         own = evaluator is None
         evaluator = evaluator or make_evaluator(config.workers)
         try:
@@ -389,7 +505,7 @@ def _load_population(store: Store, generation: int, config: RunConfig) -> list[l
         reason = row["reason"]
         viable = bool(row["viable"])
         members[row["species"]].append(Individual(
-            decode_genome(row["genome"]), row["operator"], (row["parent_a"], row["parent_b"]),
+            store.decode(row), row["operator"], (row["parent_a"], row["parent_b"]),
             viable=viable, viability=None if viable else (reason or "")[len(NOT_VIABLE):],
             parts=row["parts"], fitness=row["fitness"], reason=reason, contests=row["contests"]))
     if any(len(m) != config.population for m in members):
