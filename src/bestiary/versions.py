@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from importlib import metadata
 
-PHYSICS_VERSION = 1
+PHYSICS_VERSION = 2
 
 _LIBRARIES = ("mujoco", "numba", "numpy")
 
