@@ -143,8 +143,7 @@ def default_start_method() -> str:
 
     Forking a process that already runs threads (numba's and MuJoCo's thread pools, rich's
     refresh thread) can copy held locks into the child and deadlock it. A forkserver forks
-    workers from a small clean server process instead, so workers start without re-importing
-    the caller's __main__ (as "spawn" does); "spawn" is the portable fallback.
+    workers from a small clean server process instead; "spawn" is the portable fallback.
     """
     return "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
 
@@ -153,6 +152,76 @@ def _init_worker(path: list[str]) -> None:
     # Workers see the parent's import path, so task functions defined in modules the parent
     # imported from outside the installed packages (tests, scripts) unpickle in the worker.
     sys.path[:] = path
+
+
+def _context(start_method: str, function: TaskFunction) -> multiprocessing.context.BaseContext:
+    """The multiprocessing context of a pool: for "forkserver", one whose workers never run
+    the caller's `__main__`.
+
+    Stock "forkserver" and "spawn" re-run the main script in every worker (as `__mp_main__`),
+    so that functions defined there unpickle; a script that calls `bestiary.evolve` without an
+    `if __name__ == "__main__":` guard then starts the run again in each worker, which fails
+    and is restarted forever. Bestiary's tasks and task functions live in importable modules,
+    so its workers skip `__main__`. A task function defined in `__main__` itself keeps the
+    stock behaviour (its script needs the guard), as does "spawn" (platforms without fork).
+    """
+    if start_method != "forkserver" or getattr(function, "__module__", None) == "__main__":
+        return multiprocessing.get_context(start_method)
+    return _MAIN_FREE_FORKSERVER
+
+
+if sys.platform != "win32":  # the platforms with a fork server
+    import io
+    from multiprocessing import context as _mp_context
+    from multiprocessing import forkserver as _forkserver
+    from multiprocessing import popen_forkserver as _popen_forkserver
+    from multiprocessing import reduction as _reduction
+    from multiprocessing import spawn as _spawn
+    from multiprocessing import util as _util
+
+    # Bestiary's own fork server, preloading nothing: the process-wide one (whose preload list
+    # includes `__main__` by default) stays as the caller left it.
+    _SERVER = _forkserver.ForkServer()
+    _SERVER.set_forkserver_preload([])
+
+    class _MainFreePopen(_popen_forkserver.Popen):
+        """Starts a worker from `_SERVER` without telling it the parent's main module.
+
+        CPython passes each new worker "preparation data" that names `__main__` by path or
+        module name, and `multiprocessing.spawn.prepare` runs it there. The only change from
+        `popen_forkserver.Popen._launch` (CPython 3.11-3.13) is leaving those two entries out
+        and asking `_SERVER` for the process.
+        """
+
+        def _launch(self, process_obj: Any) -> None:
+            prep_data = _spawn.get_preparation_data(process_obj._name)
+            prep_data.pop("init_main_from_path", None)
+            prep_data.pop("init_main_from_name", None)
+            buf = io.BytesIO()
+            _mp_context.set_spawning_popen(self)
+            try:
+                _reduction.dump(prep_data, buf)
+                _reduction.dump(process_obj, buf)
+            finally:
+                _mp_context.set_spawning_popen(None)
+            self.sentinel, w = _SERVER.connect_to_new_process(self._fds)
+            parent_w = os.dup(w)  # the child watches this end to notice its parent's death
+            self.finalizer = _util.Finalize(self, _util.close_fds, (parent_w, self.sentinel))
+            with open(w, "wb", closefd=True) as f:
+                f.write(buf.getbuffer())
+            self.pid = _forkserver.read_signed(self.sentinel)
+
+    class _MainFreeProcess(_mp_context.ForkServerProcess):
+        _start_method = "forkserver"
+
+        @staticmethod
+        def _Popen(process_obj: Any) -> _MainFreePopen:
+            return _MainFreePopen(process_obj)
+
+    class _MainFreeContext(_mp_context.ForkServerContext):
+        Process = _MainFreeProcess
+
+    _MAIN_FREE_FORKSERVER: multiprocessing.context.BaseContext = _MainFreeContext()
 
 
 class ProcessEvaluator:
@@ -170,7 +239,7 @@ class ProcessEvaluator:
         self._pool: ProcessPoolExecutor | None = self._new_pool(self.workers)
 
     def _new_pool(self, workers: int) -> ProcessPoolExecutor:
-        return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context(self.start_method),
+        return ProcessPoolExecutor(max_workers=workers, mp_context=_context(self.start_method, self.function),
                                    initializer=_init_worker, initargs=(list(sys.path),))
 
     def evaluate(self, tasks: Sequence[Task], progress: ProgressCallback | None = None) -> list[Result]:
