@@ -323,3 +323,130 @@ def test_example_is_not_mutated_by_reading() -> None:
     before = copy.deepcopy(data)
     from_dict(data)
     assert data == before
+
+
+# --- malformed files are answered fast, in little memory, with a path or a line and column ---
+
+
+def load_errors(text: str) -> list[str]:
+    with pytest.raises(GenomeError) as raised:
+        loads(text)
+    return raised.value.errors
+
+
+@pytest.mark.parametrize(("old", "path"), [
+    ('"format": 1', "format"),
+    ('"recursive_limit": 3', "nodes[0].recursive_limit"),
+    ('"child": 0', "nodes[0].connections[0].child"),
+    ('"index": 3', "nodes[0].neurons[0].inputs[1].index"),
+    ('"weight": 1.5', "nodes[0].neurons[0].inputs[0].weight"),
+])
+def test_an_integer_of_thousands_of_digits_is_a_clear_error(old: str, path: str) -> None:
+    text = json.dumps(example())
+    assert old in text
+    key = old.split(":")[0]
+    errors = load_errors(text.replace(old, f"{key}: {'9' * 5000}", 1))
+    assert len(errors) == 1 and errors[0].startswith(path + ": "), errors
+    assert "5,000 digits" in errors[0]
+
+
+def test_a_huge_python_integer_from_the_api_is_a_genome_error() -> None:
+    errors = errors_of(edited(("nodes", 0, "recursive_limit"), 10**5000))
+    assert has_error(errors, "nodes[0].recursive_limit", "digits", "too large"), errors
+    errors = errors_of(edited(("nodes", 0, "connections", 0, "scale"), 10**400))
+    assert has_error(errors, "nodes[0].connections[0].scale", "too large"), errors
+
+
+@pytest.mark.parametrize(("path", "item", "expected"), [
+    (("nodes",), "junk", "nodes: 100,002 nodes is more than MAX_NODES (24)"),
+    (("global_neurons",), "junk", "global_neurons: 100,002 global neurons is more than MAX_GLOBAL_NEURONS (8)"),
+    (("nodes", 0, "connections"), "junk", "nodes[0].connections: 100,002 connections is more than MAX_CONNECTIONS (6)"),
+    (("nodes", 0, "neurons"), "junk", "nodes[0].neurons: 100,002 neurons is more than MAX_NEURONS (8)"),
+    (("nodes", 0, "effectors"), "junk", "nodes[0].effectors: 100,002 effectors is more than"),
+    (("nodes", 0, "neurons", 0, "inputs"), "junk", "nodes[0].neurons[0].inputs: 100,002 inputs is more than"),
+    (("nodes", 0, "dimensions"), "junk", "nodes[0].dimensions: expected 3 values, got 100,002"),
+    (("nodes", 0, "limits"), "junk", "nodes[0].limits: expected at most 3 values, got 100,002"),
+])
+def test_a_list_longer_than_any_genome_allows_is_refused_unread(path: tuple[Any, ...], item: Any,
+                                                                expected: str) -> None:
+    errors = errors_of(edited(path, [item] * 100_002))  # its items would each be an error if read
+    assert errors == [e for e in errors if e.startswith(expected)] and len(errors) == 1, errors[:3]
+
+
+def test_a_file_over_the_size_bound_is_refused_unread(tmp_path: Path) -> None:
+    from bestiary.genome.io import MAX_FILE_BYTES
+
+    path = tmp_path / "big.json"
+    path.write_text(json.dumps(example()) + " " * MAX_FILE_BYTES)
+    with pytest.raises(GenomeError, match=f"big.json: more than {MAX_FILE_BYTES:,} bytes"):
+        load(path)
+    with pytest.raises(GenomeError, match="more than"):  # an endless file: only the bound is read
+        load("/dev/zero")
+    with pytest.raises(GenomeError, match=f"characters; genome text is at most {MAX_FILE_BYTES:,}"):
+        loads(" " * (MAX_FILE_BYTES + 1))
+
+
+def test_deep_nesting_gives_line_and_column() -> None:
+    errors = load_errors('{"format": 1,\n "nodes": ' + "[" * 100_000 + "]" * 100_000 + "}")
+    assert errors == ["line 2, column 74: malformed JSON: nested more than 64 deep"]
+
+
+def test_text_that_is_not_utf8_gives_line_and_column(tmp_path: Path) -> None:
+    path = tmp_path / "latin1.json"
+    path.write_bytes(b'{"format": 1,\n "nodes": [{"dimensions": [0.1, 0.1, 0.1], "joint": "caf\xe9"}]}')
+    with pytest.raises(GenomeError) as raised:
+        load(path)
+    assert raised.value.errors == ["line 2, column 57: not UTF-8 text (invalid continuation byte)"]
+
+
+def test_long_strings_and_field_names_are_cut_short_in_messages() -> None:
+    data = edited(("nodes", 0, "joint"), "x" * 100_000)
+    data["nodes"][1]["y" * 100_000] = 1
+    errors = errors_of(data)
+    assert all(len(e) < 300 for e in errors), [len(e) for e in errors]
+    assert has_error(errors, "nodes[0].joint", '"' + "x" * 40 + '"... (100,000 characters)')
+    assert has_error(errors, "nodes[1]", "unknown field '" + "y" * 40 + "'... (100,000 characters)")
+
+
+def test_past_a_hundred_problems_the_rest_are_counted() -> None:
+    from bestiary.genome.io import MAX_ERRORS
+
+    data = example()
+    data["nodes"][1].update({f"colour{i}": i for i in range(MAX_ERRORS + 400)})
+    errors = errors_of(data)
+    assert len(errors) == MAX_ERRORS + 1
+    assert errors[-1] == f"nodes[1]: and 400 more problems from here on (the first {MAX_ERRORS} are listed)"
+
+
+# --- the packaged examples, by name ---
+
+
+def test_examples_load_by_name_wherever_a_path_is_taken() -> None:
+    from bestiary.genome.io import example_names, is_example
+
+    assert "worm" in example_names() and "reacher" in example_names()
+    files = Path(__file__).resolve().parents[2] / "src" / "bestiary" / "examples" / "genomes"
+    assert load("example:worm") == load(Path("example:worm")) == load(files / "worm.json")
+    assert is_example("example:worm") and is_example(Path("example:worm")) and not is_example("worm.json")
+
+
+def test_an_unknown_example_lists_the_names() -> None:
+    with pytest.raises(GenomeError) as raised:
+        load("example:wurm")
+    (message,) = raised.value.errors
+    assert message.startswith("example:wurm: no such example; the examples are example:legs_many, ")
+    assert "example:worm" in message and "\n" not in message
+    with pytest.raises(GenomeError, match="no such example"):
+        load("example:../genomes/worm")  # a name, never a path
+
+
+def test_the_size_bound_is_far_above_the_largest_legal_genome() -> None:
+    from bestiary.genome import bounds
+    from bestiary.genome.io import MAX_FILE_BYTES
+    from bestiary.genome.random import RandomSize
+
+    full = RandomSize(nodes=(bounds.MAX_NODES,) * 2, connections=(bounds.MAX_CONNECTIONS,) * 2,
+                      neurons=(bounds.MAX_NEURONS,) * 2, global_neurons=(bounds.MAX_GLOBAL_NEURONS,) * 2)
+    largest = max(len(dumps(random_genome(np.random.default_rng(seed), full))) for seed in range(5))
+    assert 5 * largest < MAX_FILE_BYTES
+    assert largest < 120_000  # "about 110 kB", as the size message says

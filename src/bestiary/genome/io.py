@@ -19,18 +19,28 @@ fields other than "dimensions", connection fields other than "child", an input's
 and "where" ("self"), and "global_neurons" may be left out; the writer writes every field, in a
 fixed order, so writing then reading gives back the same genome and rewriting a file is stable.
 
-Reading reports every problem at once as a GenomeError whose messages name the field path,
-e.g. "nodes[2].connections[0].scale: 7.5 is outside [0.2, 5]".
+Reading reports every problem at once (up to MAX_ERRORS) as a GenomeError whose messages name
+the field path, e.g. "nodes[2].connections[0].scale: 7.5 is outside [0.2, 5]", or the line and
+column of a JSON syntax error. A malformed file is answered fast and in little memory, whatever
+its size: files over MAX_FILE_BYTES are refused unread, integers of more than a few dozen digits
+are not converted, and a list longer than any legal genome allows (more than MAX_NODES nodes,
+four dimensions, ...) is refused before its items are read.
+
+`load` also accepts the name of an example genome shipped with Bestiary, "example:NAME" (see
+`example_names`), so examples work wherever a genome file is accepted, outside a source tree.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import re
 from enum import Enum
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from bestiary.genome import bounds
 from bestiary.genome.model import (
     FACES,
     FORMAT_VERSION,
@@ -46,7 +56,17 @@ from bestiary.genome.model import (
 )
 from bestiary.genome.validate import GenomeError, check, input_fields, input_kind
 
-__all__ = ["GenomeError", "dump_text", "dumps", "from_dict", "load", "loads", "save", "to_dict"]
+__all__ = ["EXAMPLE_PREFIX", "MAX_ERRORS", "MAX_FILE_BYTES", "GenomeError", "dump_text", "dumps",
+           "example_names", "from_dict", "is_example", "load", "loads", "save", "to_dict"]
+
+EXAMPLE_PREFIX = "example:"  # load("example:worm") reads the packaged example worm.json
+# About ten times the largest legal genome as written by `save` (24 nodes with every slot
+# filled: about 110 kB); parsing a malformed file of this size takes well under 100 MB.
+MAX_FILE_BYTES = 1024 * 1024
+MAX_ERRORS = 100  # problems listed one by one; the rest are counted
+_MAX_DIGITS = 30  # longer integer literals are not converted (Python refuses over 4,300 digits)
+_MAX_DEPTH = 64  # JSON nesting reported when the parser gives up (a genome nests 6 deep)
+_MAX_SHOWN = 40  # characters of a string value or field name quoted in a message
 
 _LINE_WIDTH = 120  # dumps writes a JSON value on one line when it fits in this many characters
 
@@ -144,30 +164,102 @@ def _input_dict(inp: Input) -> dict[str, Any]:
 # --- reading ---
 
 
+def is_example(path: str | os.PathLike[str]) -> bool:
+    """Whether `path` names a packaged example ("example:NAME") rather than a file: such a
+    name is not a path, so it is never resolved against a directory."""
+    name = os.fspath(path)
+    return isinstance(name, str) and name.startswith(EXAMPLE_PREFIX)
+
+
+def example_names() -> tuple[str, ...]:
+    """The names of the example genomes shipped with Bestiary, sorted; `load` reads
+    "example:NAME"."""
+    return tuple(sorted(r.name.removesuffix(".json") for r in _examples().iterdir() if r.name.endswith(".json")))
+
+
+def _examples() -> Any:
+    return resources.files("bestiary.examples").joinpath("genomes")
+
+
 def load(path: str | os.PathLike[str]) -> Genome:
-    """Read and validate a genome file; every problem (including a missing file) is a GenomeError."""
+    """Read and validate a genome file, or the packaged example "example:NAME"; every problem
+    (including a missing file) is a GenomeError."""
+    if is_example(path):
+        name = os.fspath(path)
+        example = name.removeprefix(EXAMPLE_PREFIX)
+        if example not in example_names():
+            raise GenomeError(f"{name}: no such example; the examples are "
+                              + ", ".join(EXAMPLE_PREFIX + n for n in example_names()))
+        return loads(_examples().joinpath(example + ".json").read_text(encoding="utf-8"))
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        with open(path, "rb") as f:
+            data = f.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:
         raise GenomeError(f"{path}: no such file") from None
     except IsADirectoryError:
         raise GenomeError(f"{path}: is a directory, not a genome file") from None
-    except UnicodeDecodeError as e:
-        raise GenomeError(f"{path}: not UTF-8 text ({e.reason} at byte {e.start})") from None
     except OSError as e:
         raise GenomeError(f"{path}: cannot read ({e.strerror or e})") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise GenomeError(f"{path}: more than {MAX_FILE_BYTES:,} bytes; a genome file is at most "
+                          f"{MAX_FILE_BYTES:,} (the largest legal genome takes about 110 kB)")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line, column = _line_column(data, e.start)
+        raise GenomeError(f"line {line}, column {column}: not UTF-8 text ({e.reason})") from None
     return loads(text)
 
 
 def loads(text: str) -> Genome:
     """Parse and validate genome JSON text; raises GenomeError listing every problem."""
+    if len(text) > MAX_FILE_BYTES:
+        raise GenomeError(f"top level: {len(text):,} characters; genome text is at most "
+                          f"{MAX_FILE_BYTES:,} (the largest legal genome takes about 110 kB)")
     try:
-        data = json.loads(text, object_pairs_hook=_JsonObject.from_pairs)
+        data = json.loads(text, object_pairs_hook=_JsonObject.from_pairs, parse_int=_parse_int)
     except json.JSONDecodeError as e:
         raise GenomeError(f"line {e.lineno}, column {e.colno}: malformed JSON: {e.msg}") from None
     except RecursionError:
-        raise GenomeError("malformed JSON: nested too deeply") from None
+        line, column = _line_column(text, _too_deep(text))
+        raise GenomeError(f"line {line}, column {column}: malformed JSON: nested more than "
+                          f"{_MAX_DEPTH} deep") from None
     return from_dict(data)
+
+
+def _line_column(text: str | bytes, offset: int) -> tuple[int, int]:
+    """1-based line and column of a character (or byte) offset."""
+    newline = "\n" if isinstance(text, str) else b"\n"
+    return text.count(newline, 0, offset) + 1, offset - (text.rfind(newline, 0, offset) + 1) + 1  # type: ignore[arg-type]
+
+
+_BRACKETS = re.compile(r'"[^"\\]*(?:\\.[^"\\]*)*"|[\[\]{}]')
+
+
+def _too_deep(text: str) -> int:
+    """The offset of the first bracket nested more than _MAX_DEPTH deep (0 if none is)."""
+    depth = 0
+    for match in _BRACKETS.finditer(text):
+        token = match.group()
+        if token in "[{":
+            depth += 1
+            if depth > _MAX_DEPTH:
+                return match.start()
+        elif token in "]}":
+            depth -= 1
+    return 0
+
+
+class _HugeInt:
+    """An integer literal too long to convert: only its length is kept."""
+
+    def __init__(self, digits: int) -> None:
+        self.digits = digits
+
+
+def _parse_int(literal: str) -> int | _HugeInt:
+    digits = len(literal.lstrip("-"))
+    return int(literal) if digits <= _MAX_DIGITS else _HugeInt(digits)
 
 
 def from_dict(data: Any) -> Genome:
@@ -178,6 +270,9 @@ def from_dict(data: Any) -> Genome:
     reader = _Reader()
     genome = reader.genome(data)
     if reader.errors:
+        if reader.omitted:
+            reader.errors.append(f"{reader.first_omitted}: and {reader.omitted:,} more problems from "
+                                 f"here on (the first {MAX_ERRORS} are listed)")
         raise GenomeError(reader.errors)
     assert genome is not None
     return check(genome)
@@ -204,12 +299,29 @@ def _describe(value: Any) -> str:
     if isinstance(value, list):
         return "a list"
     if isinstance(value, str):
-        return f"the string {json.dumps(value)}"
+        return f"the string {_quote(value)}"
     if value is None:
         return "null"
     if isinstance(value, bool):
         return "true" if value else "false"
+    if isinstance(value, _HugeInt):
+        return f"an integer of {value.digits:,} digits"
+    if isinstance(value, int) and value.bit_length() > 3 * _MAX_DIGITS:
+        return f"an integer of about {int(value.bit_length() * 0.30103) + 1:,} digits"
     return repr(value)
+
+
+def _quote(text: str, show: Any = json.dumps) -> str:
+    """A string quoted by `show` (JSON by default), cut short if long, so that a message
+    stays one readable line."""
+    if len(text) <= _MAX_SHOWN:
+        return show(text)
+    return show(text[:_MAX_SHOWN]) + f"... ({len(text):,} characters)"
+
+
+# The longest list each field may hold in a legal genome; longer lists are refused unread.
+_MAX_DOFS = max(j.dofs for j in JointType)
+_MAX_ARITY = max(f.arity for f in NeuronFn)
 
 
 class _Reader:
@@ -221,22 +333,29 @@ class _Reader:
 
     def __init__(self) -> None:
         self.errors: list[str] = []
+        self.omitted = 0  # problems found after the first MAX_ERRORS
+        self.first_omitted = ""
 
     def error(self, path: str, message: str) -> None:
-        self.errors.append(f"{path}: {message}")
+        if len(self.errors) < MAX_ERRORS:
+            self.errors.append(f"{path}: {message}")
+            return
+        if not self.omitted:
+            self.first_omitted = path
+        self.omitted += 1
 
     def fields(self, path: str, value: Any, kind: str, allowed: tuple[str, ...],
                required: tuple[str, ...] = ()) -> dict[str, Any] | None:
         """Check a JSON object's fields: returns it if it is an object, reporting unknown,
         duplicate and missing required fields."""
         if not isinstance(value, dict):
-            self.error(path, f"expected a {kind} object, got {_describe(value)}")
+            self.error(path, f"expected {'an' if kind[0] in 'aeiou' else 'a'} {kind} object, got {_describe(value)}")
             return None
         for key in getattr(value, "duplicates", ()):
-            self.error(path, f"field {key!r} is given more than once")
+            self.error(path, f"field {_quote(key, repr)} is given more than once")
         for key in value:
             if key not in allowed:
-                self.error(path, f"unknown field {key!r} (allowed: {', '.join(allowed)})")
+                self.error(path, f"unknown field {_quote(key, repr)} (allowed: {', '.join(allowed)})")
         for key in required:
             if key not in value:
                 self.error(path, f"missing required field {key!r}")
@@ -245,19 +364,25 @@ class _Reader:
     # --- typed values: each returns None after reporting a problem ---
 
     def integer(self, path: str, value: Any) -> int | None:
+        if isinstance(value, _HugeInt) or isinstance(value, int) and value.bit_length() > 63:
+            self.error(path, f"{_describe(value)} is far too large")
+            return None
         if isinstance(value, bool) or not isinstance(value, int):
             self.error(path, f"expected an integer, got {_describe(value)}")
             return None
         return value
 
     def number(self, path: str, value: Any) -> float | None:
+        if isinstance(value, _HugeInt):
+            self.error(path, f"{_describe(value)} is far too large")
+            return None
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.error(path, f"expected a number, got {_describe(value)}")
             return None
         try:
             return float(value)
         except OverflowError:
-            self.error(path, f"{value} is too large")
+            self.error(path, f"{_describe(value)} is too large")
             return None
 
     def boolean(self, path: str, value: Any) -> bool | None:
@@ -268,7 +393,7 @@ class _Reader:
 
     def choice(self, path: str, value: Any, what: str, allowed: tuple[str, ...]) -> str | None:
         if not isinstance(value, str) or value not in allowed:
-            shown = json.dumps(value) if isinstance(value, str) else _describe(value)
+            shown = _quote(value) if isinstance(value, str) else _describe(value)
             self.error(path, f"unknown {what} {shown}; allowed: {', '.join(allowed)}")
             return None
         return value
@@ -277,17 +402,26 @@ class _Reader:
         name = self.choice(path, value, what, tuple(m.value for m in enum))
         return None if name is None else enum(name)
 
-    def numbers(self, path: str, value: Any) -> tuple[float, ...] | None:
+    def numbers(self, path: str, value: Any, most: int, exact: bool = False) -> tuple[float, ...] | None:
+        """A JSON list of at most `most` numbers (`exact`: a legal one has exactly `most`;
+        `validate` reports too few)."""
         if not isinstance(value, list):
             self.error(path, f"expected a list of numbers, got {_describe(value)}")
+            return None
+        if len(value) > most:
+            self.error(path, f"expected {'' if exact else 'at most '}{most} values, got {len(value):,}")
             return None
         items = [self.number(f"{path}[{i}]", v) for i, v in enumerate(value)]
         return None if None in items else tuple(items)  # type: ignore[arg-type]
 
-    def objects(self, path: str, value: Any, read: Any) -> tuple[Any, ...] | None:
-        """A JSON list whose items are read by `read(path, item)`."""
+    def objects(self, path: str, value: Any, read: Any, most: int, noun: str, bound: str) -> tuple[Any, ...] | None:
+        """A JSON list of at most `most` items (`noun`), each read by `read(path, item)`;
+        `bound` names the limit in the message ("MAX_NODES")."""
         if not isinstance(value, list):
             self.error(path, f"expected a list, got {_describe(value)}")
+            return None
+        if len(value) > most:
+            self.error(path, f"{len(value):,} {noun} is more than {bound} ({most})")
             return None
         items = [read(f"{path}[{i}]", v) for i, v in enumerate(value)]
         return None if None in items else tuple(items)
@@ -306,8 +440,10 @@ class _Reader:
                 return None  # the rest of the file may mean something else
         else:
             self.errors.insert(0, f'format: missing; a genome file starts with "format": {FORMAT_VERSION}')
-        nodes = self.objects("nodes", obj["nodes"], self.node) if "nodes" in obj else None
-        global_neurons = self.objects("global_neurons", obj.get("global_neurons", []), self.neuron)
+        nodes = (self.objects("nodes", obj["nodes"], self.node, bounds.MAX_NODES, "nodes", "MAX_NODES")
+                 if "nodes" in obj else None)
+        global_neurons = self.objects("global_neurons", obj.get("global_neurons", []), self.neuron,
+                                      bounds.MAX_GLOBAL_NEURONS, "global neurons", "MAX_GLOBAL_NEURONS")
         if nodes is None or global_neurons is None:
             return None
         return Genome(nodes=nodes, global_neurons=global_neurons)
@@ -318,13 +454,15 @@ class _Reader:
             return None
         values: dict[str, Any] = {}
         readers = {
-            "dimensions": self.numbers,
+            "dimensions": lambda p, v: self.numbers(p, v, 3, exact=True),
             "joint": lambda p, v: self.enum(p, v, JointType, "joint type"),
-            "limits": self.numbers,
+            "limits": lambda p, v: self.numbers(p, v, _MAX_DOFS),
             "recursive_limit": self.integer,
-            "neurons": lambda p, v: self.objects(p, v, self.neuron),
-            "effectors": lambda p, v: self.objects(p, v, self.input),
-            "connections": lambda p, v: self.objects(p, v, self.connection),
+            "neurons": lambda p, v: self.objects(p, v, self.neuron, bounds.MAX_NEURONS, "neurons", "MAX_NEURONS"),
+            "effectors": lambda p, v: self.objects(p, v, self.input, _MAX_DOFS, "effectors",
+                                                   "the most DOFs of a joint"),
+            "connections": lambda p, v: self.objects(p, v, self.connection, bounds.MAX_CONNECTIONS,
+                                                     "connections", "MAX_CONNECTIONS"),
         }
         ok = self.read_fields(path, obj, readers, values)
         return Node(**values) if ok and "dimensions" in values else None
@@ -337,8 +475,8 @@ class _Reader:
         readers = {
             "child": self.integer,
             "face": lambda p, v: self.choice(p, v, "face", FACES),
-            "position": self.numbers,
-            "orientation": self.numbers,
+            "position": lambda p, v: self.numbers(p, v, 2, exact=True),
+            "orientation": lambda p, v: self.numbers(p, v, 3, exact=True),
             "scale": self.number,
             "reflection": self.boolean,
             "terminal_only": self.boolean,
@@ -357,7 +495,8 @@ class _Reader:
         values: dict[str, Any] = {}
         readers = {
             "function": lambda p, v: self.enum(p, v, NeuronFn, "neuron function"),
-            "inputs": lambda p, v: self.objects(p, v, self.input),
+            "inputs": lambda p, v: self.objects(p, v, self.input, _MAX_ARITY, "inputs",
+                                                "the largest neuron arity"),
         }
         ok = self.read_fields(path, obj, readers, values)
         return Neuron(**values) if ok and len(values) == 2 else None
