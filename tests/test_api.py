@@ -19,6 +19,21 @@ def test_unknown_names_are_attribute_errors():
         bestiary.no_such_thing
 
 
+def test_dir_lists_the_api_and_the_module_globals():
+    names = dir(bestiary)
+    assert set(bestiary.__all__) <= set(names)
+    assert "__version__" in names and "__getattr__" in names
+    assert names == sorted(names)
+
+
+def test_examples_load_by_name():
+    assert bestiary.load_genome("example:reacher") == bestiary.load_genome(EXAMPLES / "reacher.json")
+    with pytest.raises(bestiary.GenomeError) as raised:
+        bestiary.load_genome("example:reachr")
+    message = str(raised.value)
+    assert "example:reachr: no such example" in message and "example:reacher" in message
+
+
 def test_contest_through_the_api():
     reacher = bestiary.load_genome(EXAMPLES / "reacher.json")
     still = bestiary.load_genome(EXAMPLES / "still.json")

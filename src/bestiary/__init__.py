@@ -3,8 +3,8 @@
 The Python API mirrors the CLI:
 
     import bestiary
-    a = bestiary.load_genome("examples/genomes/reacher.json")
-    result = bestiary.compete(a, bestiary.load_genome("examples/genomes/still.json"))
+    a = bestiary.load_genome("example:reacher")     # a packaged example, or a file path
+    result = bestiary.compete(a, bestiary.load_genome("example:still"))
     run = bestiary.evolve(bestiary.RunConfig(generations=5), out="runs/demo")
 
 (`compete` is `bestiary.contest.contest`: the module `bestiary.contest` holds the contest.)
@@ -27,6 +27,7 @@ _API = {
     "save_genome": ("bestiary.genome.io", "save"),
     "random_genome": ("bestiary.genome.random", "random_genome"),
     "validate": ("bestiary.genome.validate", "validate"),
+    "GenomeError": ("bestiary.genome.validate", "GenomeError"),
     "Brain": ("bestiary.brain", "Brain"),
     "ContestConfig": ("bestiary.contest", "ContestConfig"),
     "compete": ("bestiary.contest", "contest"),
@@ -39,9 +40,14 @@ _API = {
 __all__ = sorted(_API)
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> object:
     try:
         module, attribute = _API[name]
     except KeyError:
         raise AttributeError(f"module 'bestiary' has no attribute {name!r}") from None
     return getattr(importlib.import_module(module), attribute)
+
+
+def __dir__() -> list[str]:
+    """The API names (imported on first use) as well as what the module already holds."""
+    return sorted(set(globals()) | set(_API))

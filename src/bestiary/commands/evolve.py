@@ -99,6 +99,7 @@ def evolve_command(
     from bestiary.evolution import config as config_io
     from bestiary.evolution.config import ConfigError
     from bestiary.evolution.run import default_out, evolve
+    from bestiary.genome.io import is_example
     from bestiary.store import StoreError
 
     options: dict[str, Any] = {
@@ -107,7 +108,7 @@ def evolve_command(
         "survival": survival, "asexual": asexual, "crossover": crossover, "graft": graft, "seed": seed,
         "workers": workers, "straggler_fraction": straggler_fraction, "contest_max_cost": max_cost,
         "initial_rounds": initial_rounds,
-        "seed_genomes": [str(p.resolve()) for p in seed_genome] if seed_genome else None,
+        "seed_genomes": [str(p if is_example(p) else p.resolve()) for p in seed_genome] if seed_genome else None,
     }
     try:
         base = config_io.load(config) if config is not None else RunConfig()

@@ -34,6 +34,7 @@ import tomli_w
 from bestiary.contest import ContestConfig
 from bestiary.evolution.mutate import MutationConfig
 from bestiary.evolution.patterns import Pattern
+from bestiary.genome.io import is_example
 from bestiary.genome.random import RandomSize
 
 class ConfigError(ValueError):
@@ -218,7 +219,7 @@ def from_dict(data: Mapping[str, Any], base: Path | None = None) -> RunConfig:
         elif key == "seed_genomes":
             if isinstance(value, (list, tuple)) and all(isinstance(p, str) for p in value):
                 kwargs[key] = tuple(str(base / p) if base is not None and p and not Path(p).is_absolute()
-                                    else p for p in value)
+                                    and not is_example(p) else p for p in value)
             else:
                 errors.append(f"seed_genomes: expected a list of file names, got {value!r}")
         else:
