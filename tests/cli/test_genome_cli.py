@@ -135,3 +135,126 @@ def test_show_of_a_broken_file_fails_cleanly(tmp_path: Path) -> None:
     result = run("show", tmp_path / "missing.json")
     assert result.exit_code == 1
     assert "no such file" in result.output
+
+
+# --- viability, --viable, seeds ---
+
+
+def viability_of(genome: Genome) -> str | None:
+    from bestiary.contest import viability
+
+    return viability(genome)
+
+
+def test_random_says_whether_the_creature_is_viable(tmp_path: Path) -> None:
+    verdicts = {}
+    for seed in (2, 3):
+        out = tmp_path / f"g{seed}.json"
+        result = run("random", "--seed", str(seed), "-o", out)
+        assert result.exit_code == 0, result.output
+        reason = viability_of(load(out))
+        verdicts[seed] = reason
+        expected = "viable)" if reason is None else f"not viable: {reason})"
+        assert result.output.strip().endswith(expected), result.output
+    assert verdicts[2] is None and verdicts[3] == "too many parts"  # one of each
+    assert "more than 40 parts, not viable" in run("random", "--seed", "3", "-o", tmp_path / "x.json").output
+
+
+def test_viable_draws_from_the_seed_until_the_creature_can_compete(tmp_path: Path) -> None:
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    first = run("random", "--seed", "3", "--viable", "-o", a)
+    assert first.exit_code == 0, first.output
+    assert run("random", "--seed", "3", "--viable", "-o", b).output == first.output.replace("a.json", "b.json")
+    assert a.read_text() == b.read_text()  # deterministic
+    assert viability_of(load(a)) is None
+    draw = int(first.output.strip().rstrip(")").rsplit("draw ", 1)[1])
+    rng = np.random.default_rng(3)  # the draw it names, from the seed's one stream
+    assert draw > 1 and [random_genome(rng) for _ in range(draw)][-1] == load(a)
+    assert viability_of(random_genome(np.random.default_rng(3))) is not None  # draw 1 was not viable
+
+
+def test_viable_gives_up_after_its_tries(tmp_path: Path) -> None:
+    result = run("random", "--seed", "3", "--viable", "--tries", "1", "-o", tmp_path / "g.json")
+    assert result.exit_code == 1
+    assert result.output.strip() == ("error: no viable creature in 1 draw from seed 3 (the last: more than 40 "
+                                     "parts, too many parts); try another --seed, more --tries or smaller sizes")
+    assert not (tmp_path / "g.json").exists()
+
+
+@pytest.mark.parametrize(("args", "option", "fragment"), [
+    (("--seed", "-1"), "--seed", "-1 is outside [0, 2^63-1]"),
+    (("--seed", str(2**63)), "--seed", "is outside [0, 2^63-1]"),
+    (("--viable", "--tries", "0"), "--tries", "0 is outside [1, 100000]"),
+])
+def test_random_rejects_bad_seeds_and_tries(args: tuple[str, ...], option: str, fragment: str) -> None:
+    result = run("random", *args)
+    assert result.exit_code == 2 and isinstance(result.exception, SystemExit)
+    assert option in result.output and fragment in result.output
+
+
+def test_random_to_standard_output_reports_viability_on_stderr() -> None:
+    result = runner.invoke(app, ["genome", "random", "--seed", "2"])
+    assert result.exit_code == 0
+    assert json.loads(result.stdout)["format"] == 1
+    assert result.stderr.strip() == "seed 2 (27 parts, viable)"
+
+
+# --- examples by name ---
+
+
+def test_examples_lists_every_name_with_its_body_and_purpose() -> None:
+    from bestiary.develop import develop
+    from bestiary.examples import DESCRIPTIONS
+    from bestiary.genome.io import example_names
+
+    result = run("examples")
+    assert result.exit_code == 0, result.output
+    lines = result.output.splitlines()
+    assert [line.split()[0] for line in lines] == [f"example:{n}" for n in example_names()]
+    for name, line in zip(example_names(), lines):
+        body = develop(load(f"example:{name}")).body
+        assert f" {len(body.parts)} part" in line and f" {body.dofs} DOF" in line
+        assert line.endswith(DESCRIPTIONS[name])
+    assert "(revolute)" in next(line for line in lines if line.startswith("example:worm "))
+
+
+def test_show_and_check_take_example_names() -> None:
+    result = run("show", "example:worm")
+    assert result.exit_code == 0, result.output
+    assert result.output.startswith("example:worm: 2 nodes") and "5 parts" in result.output
+    assert run("check", "example:tree").output.startswith("ok: 3 nodes")
+    result = run("check", "example:wurm")
+    assert result.exit_code == 1
+    assert result.output.startswith("example:wurm: no such example; the examples are example:legs_many")
+
+
+def test_errors_of_a_genome_a_command_needs_are_error_lines_on_stderr(tmp_path: Path) -> None:
+    path = tmp_path / "bad.json"
+    path.write_text('{"format": 1, "nodes": [{"dimensions": [0.4, 0.2, 0.1], "colour": 1, "joint": "hinge"}]}')
+    result = run("show", path)
+    assert result.exit_code == 1 and result.stdout == ""
+    assert result.stderr.splitlines() == [
+        f"error: {path}: 2 errors",
+        f"error: {path}: nodes[0]: unknown field 'colour' (allowed: dimensions, joint, limits, recursive_limit, "
+        "neurons, effectors, connections)",
+        f"error: {path}: nodes[0].joint: unknown joint type \"hinge\"; allowed: rigid, revolute, twist, "
+        "universal, bend-twist, twist-bend, spherical",
+    ]
+
+
+# --- show: nothing cut short ---
+
+
+def test_show_never_truncates_or_wraps_when_not_on_a_terminal(tmp_path: Path) -> None:
+    path = tmp_path / "g.json"
+    genome = random_genome(np.random.default_rng(3), RandomSize(nodes=(6, 6), neurons=(3, 3)))
+    save(genome, path)
+    narrow = CliRunner(env={"COLUMNS": "40"})
+    result = narrow.invoke(app, ["genome", "show", str(path), "--no-develop"])
+    assert result.exit_code == 0, result.output
+    assert "…" not in result.output
+    for header in ("dimensions m", "rec. limit", "connections", "orientation rad", "terminal-only"):
+        assert header in result.output
+    node_rows = [line for line in result.output.splitlines() if line.startswith("│ ")][:len(genome.nodes)]
+    for i, node in enumerate(genome.nodes):  # one line per node, every neuron function on it
+        assert all(n.function.value in node_rows[i] for n in node.neurons), node_rows[i]

@@ -12,7 +12,7 @@ from rich.markup import escape
 from rich.table import Table
 from rich.tree import Tree
 
-from bestiary.genome.model import FACES, SENSORS_PER_PART, Genome, Input, Source, Where
+from bestiary.genome.model import FACES, SENSORS_PER_PART, Genome, Input, JointType, Source, Where
 from bestiary.genome.validate import GenomeError
 
 if TYPE_CHECKING:
@@ -27,7 +27,8 @@ _SENSOR_NAMES = (
 )
 assert len(_SENSOR_NAMES) == SENSORS_PER_PART
 
-GenomePath = Annotated[Path, typer.Argument(help="A genome JSON file.", show_default=False)]
+GenomePath = Annotated[Path, typer.Argument(help='A genome JSON file, or "example:NAME" (see '
+                                            '`bestiary genome examples`).', show_default=False)]
 
 
 def register(app: typer.Typer) -> None:
@@ -48,19 +49,30 @@ def _span(text: str, option: str) -> tuple[int, int]:
     return parts[0], parts[1]
 
 
+SEED_RANGE = (0, 2**63 - 1)
+
+
 @group.command("random")
 def random_command(
-    seed: Annotated[Optional[int], typer.Option(help="Random seed; a fresh one is drawn and "
-                                                "printed if left out.")] = None,
+    seed: Annotated[Optional[int], typer.Option(help="Random seed, 0 to 2^63-1; a fresh one is drawn "
+                                                "and printed if left out.")] = None,
     output: Annotated[Optional[Path], typer.Option("--output", "-o", help="File to write; "
                                                    "standard output if left out.")] = None,
+    viable: Annotated[bool, typer.Option("--viable", help="Keep drawing from the seed until the "
+                                         "creature is viable (can compete).")] = False,
+    tries: Annotated[int, typer.Option(help="With --viable: give up after this many draws.")] = 100,
     nodes: Annotated[str, typer.Option(help="Morphology nodes, MIN:MAX or N.")] = "1:4",
     connections: Annotated[str, typer.Option(help="Connections per node, MIN:MAX or N.")] = "0:3",
     neurons: Annotated[str, typer.Option(help="Neurons per node, MIN:MAX or N.")] = "0:3",
     global_neurons: Annotated[str, typer.Option(help="Global neurons, MIN:MAX or N.")] = "0:2",
     recursive_limit: Annotated[str, typer.Option(help="Each node's recursive limit, MIN:MAX or N.")] = "1:3",
 ) -> None:
-    """Write a random valid genome (the same seed and sizes always give the same genome)."""
+    """Write a random valid genome and say whether it is viable (the same seed and sizes always
+    give the same genome).
+
+    With --viable, genomes are drawn one after another from the seed's random stream until one
+    is viable; the output says which draw it was. Exit status 1 if none is within --tries.
+    """
     import numpy as np
 
     from bestiary.genome.io import dumps, save
@@ -74,19 +86,67 @@ def random_command(
     except ValueError as e:  # "RandomSize.<field>: ..." names the option
         field = str(e).split(":", 1)[0].removeprefix("RandomSize.")
         raise typer.BadParameter(str(e).split(": ", 1)[-1], param_hint="--" + field.replace("_", "-")) from None
+    if seed is not None and not SEED_RANGE[0] <= seed <= SEED_RANGE[1]:
+        raise typer.BadParameter(f"{seed} is outside [0, 2^63-1]", param_hint="--seed")
+    if not 1 <= tries <= 100_000:
+        raise typer.BadParameter(f"{tries} is outside [1, 100000]", param_hint="--tries")
     if seed is None:
         seed = secrets.randbelow(2**31)
-    genome = random_genome(np.random.default_rng(seed), size)
+    rng = np.random.default_rng(seed)
+    for draw in range(1, (tries if viable else 1) + 1):
+        genome = random_genome(rng, size)
+        parts, reason = _viability(genome)
+        if reason is None or not viable:
+            break
+    else:
+        typer.echo(f"error: no viable creature in {_count(tries, 'draw')} from seed {seed} (the last: "
+                   f"{parts}, {reason}); try another --seed, more --tries or smaller sizes", err=True)
+        raise typer.Exit(1)
+    verdict = f"{parts}, " + ("viable" if reason is None else f"not viable: {reason}")
+    if viable:
+        verdict += f", draw {draw}"
     if output is None:
         typer.echo(dumps(genome))
-        typer.echo(f"seed {seed}", err=True)
+        typer.echo(f"seed {seed} ({verdict})", err=True)
         return
     try:
         save(genome, output)
     except OSError as e:
         typer.echo(f"error: cannot write {output}: {e.strerror or e}", err=True)
         raise typer.Exit(1) from None
-    typer.echo(f"wrote {output} (seed {seed}, {_counts(genome)})")
+    typer.echo(f"wrote {output} (seed {seed}, {_counts(genome)}; {verdict})")
+
+
+def _viability(genome: Genome) -> tuple[str, str | None]:
+    """(how many parts it grows, None if it is viable else why not)."""
+    from bestiary.contest import viability
+    from bestiary.develop import develop
+    from bestiary.genome.bounds import MAX_PARTS
+
+    phenotype = develop(genome)
+    body = phenotype.body
+    parts = f"more than {MAX_PARTS} parts" if body.over_limit else _count(len(body.parts), "part")
+    return parts, viability(phenotype)
+
+
+@group.command("examples")
+def examples_command() -> None:
+    """List the example genomes shipped with Bestiary: use "example:NAME" wherever a genome
+    file is asked for (e.g. `bestiary contest example:reacher example:worm`)."""
+    from bestiary.develop import develop
+    from bestiary.examples import DESCRIPTIONS
+    from bestiary.genome.io import EXAMPLE_PREFIX, example_names, load
+
+    rows = []
+    for name in example_names():
+        body = develop(load(EXAMPLE_PREFIX + name)).body
+        joints = sorted({p.joint.value for p in body.parts[1:]}, key=[j.value for j in JointType].index)
+        shape = f"{_count(len(body.parts), 'part')}, {_count(body.dofs, 'DOF')}"
+        rows.append((EXAMPLE_PREFIX + name, shape + (f" ({', '.join(joints)})" if joints else ""),
+                     DESCRIPTIONS.get(name, "")))
+    widths = [max(len(r[k]) for r in rows) for k in range(2)]
+    for row in rows:
+        typer.echo(f"{row[0]:<{widths[0]}}  {row[1]:<{widths[1]}}  {row[2]}".rstrip())
 
 
 @group.command("check")
@@ -103,7 +163,7 @@ def show_command(
 ) -> None:
     """Summarise a genome: nodes, connections, global neurons and the developed body."""
     genome = load_or_exit(path, err=True)
-    console = Console(highlight=False)
+    console = _console()
     console.print(f"[bold]{escape(str(path))}[/bold]: {_counts(genome)}")
     console.print(_nodes_table(genome))
     if any(n.connections for n in genome.nodes):
@@ -116,17 +176,40 @@ def show_command(
         _show_development(console, genome)
 
 
+def _console() -> Console:
+    """Standard output for tables: on a terminal, cells too wide for it fold onto more lines
+    (nothing is cut short); otherwise (a pipe, a file) lines never wrap."""
+    console = Console(highlight=False)
+    return console if console.is_terminal else Console(highlight=False, width=_UNWRAPPED)
+
+
+_UNWRAPPED = 100_000  # characters: wider than any line `show` prints
+
+
+def _table(title: str, columns: tuple[str, ...], right: tuple[str, ...] = ()) -> Table:
+    """A table whose headers and cells fold instead of being cut short with an ellipsis."""
+    table = Table(title=title)
+    for column in columns:
+        table.add_column(column, justify="right" if column in right else "left", overflow="fold")
+    return table
+
+
 def load_or_exit(path: Path, err: bool) -> Genome:
-    """Load a genome, or print every error (one per line) and exit with status 1."""
-    from bestiary.genome.io import load
+    """Load a genome file or "example:NAME", or print every problem (one per line) and exit
+    with status 1: as `error: PATH: problem` lines on standard error when `err` (a command
+    that needed the genome), as `PATH: problem` lines on standard output otherwise (`check`,
+    whose report they are)."""
+    from bestiary.genome.io import MAX_ERRORS, load
 
     try:
         return load(path)
     except GenomeError as e:
-        if len(e.errors) > 1:
-            typer.echo(f"{path}: {len(e.errors)} errors", err=err)
+        lead = "error: " if err else ""
+        if 1 < len(e.errors) <= MAX_ERRORS:  # beyond, the last line counts the rest
+            typer.echo(f"{lead}{path}: {len(e.errors)} errors", err=err)
         for message in e.errors:
-            typer.echo(f"{path}: {message}" if not message.startswith(str(path)) else message, err=err)
+            shown = message if message.startswith(f"{path}:") else f"{path}: {message}"
+            typer.echo(lead + shown, err=err)
         raise typer.Exit(1) from None
 
 
@@ -146,10 +229,8 @@ def _numbers(values: tuple[float, ...], unit: str = "") -> str:
 
 
 def _nodes_table(genome: Genome) -> Table:
-    table = Table(title="nodes")
-    for column in ("node", "dimensions m", "joint", "DOFs", "limits rad", "rec. limit",
-                   "neurons", "effectors", "connections"):
-        table.add_column(column, justify="right" if column in ("node", "DOFs", "rec. limit") else "left")
+    table = _table("nodes", ("node", "dimensions m", "joint", "DOFs", "limits rad", "rec. limit",
+                             "neurons", "effectors", "connections"), right=("node", "DOFs", "rec. limit"))
     for i, node in enumerate(genome.nodes):
         table.add_row(str(i) + (" root" if i == 0 else ""),
                       " x ".join(f"{d:.3g}" for d in node.dimensions),
@@ -166,10 +247,8 @@ def _functions(neurons: tuple) -> str:  # type: ignore[type-arg]
 
 
 def _connections_table(genome: Genome) -> Table:
-    table = Table(title="connections")
-    for column in ("from", "#", "child", "face", "position", "orientation rad", "scale",
-                   "reflection", "terminal-only"):
-        table.add_column(column)
+    table = _table("connections", ("from", "#", "child", "face", "position", "orientation rad", "scale",
+                                   "reflection", "terminal-only"))
     for i, node in enumerate(genome.nodes):
         for k, c in enumerate(node.connections):
             table.add_row(str(i), str(k), str(c.child), FACES[c.face], escape(_numbers(c.position)),
@@ -179,10 +258,7 @@ def _connections_table(genome: Genome) -> Table:
 
 
 def _global_table(genome: Genome) -> Table:
-    table = Table(title="global neurons")
-    table.add_column("#", justify="right")
-    table.add_column("function")
-    table.add_column("inputs")
+    table = _table("global neurons", ("#", "function", "inputs"), right=("#",))
     for i, neuron in enumerate(genome.global_neurons):
         table.add_row(str(i), neuron.function.value,
                       escape(", ".join(describe_input(x) for x in neuron.inputs)))
