@@ -13,7 +13,8 @@ import random
 import re
 import subprocess
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -31,9 +32,8 @@ CASES = 600
 FIELD_PATH = r"(top level|format|nodes|global_neurons)(\[\d+\]|\.[a-z_]+)*"
 LOCATED = re.compile(rf"^({FIELD_PATH}|line \d+, column \d+): \S")
 
-EXAMPLES = {name: json.loads(load_text) for name, load_text in
-            ((n, (Path(__file__).resolve().parents[2] / "src" / "bestiary" / "examples" / "genomes"
-                  / f"{n}.json").read_text()) for n in example_names())}
+GENOMES = resources.files("bestiary.examples").joinpath("genomes")
+EXAMPLES = {name: json.loads(GENOMES.joinpath(f"{name}.json").read_text()) for name in example_names()}
 
 # Values that are wrong somewhere (and some right elsewhere), as JSON text.
 ODD_VALUES = ["null", "true", "false", "0", "-1", "2.5", "-0.0", '""', '"x"', '"+x"', '"revolute"',
@@ -54,18 +54,18 @@ def paths(data: Any, prefix: tuple[Any, ...] = ()) -> Iterator[tuple[Any, ...]]:
             yield from paths(value, prefix + (i,))
 
 
-def encode(data: Any, rng: random.Random, raw: dict[int, str], duplicate: int | None) -> str:
+def encode(data: Any, raw: dict[int, str], duplicate: int | None) -> str:
     """JSON text of data, with the values whose id is in `raw` written as that raw text and the
     object whose id is `duplicate` given its first key twice."""
     if id(data) in raw:
         return raw[id(data)]
     if isinstance(data, dict):
-        items = [f"{json.dumps(k)}: {encode(v, rng, raw, duplicate)}" for k, v in data.items()]
+        items = [f"{json.dumps(k)}: {encode(v, raw, duplicate)}" for k, v in data.items()]
         if id(data) == duplicate and items:
             items.append(items[0])
         return "{" + ", ".join(items) + "}"
     if isinstance(data, list):
-        return "[" + ", ".join(encode(v, rng, raw, duplicate) for v in data) + "]"
+        return "[" + ", ".join(encode(v, raw, duplicate) for v in data) + "]"
     return json.dumps(data)
 
 
@@ -99,7 +99,7 @@ def mutate(rng: random.Random) -> bytes:
             box = Box()
             raw[id(box)] = rng.choice(ODD_VALUES)
             parent[path[-1]] = box
-    text = encode(data, rng, raw, duplicate).encode()
+    text = encode(data, raw, duplicate).encode()
     damage = rng.random()
     if damage < 0.15:  # truncated
         text = text[:rng.randrange(len(text))]
@@ -109,9 +109,6 @@ def mutate(rng: random.Random) -> bytes:
             chars[rng.randrange(len(chars))] = rng.randrange(256)
         text = bytes(chars)
     return text
-
-
-Outcome = Callable[[Path], list[str] | None]
 
 
 def problems_of(path: Path) -> list[str] | None:
