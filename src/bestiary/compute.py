@@ -28,6 +28,7 @@ import math
 import multiprocessing
 import os
 import sys
+from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -304,6 +305,44 @@ def make_evaluator(workers: int, function: TaskFunction = perform) -> ProcessEva
     process, for debugging and tests.
     """
     return ProcessEvaluator(workers, function)
+
+
+class CachingEvaluator:
+    """Another evaluator behind a cache of results by task (issue 7: caches never change results).
+
+    A task is plain frozen data and its result a deterministic function of it, so a task seen
+    before (a survivor meeting an unchanged one-to-beat again, a genome checked twice) is
+    answered from the cache, and identical tasks within a batch run once. The `capacity` most
+    recently used results are kept; `hits` counts the tasks answered without running.
+    """
+
+    def __init__(self, inner: Evaluator, capacity: int = 50_000) -> None:
+        self.inner, self.capacity, self.hits = inner, capacity, 0
+        self._results: OrderedDict[Task, Result] = OrderedDict()
+
+    def evaluate(self, tasks: Sequence[Task], progress: ProgressCallback | None = None) -> list[Result]:
+        todo = list(dict.fromkeys(t for t in tasks if t not in self._results))
+        self.hits += len(tasks) - len(todo)
+        known = len(tasks) - len(todo)
+
+        def forward(done: int, total: int) -> None:
+            if progress is not None:
+                progress(known + done, len(tasks))
+
+        for task, result in zip(todo, self.inner.evaluate(todo, forward) if todo else []):
+            self._results[task] = result
+        results = []
+        for t in tasks:
+            self._results.move_to_end(t)
+            results.append(self._results[t])
+        while len(self._results) > self.capacity:
+            self._results.popitem(last=False)
+        if progress is not None and not todo:
+            progress(len(tasks), len(tasks))
+        return results
+
+    def close(self) -> None:
+        self.inner.close()
 
 
 def stragglers(costs: Sequence[int], fraction: float) -> list[int]:

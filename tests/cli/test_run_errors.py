@@ -15,6 +15,10 @@ from bestiary.cli import app
 runner = CliRunner(env={"COLUMNS": "1000"})  # no wrapping: each message is one line
 TINY = ["--population", "4", "--generations", "2", "--seconds", "0.5", "--workers", "1", "--seed", "2"]
 
+from bestiary.versions import PHYSICS_VERSION as _P  # noqa: E402
+
+NOW, NEXT = str(_P), str(_P + 1)  # the physics version here and a different one
+
 
 def run(*args: str | Path):  # type: ignore[no-untyped-def]
     return runner.invoke(app, [str(a) for a in args])
@@ -90,13 +94,13 @@ def test_resume_under_another_environment_is_refused_then_forced_and_status_says
     from bestiary import versions
 
     real = versions.environment()
-    monkeypatch.setattr(versions, "environment", lambda: {**real, "physics": "2", "numba": "0.1"})
+    monkeypatch.setattr(versions, "environment", lambda: {**real, "physics": NEXT, "numba": "0.1"})
     assert "reproducible" not in run("status", copy).output.lower()
 
     refused = run("resume", copy, "--generations", "3")
     assert refused.exit_code == 1
     line = error_line(refused)
-    assert f"(physics 1 -> 2, numba {real['numba']} -> 0.1)" in line and f"bestiary resume {copy} --force" in line
+    assert f"(physics {NOW} -> {NEXT}, numba {real['numba']} -> 0.1)" in line and f"bestiary resume {copy} --force" in line
     assert "2 of 2 generations complete" in run("status", copy).output
 
     forced = run("resume", copy, "--generations", "3", "--force")
@@ -104,7 +108,7 @@ def test_resume_under_another_environment_is_refused_then_forced_and_status_says
     status = run("status", copy)
     assert status.exit_code == 0 and "3 of 3 generations complete" in status.output
     (line,) = [x for x in status.output.splitlines() if "reproducible" in x.lower()]
-    assert line.startswith(f"Not reproducible: generations from 2 were run with physics 1 -> 2, numba {real['numba']} "
+    assert line.startswith(f"Not reproducible: generations from 2 were run with physics {NOW} -> {NEXT}, numba {real['numba']} "
                            "-> 0.1 (resumed by force on ")
 
 

@@ -25,6 +25,10 @@ from bestiary.store import StoreError, decode_genome
 
 ROOT = str(Path(__file__).resolve().parents[2])
 
+from bestiary.versions import PHYSICS_VERSION as _P  # noqa: E402
+
+NOW, NEXT = str(_P), str(_P + 1)  # the physics version here and a different one
+
 
 # --- a fake contest: deterministic, cheap, and rewarding something mutation can change ---
 
@@ -459,36 +463,36 @@ def test_a_run_records_its_environment(tmp_path):
 def test_resume_under_another_environment_is_refused_and_changes_nothing(tmp_path, monkeypatch):
     run = run_serial(tmp_path, replace(SMALL, generations=2))
     before, config_text = snapshot(run.path), (run.path / "config.toml").read_text()
-    real = other_environment(monkeypatch, physics="2", mujoco="4.0.2")
+    real = other_environment(monkeypatch, physics=NEXT, mujoco="4.0.2")
     with pytest.raises(StoreError) as e:
         resume(run.path, evaluator=SerialEvaluator(fake_task), generations=4)
     assert str(e.value) == (
-        f"{run.path} was written under another environment (physics 1 -> 2, mujoco {real['mujoco']} -> 4.0.2); "
+        f"{run.path} was written under another environment (physics {NOW} -> {NEXT}, mujoco {real['mujoco']} -> 4.0.2); "
         f"`bestiary resume {run.path} --force` (or resume(..., force=True)) continues it, marked as no longer "
         "reproducible")
     assert snapshot(run.path) == before and (run.path / "config.toml").read_text() == config_text
-    assert meta(run.path, "physics_version") == "1" and open_run(run.path).reproducible
+    assert meta(run.path, "physics_version") == NOW and open_run(run.path).reproducible
     # A complete run has nothing to resume, so nothing to refuse.
     assert resume(run.path, evaluator=SerialEvaluator(fake_task)).reproducible
 
 
 def test_forced_resume_continues_and_marks_the_run(tmp_path, monkeypatch):
     run = run_serial(tmp_path, replace(SMALL, generations=2))
-    other_environment(monkeypatch, physics="2")
+    other_environment(monkeypatch, physics=NEXT)
     forced = resume(run.path, evaluator=SerialEvaluator(fake_task), generations=3, force=True)
     assert forced.generations == 3 and not forced.reproducible
-    assert meta(run.path, "reproducible") == "0" and meta(run.path, "physics_version") == "2"
-    assert forced.reproducibility_note.startswith("generations from 2 were run with physics 1 -> 2 (resumed by force on ")
+    assert meta(run.path, "reproducible") == "0" and meta(run.path, "physics_version") == NEXT
+    assert forced.reproducibility_note.startswith(f"generations from 2 were run with physics {NOW} -> {NEXT} (resumed by force on ")
     # The fake contest does not depend on the physics: the run went on exactly as before.
     assert snapshot(run.path) == snapshot(run_serial(tmp_path, replace(SMALL, generations=3), name="whole").path)
     # The run now follows the new environment; going back is another change.
     resume(run.path, evaluator=SerialEvaluator(fake_task), generations=4)
     monkeypatch.undo()
-    with pytest.raises(StoreError, match=r"\(physics 2 -> 1\)"):
+    with pytest.raises(StoreError, match=rf"\(physics {NEXT} -> {NOW}\)"):
         resume(run.path, evaluator=SerialEvaluator(fake_task), generations=5)
     resume(run.path, evaluator=SerialEvaluator(fake_task), generations=5, force=True)
     note = open_run(run.path).reproducibility_note
-    assert "generations from 2 were run with physics 1 -> 2" in note and "; generations from 4 were run with physics 2 -> 1" in note
+    assert f"generations from 2 were run with physics {NOW} -> {NEXT}" in note and f"; generations from 4 were run with physics {NEXT} -> {NOW}" in note
 
 
 def test_an_old_run_without_the_record_counts_as_another_environment(tmp_path):
@@ -500,6 +504,8 @@ def test_an_old_run_without_the_record_counts_as_another_environment(tmp_path):
 
     old = Path(shutil.copytree(Path(ROOT) / "tests" / "data" / "run-schema-1", tmp_path / "old"))
     config = replace(SMALL, population=4, generations=2)
+    # the energy-balance slack of Bestiary 0.1.0, stored in its config
+    config = replace(config, contest=replace(config.contest, balance_tolerance=0.5, balance_fraction=0.1))
     assert open_run(old).config == config and open_run(old).generations == 2
     with pytest.raises(StoreError, match=rf"\(physics unknown -> {PHYSICS_VERSION}, "
                                          rf"mujoco unknown -> {environment()['mujoco']}, "):

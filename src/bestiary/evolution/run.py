@@ -43,7 +43,7 @@ from pathlib import Path
 from typing import Any
 
 from bestiary import versions
-from bestiary.compute import Check, Evaluator, Match, make_evaluator, stragglers
+from bestiary.compute import CachingEvaluator, Check, Evaluator, Match, make_evaluator, stragglers
 from bestiary.evolution import config as config_io
 from bestiary.evolution.config import ConfigError, RunConfig
 from bestiary.evolution.patterns import Outcome, Pairing, Schedule, score
@@ -341,7 +341,8 @@ def _continue(path: Path, evaluator: Evaluator | None, progress: Progress | None
             raise StoreError(f"{path}: run.db is damaged: its meta table has no seed_genomes entry")
         seeds = [None if text is None else genome_loads(text) for text in json.loads(stored_seeds)]
         own = evaluator is None
-        evaluator = evaluator or make_evaluator(config.workers)
+        inner = evaluator or make_evaluator(config.workers)
+        evaluator = CachingEvaluator(inner)
         try:
             members = _load_population(store, last, config) if last >= 0 else None
             for g in range(last + 1, config.generations):
