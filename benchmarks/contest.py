@@ -150,10 +150,14 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=8.0)
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--physics", action="store_true", help="the integrator/timestep study instead")
+    parser.add_argument("--run", help="a stored run: also time full contests between its evolved creatures")
+    parser.add_argument("--evolved-pairs", type=int, default=20)
     args = parser.parse_args()
     if args.physics:
         physics_study(args.pairs, args.seed)
         return
+    if args.run:
+        body_seconds(args.run, args.evolved_pairs, args.seconds)
     config = C.ContestConfig(seconds=args.seconds)
     pairs = viable_pairs(args.pairs, args.seed, config)
     C.contest(*pairs[0], config)  # compile / load the numba caches outside the timings
@@ -191,6 +195,44 @@ def main() -> None:
     ]
     for name, seconds in rows:
         print(f"  {name:<42} {seconds * 1e3:8.2f}")
+
+
+def evolved_pairs(run_dir: str, n: int) -> list[tuple]:
+    """Up to n pairs of viable evolved creatures of a stored run: the last generation's
+    members of species 0 against those of species 1 (best first), or of one species among
+    themselves."""
+    from bestiary.evolution.run import open_run
+
+    run = open_run(run_dir)
+    last = run.generations - 1
+    rows = [r for r in run.individuals(last) if r["viable"]]
+    by_species: dict[int, list] = {}
+    for r in sorted(rows, key=lambda r: -r["fitness"]):
+        by_species.setdefault(r["species"], []).append(run.genome(last, r["species"], r["idx"]))
+    groups = list(by_species.values())
+    a, b = (groups[0], groups[1]) if len(groups) > 1 else (groups[0][0::2], groups[0][1::2])
+    return list(zip(a, b))[:n]
+
+
+def body_seconds(run_dir: str, n: int, seconds: float) -> None:
+    """Simulated body-seconds per CPU-second over full contests (no early stop) of evolved
+    creatures: every phase (repel, relaxation, contest) counts each moving body (the parts of
+    both creatures and the cube) for the simulated time it was stepped."""
+    config = C.ContestConfig(seconds=seconds, still_seconds=seconds)  # never "still": full length
+    pairs = evolved_pairs(run_dir, n)
+    C.contest(*pairs[0], config)  # compile / load caches outside the timing
+    cpu = simulated = 0.0
+    parts = []
+    for a, b in pairs:
+        t = time.process_time()
+        r = C.contest(a, b, config)
+        cpu += time.process_time() - t
+        simulated += r.cost * config.timestep  # cost = steps x moving bodies, over every phase
+        parts.append(len(develop(a).body.parts) + len(develop(b).body.parts))
+    print(f"{len(pairs)} full {seconds:g} s contests of evolved creatures from {run_dir} "
+          f"(parts per contest: median {np.median(parts):.0f}, max {max(parts)}):")
+    print(f"  {simulated / cpu:,.0f} simulated body-seconds per CPU-second "
+          f"({cpu / len(pairs) * 1e3:.0f} ms CPU per contest; target >= 1,500; the rapier3d peer: 764)")
 
 
 def _timed(fn) -> float:
