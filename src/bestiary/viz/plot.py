@@ -46,9 +46,21 @@ def fitness_figure(metrics: Sequence[Mapping[str, Any]], title: str | None = Non
     return figure
 
 
+def image_format(path: str | Path) -> str:
+    """The image format matplotlib writes for `path`, from its suffix ("png", "svg", ...);
+    ValueError naming the suffix and the formats there are if it names none."""
+    formats = FigureCanvasAgg(Figure()).get_supported_filetypes()
+    suffix = Path(path).suffix
+    if suffix[1:].lower() not in formats:
+        what = f"'{suffix}' is not an image format" if suffix else f"{path} has no suffix to say its image format"
+        raise ValueError(f"{what} (use one of {', '.join('.' + f for f in sorted(formats))})")
+    return suffix[1:].lower()
+
+
 def plot_fitness(metrics: Sequence[Mapping[str, Any]], out: str | Path, title: str | None = None,
-                 dpi: int = 120) -> Path:
-    """Write `fitness_figure` to an image file (format from the suffix, e.g. .png, .svg)."""
+                 dpi: int = 120, format: str | None = None) -> Path:
+    """Write `fitness_figure` to an image file; the format is `format`, or else the suffix's
+    (e.g. .png, .svg; see `image_format`)."""
     out = Path(out)
-    fitness_figure(metrics, title).savefig(out, dpi=dpi)
+    fitness_figure(metrics, title).savefig(out, dpi=dpi, format=format or image_format(out))
     return out
