@@ -1,17 +1,47 @@
 """The `bestiary` command line: a thin layer over the Python API.
 
 Each command group lives in its own module under `bestiary.commands` and registers itself here.
+The root command turns click's usage errors (a value that is not a number, an unknown option, a
+missing argument) into one line and exit status 2, for every command, `genome ...` included.
 """
 
 from __future__ import annotations
 
-import typer
+import sys
+from collections.abc import Sequence
+from typing import Any
 
-from bestiary.commands import contest, evolve, genome
+import typer
+from typer.core import TyperGroup
+
+from bestiary.commands import common, contest, evolve, genome
+
+
+class _OneLineErrors(TyperGroup):
+    """The root group: click's errors as one `error: ...` line instead of a usage box."""
+
+    def main(self, args: Sequence[str] | None = None, prog_name: str | None = None,
+             complete_var: str | None = None, standalone_mode: bool = True, **extra: Any) -> Any:
+        if not standalone_mode:
+            return super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        try:
+            status = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        except common.ClickException as e:
+            if type(e).__name__ == "NoArgsIsHelpError":  # the help is already shown
+                sys.exit(common.EXIT_USAGE)
+            common.error(common.click_error_line(e))
+            sys.exit(getattr(e, "exit_code", common.EXIT_FAILURE))
+        except (typer.Abort, common.Abort):
+            common.error("aborted")
+            sys.exit(common.EXIT_FAILURE)
+        sys.exit(status if isinstance(status, int) else 0)
+
 
 app = typer.Typer(
     name="bestiary",
+    cls=_OneLineErrors,
     help="Evolve 3D virtual creatures that compete for a cube (Sims 1994).",
+    epilog=common.EXIT_STATUS_HELP,
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,

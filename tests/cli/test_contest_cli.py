@@ -2,21 +2,26 @@
 
 from __future__ import annotations
 
+import enum
+import re
 from pathlib import Path
 
 import imageio.v2 as imageio
 import mujoco
 import numpy as np
 import pytest
+from PIL import Image
 from typer.testing import CliRunner
 
 from bestiary.cli import app
+from bestiary.commands.common import describe_end
 from bestiary.contest import ContestConfig, build_arena
 from bestiary.genome.io import load
 
 EXAMPLES = Path(__file__).parents[2] / "examples" / "genomes"
 REACHER, STILL, WORM = (str(EXAMPLES / f"{n}.json") for n in ("reacher", "still", "worm"))
 runner = CliRunner()
+narrow = CliRunner(env={"COLUMNS": "40"})  # a pipe (not a terminal) with a narrow COLUMNS
 
 
 def _names(model: mujoco.MjModel, obj: mujoco.mjtObj, count: int) -> list[str]:
@@ -24,14 +29,39 @@ def _names(model: mujoco.MjModel, obj: mujoco.mjtObj, count: int) -> list[str]:
 
 
 def test_contest_prints_both_sides_and_the_reacher_wins():
-    result = runner.invoke(app, ["contest", REACHER, STILL, "--seconds", "3"])
+    result = narrow.invoke(app, ["contest", REACHER, STILL, "--seconds", "3"])
     assert result.exit_code == 0, result.output
-    rows = {line.split("│")[1].strip(): line for line in result.output.splitlines() if line.count("│") >= 5}
+    rows = {line.split("│")[1].strip(): line for line in result.stdout.splitlines() if line.count("│") >= 5}
+    assert REACHER in rows["a"] and STILL in rows["b"]  # whole rows: a pipe is not wrapped at COLUMNS
     fitness_a = float(rows["a"].split("│")[3])
     fitness_b = float(rows["b"].split("│")[3])
     assert fitness_a > 1.0 > fitness_b
     assert fitness_a + fitness_b == pytest.approx(2.0, abs=2e-3)
-    assert "ended:" in result.output
+    # The reacher reaches out and stops; the still box never moves: both come to rest early.
+    assert re.search(r"^ended: both creatures came to rest, after \d+\.\d\d s simulated \(\d+ steps\)$",
+                     result.stdout, re.M), result.stdout
+    assert result.stderr == ""  # the table and the end are data: all on standard output
+
+
+def test_a_contest_that_lasts_its_time_says_time_up():
+    result = runner.invoke(app, ["contest", REACHER, WORM, "--seconds", "0.5"])
+    assert result.exit_code == 0, result.output
+    assert "ended: time up, after 0.50 s simulated (250 steps)" in result.stdout
+
+
+class _Ended(enum.Enum):  # the typed values the core's `ended` is to become
+    STILL = "still"
+
+
+def test_every_way_a_contest_ends_has_words_a_person_understands():
+    words = {e: describe_end(e) for e in ("still", "time", "disqualified", "not-viable", "cut")}
+    assert words == {"still": "both creatures came to rest", "time": "time up",
+                     "disqualified": "a creature was disqualified", "not-viable": "a creature is not viable",
+                     "cut": "cut (over the cost budget)"}
+    assert describe_end("still", solo=True) == "the creature came to rest"
+    assert describe_end("time", solo=True) == "time up"
+    assert describe_end(_Ended.STILL) == "both creatures came to rest"
+    assert describe_end("something-new") == "something-new"  # shown as it is, never a KeyError
 
 
 def _fitness_a(output: str) -> float:
@@ -49,11 +79,13 @@ def test_seed_jitters_the_start_reproducibly():
 
 
 def test_solo_needs_exactly_one_genome():
-    assert runner.invoke(app, ["contest", REACHER, STILL, "--solo"]).exit_code != 0
-    assert runner.invoke(app, ["contest", REACHER]).exit_code != 0
+    two = runner.invoke(app, ["contest", REACHER, STILL, "--solo"])
+    assert two.exit_code == 2 and "--solo takes one genome file, but two were given" in two.stderr
+    one = runner.invoke(app, ["contest", REACHER])
+    assert one.exit_code == 2 and "B: the opponent's genome file is missing (or give --solo" in one.stderr
     solo = runner.invoke(app, ["contest", REACHER, "--solo", "--seconds", "0.5"])
     assert solo.exit_code == 0, solo.output
-    assert "solo" in solo.output
+    assert "solo" in solo.stdout and "ended: time up" in solo.stdout
 
 
 def test_a_broken_genome_file_is_a_clear_error(tmp_path):
@@ -66,19 +98,39 @@ def test_a_broken_genome_file_is_a_clear_error(tmp_path):
 
 def test_out_of_range_seconds_names_the_option():
     result = runner.invoke(app, ["contest", REACHER, STILL, "--seconds", "-1"])
-    assert result.exit_code != 0
-    assert "seconds" in result.output
+    assert result.exit_code == 2
+    assert "error: --seconds: -1.0 is outside [0, 600]" in result.stderr
 
 
-@pytest.mark.parametrize("suffix", [".gif", ".mp4"])
-def test_video_has_30_frames_per_second_and_shows_something(tmp_path, suffix):
-    out = tmp_path / f"contest{suffix}"
+def test_mp4_has_30_frames_per_second_and_shows_something(tmp_path):
+    out = tmp_path / "contest.mp4"
     result = runner.invoke(app, ["contest", REACHER, WORM, "--seconds", "0.5", "--video", str(out)])
     assert result.exit_code == 0, result.output
-    frames = imageio.mimread(out) if suffix == ".gif" else [f for f in imageio.get_reader(str(out), format="FFMPEG")]
+    reader = imageio.get_reader(str(out), format="FFMPEG")
+    assert reader.get_meta_data()["fps"] == 30
+    frames = [frame for frame in reader]  # (list() asks the reader its length: inf)
     assert len(frames) == 16  # the start, then one frame per 1/30 s of 0.5 s
-    first = np.asarray(frames[0], float)
-    assert first.std() > 5.0  # not a blank image: ground, cube and creatures are in view
+    assert np.asarray(frames[0], float).std() > 5.0  # not a blank image: ground, cube and creatures are in view
+    assert f"wrote {out} (16 frames, 30 per second)" in result.stderr
+    assert [p.name for p in tmp_path.iterdir()] == ["contest.mp4"]  # no partial file left beside it
+
+
+def test_gif_has_15_frames_per_second_and_stays_small(tmp_path):
+    out = tmp_path / "contest.gif"
+    result = runner.invoke(app, ["contest", REACHER, WORM, "--seconds", "0.5", "--video", str(out)])
+    assert result.exit_code == 0, result.output
+    with Image.open(out) as gif:
+        assert gif.n_frames == 8  # the start, then one frame per 1/15 s of 0.5 s
+        delays = []
+        for k in range(gif.n_frames):
+            gif.seek(k)
+            delays.append(gif.info["duration"])
+    assert set(delays) <= {60, 70} and sum(delays) == 530  # whole hundredths adding up to 8 / 15 s
+    first = np.asarray(imageio.mimread(out)[0], float)
+    assert first.std() > 5.0  # not a blank image
+    # With a camera following the scene, every pixel changed every frame: this GIF was 695 kB
+    # (30 frames per second) and 8 s of contest 11.6 MB. A still camera and one palette: ~44 kB.
+    assert out.stat().st_size < 120_000
 
 
 def test_video_rejects_unknown_formats(tmp_path):

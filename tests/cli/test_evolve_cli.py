@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -11,6 +12,7 @@ from bestiary.cli import app
 from bestiary.genome.io import load
 
 runner = CliRunner(env={"COLUMNS": "200"})
+narrow = CliRunner(env={"COLUMNS": "40"})  # a pipe (not a terminal) with a narrow COLUMNS
 TINY = ["--population", "4", "--generations", "2", "--seconds", "0.5", "--workers", "1", "--seed", "2"]
 
 
@@ -23,12 +25,23 @@ def output(result) -> str:  # type: ignore[no-untyped-def]
     return " ".join((result.output + (result.stderr if result.stderr_bytes is not None else "")).split())
 
 
+GENERATION_LINE = re.compile(r"gen +(\d+)  A: best \d\.\d{3}, dist \d+\.\d{3} m, parts \d+\.\d  \|  "
+                             r"B: best \d\.\d{3}, dist \d+\.\d{3} m, parts \d+\.\d  \(\d+ contests(, \d+ cut)?, "
+                             r"\d+\.\d s\)")
+
+
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("cli") / "tiny"
-    result = run("evolve", *TINY, "--out", out)
+    result = narrow.invoke(app, ["evolve", *TINY, "--out", str(out)])
     assert result.exit_code == 0, output(result)
-    assert "gen 1 A: best" in output(result)  # the per-generation summary line
+    # One whole line per generation on standard output, however narrow COLUMNS is (a pipe is
+    # never wrapped); the banner and the closing note on standard error.
+    assert [GENERATION_LINE.fullmatch(line) is not None for line in result.stdout.splitlines()] == [True, True]
+    assert [GENERATION_LINE.fullmatch(line)[1] for line in result.stdout.splitlines()] == ["0", "1"]
+    assert result.stderr.splitlines()[0] == (f"Evolving into {out}: 2 species x 4, 2 generations, all-vs-best, "
+                                             "0.5 s contests, seed 2")
+    assert result.stderr.splitlines()[-1].startswith(f"Done: 2 generations in {out}.")
     return out
 
 
@@ -39,12 +52,16 @@ def test_evolve_writes_a_run_directory(tiny_run: Path) -> None:
 
 
 def test_status_shows_a_table_per_generation(tiny_run: Path) -> None:
-    result = run("status", tiny_run)
+    result = narrow.invoke(app, ["status", str(tiny_run)])
     assert result.exit_code == 0, output(result)
-    assert "2 of 2 generations complete" in result.output
-    assert "A fit" in result.output and "B dist" in result.output, result.output
-    lines = [line.split() for line in result.output.splitlines()]
-    assert [cells[0] for cells in lines if cells and cells[0] in ("0", "1")] == ["0", "1"]
+    assert "2 of 2 generations complete" in result.stdout
+    lines = [line.split() for line in result.stdout.splitlines()]
+    header = "gen contests cut A fit A dist A parts A ok B fit B dist B parts B ok time s".split()
+    assert header in lines  # one line, not wrapped at COLUMNS=40: a pipe
+    rows = [cells for cells in lines if cells and cells[0] in ("0", "1")]
+    assert [cells[0] for cells in rows] == ["0", "1"] and all(len(cells) == 12 for cells in rows)
+    assert "fit: best relative fitness; dist: best distance to the cube (m); parts: mean parts of the viable; " \
+           "ok: viable members" in result.stdout.splitlines()
 
 
 def test_best_writes_a_loadable_genome(tiny_run: Path, tmp_path: Path) -> None:
@@ -122,10 +139,13 @@ def test_missing_seed_genome_is_named(tmp_path: Path) -> None:
     assert not (tmp_path / "run").exists()
 
 
-def test_existing_directory_is_refused(tiny_run: Path) -> None:
+def test_existing_directory_is_refused_before_any_banner(tiny_run: Path) -> None:
     before = (tiny_run / "run.db").read_bytes()
     result = run("evolve", *TINY, "--out", tiny_run)
-    assert result.exit_code == 1 and "already exists" in output(result)
+    assert result.exit_code == 1
+    [line] = result.stderr.splitlines()  # the error alone, no "Evolving into ..." before it
+    assert line.startswith(f"error: {tiny_run} already exists")
+    assert result.stdout == ""
     assert (tiny_run / "run.db").read_bytes() == before
 
 

@@ -3,15 +3,18 @@
 from __future__ import annotations
 
 import math
+from contextlib import nullcontext
 from pathlib import Path
 from typing import Annotated, Optional
 
 import typer
-from rich.console import Console
 from rich.table import Table
+from rich.text import Text
 
+from bestiary.commands import common
 from bestiary.commands.genome import load_or_exit
 
+_OPTIONS = {"seconds": "--seconds", "placement_seed": "--seed"}  # ContestConfig fields set by options
 GenomeArg = Annotated[Path, typer.Argument(help="A genome JSON file.", show_default=False)]
 
 
@@ -28,31 +31,39 @@ def contest_command(
     solo: Annotated[bool, typer.Option(help="One creature alone with the cube.")] = False,
     seconds: Annotated[float, typer.Option(help="Simulated contest time, seconds.")] = 8.0,
     seed: Annotated[Optional[int], typer.Option(help="Turn and shift each start a little, seeded, to test "
-                                                "a strategy's robustness (default: the exact start).")] = None,
-    video: Annotated[Optional[Path], typer.Option(help="Render the contest to this .mp4 or .gif "
-                                                  "(30 frames per second, headless).")] = None,
+                                                "a strategy's robustness.", show_default="the exact start")] = None,
+    video: Annotated[Optional[Path], typer.Option(help="Render the contest to this .mp4 (30 frames per "
+                                                  "second) or .gif (15), headless.", show_default=False)] = None,
 ) -> None:
     """Run the contest for the cube between two creatures (or one, with --solo) and print the scores."""
     from bestiary.contest import ContestConfig, Recording, run_contest
-    from bestiary.viz.render import RenderError, check_suffix
+    from bestiary.viz.render import RenderError, frame_rate
 
-    if solo == (b is not None):
-        raise typer.BadParameter("give two genome files, or one with --solo", param_hint="B")
+    if solo and b is not None:
+        raise common.usage("--solo takes one genome file, but two were given")
+    if not solo and b is None:
+        raise typer.BadParameter("the opponent's genome file is missing (or give --solo for one creature alone)",
+                                 param_hint="B")
     config = ContestConfig(seconds=seconds, placement_seed=seed)
     if problems := config.problems():
-        raise typer.BadParameter("; ".join(problems), param_hint="--seconds" if "seconds" in problems[0] else "--seed")
-    if video:
-        try:
-            check_suffix(video)
-        except RenderError as e:
-            typer.echo(str(e), err=True)
-            raise typer.Exit(1) from None
+        raise common.usage("; ".join(_with_option_name(p) for p in problems))
+    try:
+        fps = frame_rate(video) if video else None
+    except RenderError as e:
+        raise common.fail(f"--video: {e}") from None
     genomes = [load_or_exit(a, err=True)] + ([] if b is None else [load_or_exit(b, err=True)])
-    record = Recording() if video else None
-    result = run_contest(genomes[0], genomes[1] if b is not None else None, config, record=record)
-    _print_result(result, [a] if b is None else [a, b])
-    if video:
-        _write_video(record, video)
+    with common.OutputFile(video, "--video") if video else nullcontext() as target:
+        record = Recording(fps=fps) if fps else None
+        result = run_contest(genomes[0], genomes[1] if b is not None else None, config, record=record)
+        _print_result(result, [a] if b is None else [a, b])
+        if target is not None:
+            _write_video(record, target)
+
+
+def _with_option_name(problem: str) -> str:
+    """ContestConfig's "field: what is wrong", with the option's name for the field."""
+    field, colon, rest = problem.partition(":")
+    return f"{_OPTIONS.get(field, field)}{colon}{rest}"
 
 
 def _print_result(result, paths: list[Path]) -> None:
@@ -61,25 +72,24 @@ def _print_result(result, paths: list[Path]) -> None:
         table.add_column(column, justify="right" if column in ("fitness", "distance (m)") else "left")
     for k, path in enumerate(paths):
         d = result.distance[k]
-        table.add_row("ab"[k], str(path), f"{result.fitness[k]:.3f}",
-                      f"{d:.3f}" if math.isfinite(d) else "-", result.disqualified[k] or "")
-    console = Console(highlight=False)
-    console.print(table)
-    console.print(f"ended: {result.ended} after {result.sim_time:.2f} s simulated ({result.steps} steps)")
+        table.add_row("ab"[k], Text(str(path)), f"{result.fitness[k]:.3f}",
+                      f"{d:.3f}" if math.isfinite(d) else "-", Text(result.disqualified[k] or ""))
+    out = common.console()
+    out.print(table)
+    out.print(Text(f"ended: {common.describe_end(result.ended, result.solo)}, "
+                   f"after {result.sim_time:.2f} s simulated ({result.steps} steps)"))
 
 
-def _write_video(record, path: Path) -> None:
+def _write_video(record, target: common.OutputFile) -> None:
     from bestiary.viz.render import RenderError, render_video
 
     if record.model is None or not record.frames:
-        typer.echo("video: nothing to render (the contest never started)", err=True)
-        raise typer.Exit(1)
+        raise common.fail("--video: nothing to render (the contest never started)")
     try:
-        out = render_video(record.model, record.qpos, path, fps=record.fps)
+        target.write(lambda path: render_video(record.model, record.qpos, path, fps=record.fps))
     except RenderError as e:
-        typer.echo(str(e), err=True)
-        raise typer.Exit(1) from None
-    typer.echo(f"video: wrote {out} ({len(record.frames)} frames)")
+        raise common.fail(f"--video: {e}") from None
+    common.note(f"wrote {target.path} ({len(record.frames)} frames, {record.fps:g} per second)")
 
 
 def export_command(
@@ -92,15 +102,17 @@ def export_command(
 
     One genome: the creature on the ground in its developed pose. Two: the whole arena
     (ground, cube, both creatures relaxed and placed; the starting state is keyframe "start").
+    The model is passive: MuJoCo's viewer shows the bodies, joints and motors, but no brain
+    drives them (`bestiary contest --video` shows the creatures moving).
     """
     from bestiary.develop import develop
     from bestiary.export import arena_xml, creature_xml
 
     genomes = [load_or_exit(p, err=True) for p in ([a] if b is None else [a, b])]
-    try:
-        xml = creature_xml(develop(genomes[0])) if b is None else arena_xml(*genomes)
-    except ValueError as e:
-        typer.echo(f"export: {e}", err=True)
-        raise typer.Exit(1) from None
-    mjcf.write_text(xml)
-    typer.echo(f"wrote {mjcf}")
+    with common.OutputFile(mjcf, "--mjcf") as target:
+        try:
+            xml = creature_xml(develop(genomes[0])) if b is None else arena_xml(*genomes)
+        except ValueError as e:
+            raise common.fail(f"cannot export: {e}") from None
+        target.write(lambda path: path.write_text(xml, encoding="utf-8"))
+    common.note(f"wrote {mjcf}")

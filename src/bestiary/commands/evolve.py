@@ -8,13 +8,12 @@ that shows evolution happening in about 2 minutes on a 2-core machine. Values co
 from __future__ import annotations
 
 import math
+import sys
+from contextlib import nullcontext
 from pathlib import Path
 from typing import Annotated, Any, Optional
 
 import typer
-from rich import box
-from rich.console import Console
-from rich.markup import escape
 from rich.progress import (
     BarColumn,
     MofNCompleteColumn,
@@ -28,19 +27,10 @@ from rich.progress import Progress as RichBar
 from rich.table import Table
 from rich.text import Text
 
+from bestiary.commands import common
+from bestiary.commands.common import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_USAGE, fail, note
 from bestiary.evolution.config import RunConfig
 from bestiary.evolution.patterns import Pattern
-
-
-
-def _err() -> Console:
-    # Made when used, so each command sees the terminal (and COLUMNS) it runs in.
-    return Console(stderr=True)
-
-
-def _out() -> Console:
-    return Console()
-
 
 RunDir = Annotated[Path, typer.Argument(help="A run directory (holding run.db).", show_default=False)]
 
@@ -52,11 +42,6 @@ def register(app: typer.Typer) -> None:
     app.command("status")(status_command)
     app.command("best")(best_command)
     app.command("plot")(plot_command)
-
-
-def _fail(message: str, code: int = 1) -> typer.Exit:
-    _err().print(f"[red]error:[/red] {escape(message)}")
-    return typer.Exit(code)
 
 
 def _option(help: str, default: object, *names: str) -> Any:
@@ -118,18 +103,18 @@ def evolve_command(
             data["contest"]["seconds"] = seconds
         run_config = config_io.from_dict(data)
     except ConfigError as e:
-        raise _fail(str(e), 2) from None
+        raise fail(str(e), EXIT_USAGE) from None
     out = out if out is not None else default_out()
-    _err().print(f"Evolving into [bold]{escape(str(out))}[/bold]: {_summary(run_config)}")
     try:
-        with _Bars() as bars:
+        # The banner waits for the run's first event: by then every check has passed.
+        with _Bars(banner=f"Evolving into {out}: {_summary(run_config)}") as bars:
             run = evolve(run_config, out, progress=bars)
     except (ConfigError, StoreError, ValueError) as e:
-        raise _fail(str(e), 2 if isinstance(e, ConfigError) else 1) from None
+        raise fail(str(e), EXIT_USAGE if isinstance(e, ConfigError) else EXIT_FAILURE) from None
     except KeyboardInterrupt:
-        raise _fail(f"interrupted; continue with `bestiary resume {out}`", 130) from None
-    _err().print(f"Done: {run.generations} generations in {escape(str(run.path))}. "
-               f"Next: `bestiary status {run.path}`, `bestiary plot {run.path}`.")
+        raise fail(f"interrupted; continue with `bestiary resume {out}`", EXIT_INTERRUPTED) from None
+    note(f"Done: {run.generations} generations in {run.path}. "
+         f"Next: `bestiary status {run.path}`, `bestiary plot {run.path}`.")
 
 
 def resume_command(
@@ -156,16 +141,15 @@ def resume_command(
 
             config = replace(config, generations=generations)
         if before.generations >= config.generations:
-            _err().print(f"{escape(str(run))} is complete ({before.generations} generations); nothing to do.")
+            note(f"{run} is complete ({before.generations} generations); nothing to do.")
             return
-        _err().print(f"Resuming {escape(str(run))} at generation {before.generations}: {_summary(config)}")
-        with _Bars() as bars:
+        with _Bars(banner=f"Resuming {run} at generation {before.generations}: {_summary(config)}") as bars:
             done = resume(run, progress=bars, generations=generations, workers=workers, force=force)
     except (ConfigError, StoreError, ValueError) as e:
-        raise _fail(str(e), 2 if isinstance(e, ConfigError) else 1) from None
+        raise fail(str(e), EXIT_USAGE if isinstance(e, ConfigError) else EXIT_FAILURE) from None
     except KeyboardInterrupt:
-        raise _fail(f"interrupted; continue with `bestiary resume {run}`", 130) from None
-    _err().print(f"Done: {done.generations} generations in {escape(str(done.path))}.")
+        raise fail(f"interrupted; continue with `bestiary resume {run}`", EXIT_INTERRUPTED) from None
+    note(f"Done: {done.generations} generations in {done.path}.")
 
 
 def status_command(run: RunDir) -> None:
@@ -178,15 +162,14 @@ def status_command(run: RunDir) -> None:
         metrics = opened.metrics
         not_reproducible = opened.reproducibility_note
     except (StoreError, ValueError) as e:
-        raise _fail(str(e)) from None
+        raise fail(str(e)) from None
     config = opened.config
-    _out().print(f"[bold]{escape(str(run))}[/bold]: {_summary(config)}")
-    _out().print(f"{len(metrics)} of {config.generations} generations complete.")
+    out = common.console()
+    out.print(Text.assemble((str(run), "bold"), f": {_summary(config)}"))
+    out.print(Text(f"{len(metrics)} of {config.generations} generations complete."))
     if not_reproducible is not None:
-        _out().print(f"Not reproducible: {escape(not_reproducible)}.")
-    table = Table(box=None, padding=(0, 1), collapse_padding=True, pad_edge=False,
-                  caption="fit: best relative fitness; dist: best distance to the cube (m); "
-                          "parts: mean parts of the viable; ok: viable members")
+        out.print(Text(f"Not reproducible: {not_reproducible}."))
+    table = Table(box=None, padding=(0, 1), collapse_padding=True, pad_edge=False)
     for name in ("gen", "contests", "cut"):
         table.add_column(name, justify="right", no_wrap=True)
     for s in range(config.species):
@@ -200,13 +183,15 @@ def status_command(run: RunDir) -> None:
                       _number(m["mean_parts"][s], 1), str(m["viable"][s])]
         cells.append(f"{m['wall_seconds']:.0f}")
         table.add_row(*cells)
-    _out().print(table)
+    out.print(table)
+    out.print(Text("fit: best relative fitness; dist: best distance to the cube (m); "
+                   "parts: mean parts of the viable; ok: viable members"), style="dim")
 
 
 def best_command(
     run: RunDir,
-    gen: Annotated[Optional[int], typer.Option("--gen", "-g", help="Generation [default: the last complete].",
-                                               show_default=False)] = None,
+    gen: Annotated[Optional[int], typer.Option("--gen", "-g", help="Generation.",
+                                               show_default="the last complete")] = None,
     species: Annotated[int, typer.Option("--species", "-s", help="Species (0 = A).")] = 0,
     output: Annotated[Optional[Path], typer.Option("--output", "-o", help="Genome file to write; standard "
                                                    "output if left out.", show_default=False)] = None,
@@ -216,37 +201,44 @@ def best_command(
     from bestiary.genome.io import dumps, save
     from bestiary.store import StoreError
 
-    try:
-        genome = open_run(run).best(gen, species)
-    except (StoreError, ValueError) as e:
-        raise _fail(str(e)) from None
-    if output is None:
-        typer.echo(dumps(genome))
-    else:
-        save(genome, output)
-        _err().print(f"Wrote {escape(str(output))}.")
+    with common.OutputFile(output, "--output") if output is not None else nullcontext() as target:
+        try:
+            genome = open_run(run).best(gen, species)
+        except (StoreError, ValueError) as e:
+            raise fail(str(e)) from None
+        if target is None:
+            typer.echo(dumps(genome))
+            return
+        target.write(lambda path: save(genome, path))
+    note(f"wrote {output}")
 
 
 def plot_command(
     run: RunDir,
-    output: Annotated[Optional[Path], typer.Option("--output", "-o", help="Image file "
-                                                   "[default: RUN/fitness.png].", show_default=False)] = None,
+    output: Annotated[Optional[Path], typer.Option("--output", "-o", help="Image file; its suffix says "
+                                                   "the format (.png, .svg, .pdf, ...).",
+                                                   show_default="RUN/fitness.png")] = None,
 ) -> None:
     """Plot each species' best relative fitness (the paper's Figure 8) and best distance to the cube."""
     from bestiary.evolution.run import open_run
     from bestiary.store import StoreError
-    from bestiary.viz.plot import plot_fitness
+    from bestiary.viz.plot import image_format, plot_fitness
 
-    try:
-        opened = open_run(run)
-        metrics = opened.metrics
-    except (StoreError, ValueError) as e:
-        raise _fail(str(e)) from None
-    if not metrics:
-        raise _fail(f"{run}: no generation is complete yet")
     output = output if output is not None else run / "fitness.png"
-    plot_fitness(metrics, output, title=f"{run.name}: best of each species")
-    _err().print(f"Wrote {escape(str(output))}.")
+    try:
+        kind = image_format(output)
+    except ValueError as e:
+        raise fail(f"--output: {e}") from None
+    try:
+        metrics = open_run(run).metrics
+    except (StoreError, ValueError) as e:
+        raise fail(str(e)) from None
+    if not metrics:
+        raise fail(f"{run}: no generation is complete yet")
+    with common.OutputFile(output, "--output") as target:
+        target.write(lambda path: plot_fitness(metrics, path, title=f"{run.name}: best of each species",
+                                               format=kind))
+    note(f"wrote {output}")
 
 
 # --- display ---
@@ -276,12 +268,23 @@ class _Rate(ProgressColumn):
 
 
 class _Bars:
-    """Draws the run's progress: a bar for the batch under way and one line per generation."""
+    """Draws a run's progress: the banner and a bar for the batch under way on standard error,
+    one line per generation on standard output.
 
-    def __init__(self) -> None:
+    `banner` is printed at the run's first event, so it never precedes an error from the
+    checks before a run starts. On a terminal the bar redraws in place, with the elapsed time
+    and the time left labelled (not on a pipe or file: no bar there). Standard output goes
+    through the bar (printed above it) only when it is the terminal too; redirected, it gets the
+    generation lines and nothing else.
+    """
+
+    def __init__(self, banner: str = "") -> None:
+        self.banner = banner
+        console = common.console(stderr=True)
         self.bar = RichBar(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), _Rate(),
-                           TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn(),
-                           console=_err(), transient=True)
+                           TextColumn("elapsed"), TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn(),
+                           console=console, transient=True, disable=not console.is_terminal,
+                           redirect_stdout=sys.stdout.isatty())
         self.task: Any = None
 
     def __enter__(self) -> _Bars:
@@ -291,8 +294,14 @@ class _Bars:
     def __exit__(self, *exc: object) -> None:
         self.bar.stop()
 
+    def _started(self) -> None:
+        if self.banner:
+            self.bar.console.print(Text(self.banner), soft_wrap=True)
+            self.banner = ""
+
     # Progress protocol (bestiary.evolution.run.Progress)
     def batch(self, generation: int, label: str, total: int) -> None:
+        self._started()
         if self.task is not None:
             self.bar.remove_task(self.task)
         self.task = self.bar.add_task(f"gen {generation} {label}", total=total)
@@ -301,14 +310,21 @@ class _Bars:
         self.bar.update(self.task, completed=done)
 
     def generation(self, metrics: dict[str, Any]) -> None:
+        self._started()
         if self.task is not None:
             self.bar.remove_task(self.task)
             self.task = None
-        parts = []
-        for s in range(len(metrics["best_fitness"])):
-            parts.append(f"{_letter(s)}: best {metrics['best_fitness'][s]:.3f}, "
-                         f"dist {_number(metrics['best_distance'][s])} m, "
-                         f"parts {_number(metrics['mean_parts'][s], 1)}")
-        cut = f", {metrics['cut']} cut" if metrics["cut"] else ""
-        self.bar.console.print(f"gen {metrics['generation']:>3}  " + "  |  ".join(parts)
-                               + f"  ({metrics['contests']} contests{cut}, {metrics['wall_seconds']:.1f} s)")
+        print(_generation_line(metrics), flush=True)  # sys.stdout: the bar's proxy while it draws on the terminal
+
+
+def _generation_line(metrics: dict[str, Any]) -> str:
+    """One generation of Run.metrics as a line: each species' best fitness, best distance to the
+    cube and mean parts, then the contests, the cut and the time taken."""
+    parts = []
+    for s in range(len(metrics["best_fitness"])):
+        parts.append(f"{_letter(s)}: best {metrics['best_fitness'][s]:.3f}, "
+                     f"dist {_number(metrics['best_distance'][s])} m, "
+                     f"parts {_number(metrics['mean_parts'][s], 1)}")
+    cut = f", {metrics['cut']} cut" if metrics["cut"] else ""
+    return (f"gen {metrics['generation']:>3}  " + "  |  ".join(parts)
+            + f"  ({metrics['contests']} contests{cut}, {metrics['wall_seconds']:.1f} s)")

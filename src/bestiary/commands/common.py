@@ -1,0 +1,210 @@
+"""What every command shares: where output goes, one-line errors, files written, end reasons.
+
+Streams. Data (result tables, per-generation lines, genomes) go to standard output; banners,
+progress bars, notes and errors to standard error, so `bestiary evolve | tee log` keeps exactly
+the data. On a stream that is not a terminal nothing is wrapped: every line stays whole for grep
+and tee, whatever COLUMNS says.
+
+Errors are one line, `error: <what>: <why>`, never a traceback. Exit status: 0 done; 1 the
+command failed while running (`EXIT_FAILURE`); 2 the command line or a configuration value is
+wrong (`EXIT_USAGE`, also what click's usage errors exit with); 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import os
+import secrets
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import typer
+from rich.console import Console
+from rich.text import Text
+
+EXIT_FAILURE = 1
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+EXIT_STATUS_HELP = (
+    "Exit status: 0 done; 1 the command failed while running (a file it cannot read or write, "
+    "a damaged run, a creature that cannot enter); 2 usage: a bad option, argument or "
+    "configuration value; 130 interrupted."
+)
+
+_UNWRAPPED = 1 << 16  # columns of a console that is not a terminal: wide enough never to wrap
+
+# click's exception classes, from wherever this typer takes click (its own copy or the package).
+_click_errors = sys.modules[typer.BadParameter.__module__]
+ClickException: type[Exception] = _click_errors.ClickException
+UsageError: type[Exception] = _click_errors.UsageError
+Abort: type[BaseException] = getattr(_click_errors, "Abort", typer.Abort)
+
+
+def console(stderr: bool = False) -> Console:
+    """A console on standard output (or error) that wraps only on a terminal.
+
+    Made when used, so that each command sees the streams (and terminal) it runs with.
+    """
+    on_terminal = Console(stderr=stderr, highlight=False)
+    if on_terminal.is_terminal:
+        return on_terminal
+    return Console(stderr=stderr, highlight=False, width=_UNWRAPPED)
+
+
+def one_line(text: str) -> str:
+    """`text` with each line break (and the indentation after it) made one space."""
+    return " ".join(line.strip() for line in str(text).splitlines() if line.strip())
+
+
+def error(message: str) -> None:
+    """Print `error: message` on one line to standard error (soft-wrapped, even on a terminal)."""
+    console(stderr=True).print(Text.assemble(("error:", "red"), " ", one_line(message)), soft_wrap=True)
+
+
+def fail(message: str, code: int = EXIT_FAILURE) -> typer.Exit:
+    """Print the error and return the Exit to raise: `raise fail("...") from None`."""
+    error(message)
+    return typer.Exit(code)
+
+
+def note(message: str) -> None:
+    """A line for the person watching (a banner, "wrote ..."): standard error, not data."""
+    console(stderr=True).print(Text(message), soft_wrap=True)
+
+
+def usage(message: str) -> Exception:
+    """A usage error (exit status 2) that names no single option: `raise usage("...")`."""
+    return UsageError(message)
+
+
+# --- click's errors as one line ---
+
+_PYDANTIC_PHRASES = {  # typer checks values with pydantic; its messages, said the way click said them
+    "int_parsing": "is not a valid integer",
+    "int_from_float": "is not a valid integer",
+    "float_parsing": "is not a valid number",
+    "bool_parsing": "is not a valid boolean",
+}
+
+
+def click_error_line(e: Exception) -> str:
+    """One line for a click error: `--population: 'abc' is not a valid integer (see bestiary evolve
+    --help)`; the option or argument first, then the value and what is wrong with it."""
+    bad_value = isinstance(e, typer.BadParameter) and bool(e.message)  # not a missing one
+    text = e.message if bad_value else e.format_message()  # type: ignore[attr-defined]
+    message = str(text).removeprefix("Value error, ").rstrip(".")
+    hint = _param_hint(e) if bad_value else None
+    value, kind = _pydantic_input(e)
+    if kind in _PYDANTIC_PHRASES:
+        message = f"{value!r} {_PYDANTIC_PHRASES[kind]}"
+    elif message[:1].isupper() and message[1:2].islower():
+        message = message[0].lower() + message[1:]
+    line = f"{hint}: {message}" if hint else message
+    ctx = getattr(e, "ctx", None)
+    if isinstance(e, UsageError) and ctx is not None:
+        line += f" (see {ctx.command_path} --help)"
+    return one_line(line)
+
+
+def _param_hint(e: Any) -> str | None:
+    hint = e.param_hint
+    if isinstance(hint, (list, tuple)):
+        hint = " / ".join(hint)
+    if hint:
+        return str(hint)
+    param = e.param
+    if param is None:
+        return None
+    options = [o for o in param.opts if o.startswith("-")]
+    return max(options, key=len) if options else str(param.name).upper()
+
+
+def _pydantic_input(e: Exception) -> tuple[Any, str | None]:
+    """The value typer refused and pydantic's error type, when pydantic said why."""
+    errors = getattr(e.__cause__, "errors", None)
+    try:
+        first = errors()[0] if callable(errors) else None
+    except Exception:
+        first = None
+    return (first.get("input"), first.get("type")) if isinstance(first, dict) else (None, None)
+
+
+# --- files a command writes ---
+
+
+class OutputFile:
+    """A file a command will write, reserved before the work starts and put in place at the end.
+
+    Creating it checks the path at once: no such directory, a file where a directory should be,
+    a directory where the file should be, or no permission is a one-line error naming `option`
+    (exit status 1) before any work is done. `write(writer)` has `writer` fill a new file beside
+    `path` (same suffix, for formats that follow it) and then moves it onto `path`; leaving the
+    `with` block any other way removes that file, so nothing half-written is ever left.
+    """
+
+    def __init__(self, path: Path, option: str) -> None:
+        self.path, self.option = Path(path), option
+        self.partial = _reserve(self.path, option)
+
+    def write(self, writer: Callable[[Path], object]) -> Path:
+        """Write the file with `writer(partial_path)`; an OSError is a one-line error."""
+        try:
+            writer(self.partial)
+            os.replace(self.partial, self.path)
+        except OSError as e:
+            raise fail(f"{self.option}: cannot write {self.path}: {_reason(e)}") from None
+        return self.path
+
+    def __enter__(self) -> OutputFile:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.partial.unlink(missing_ok=True)
+
+
+def _reserve(path: Path, option: str) -> Path:
+    if path.is_dir():
+        raise fail(f"{option}: {path} is a directory, not a file")
+    partial = path.parent / f".{path.stem}-partial-{secrets.token_hex(4)}{path.suffix}"
+    try:
+        os.close(os.open(partial, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+    except FileNotFoundError:
+        raise fail(f"{option}: cannot write {path}: no such directory {path.parent}") from None
+    except NotADirectoryError:
+        blocker = next((p for p in reversed(path.parents) if p.exists() and not p.is_dir()), path.parent)
+        raise fail(f"{option}: cannot write {path}: {blocker} is a file, not a directory") from None
+    except OSError as e:
+        raise fail(f"{option}: cannot write {path}: {_reason(e)}") from None
+    return partial
+
+
+def _reason(e: OSError) -> str:
+    return e.strerror.lower() if e.strerror else str(e)
+
+
+# --- contest results in words ---
+
+_ENDS = {  # ContestResult.ended -> what a person reads
+    "still": "both creatures came to rest",
+    "time": "time up",
+    "disqualified": "a creature was disqualified",
+    "not-viable": "a creature is not viable",
+    "cut": "cut (over the cost budget)",
+}
+_SOLO_ENDS = {
+    "still": "the creature came to rest",
+    "disqualified": "the creature was disqualified",
+    "not-viable": "the creature is not viable",
+}
+
+
+def describe_end(ended: Any, solo: bool = False) -> str:
+    """How a contest ended, in words: "time up", "both creatures came to rest", ...
+
+    `ended` is ContestResult.ended (a string, or an enum whose value is one of those strings);
+    an unknown value is shown as it is.
+    """
+    key = str(getattr(ended, "value", ended))
+    return (_SOLO_ENDS.get(key) if solo else None) or _ENDS.get(key, key)
