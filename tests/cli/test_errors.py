@@ -9,6 +9,7 @@ the run store.
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 
@@ -25,7 +26,8 @@ USAGE, FAILURE = 2, 1
 
 # (command line, the key part of the message, exit status). In the command lines, {run} is a
 # tiny complete run, {tmp} an empty directory, {file} a regular file in it, {ro} a directory
-# nobody may write into; {worm} and {still} are example genomes.
+# nobody may write into; {worm} and {still} are example genomes, {bushy} a valid genome that grows
+# past the part bound (so it cannot enter a contest).
 CASES = [
     # values of the wrong type, for any command: typer's own checks, said on one line
     ("evolve --population abc", "error: --population: 'abc' is not a valid integer (see bestiary evolve --help)", USAGE),
@@ -62,6 +64,7 @@ CASES = [
     ("plot {run} -o {tmp}/fitness", "error: --output: {tmp}/fitness has no suffix to say its image format", FAILURE),
     ("export {worm} --mjcf {ro}/w.xml", "error: --mjcf: cannot write {ro}/w.xml: permission denied", FAILURE),
     ("export {worm} --mjcf {file}/w.xml", "error: --mjcf: cannot write {file}/w.xml: {file} is a file", FAILURE),
+    ("export {bushy} {worm} --mjcf {tmp}/arena.xml", "error: cannot export: creature a: too many parts", FAILURE),
     ("contest {worm} {still} --video {tmp}/v.avi", "error: --video: '.avi' is not a video format (use .mp4 or .gif)",
      FAILURE),
     ("contest {worm} {still} --video {tmp}/v", "error: --video: {tmp}/v has no suffix to say its format", FAILURE),
@@ -81,6 +84,18 @@ def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     result = runner.invoke(app, args)
     assert result.exit_code == 0, result.output
     return out
+
+
+@pytest.fixture(scope="module")
+def bushy(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The worm with three copies of its segment on each segment, six deep: far over 40 parts."""
+    worm = json.loads(Path(WORM).read_text())
+    segment = worm["nodes"][1]
+    segment["recursive_limit"] = 6
+    segment["connections"] = [{**segment["connections"][0], "face": face} for face in ("+x", "+y", "-y")]
+    path = tmp_path_factory.mktemp("genomes") / "bushy.json"
+    path.write_text(json.dumps(worm))
+    return path
 
 
 @pytest.fixture(scope="module")
@@ -111,10 +126,10 @@ def _fill(text: str, paths: dict[str, str]) -> str:
 
 @pytest.mark.parametrize("line, message, status", CASES, ids=[c[0] for c in CASES])
 def test_a_bad_command_line_is_one_clear_line(line: str, message: str, status: int, tiny_run: Path,
-                                              read_only: Path, tmp_path: Path) -> None:
+                                              read_only: Path, bushy: Path, tmp_path: Path) -> None:
     (tmp_path / "a-file").write_text("not a directory\n")
     paths = {"run": str(tiny_run), "tmp": str(tmp_path), "file": str(tmp_path / "a-file"), "ro": str(read_only),
-             "worm": WORM, "still": STILL}
+             "worm": WORM, "still": STILL, "bushy": str(bushy)}
     before = {p.name for p in (*tmp_path.iterdir(), *read_only.iterdir())}
     run_before = sorted(p.name for p in tiny_run.iterdir())
     result = runner.invoke(app, _fill(line, paths).split())
