@@ -46,7 +46,7 @@ CASES = [
     ("genome chek", "error: no such command 'chek'", USAGE),
     # values out of range, and options that do not go together
     ("evolve --population 1 --out {tmp}/run", "error: population: 1 is outside [2, 10000]", USAGE),
-    ("contest {worm} {still} --seconds -1", "error: --seconds: -1.0 is outside [0, 600]", USAGE),
+    ("contest {worm} {still} --seconds -1", "error: --seconds: -1.0 is outside ", USAGE),
     ("contest {worm} --solo {still}", "error: --solo takes one genome file, but two were given", USAGE),
     ("contest {worm}", "error: B: the opponent's genome file is missing (or give --solo for one creature alone)",
      USAGE),

@@ -12,10 +12,9 @@ from rich.table import Table
 from rich.text import Text
 
 from bestiary.commands import common
-from bestiary.commands.genome import load_or_exit
+from bestiary.commands.genome import GenomePath, load_or_exit
 
 _OPTIONS = {"seconds": "--seconds", "placement_seed": "--seed"}  # ContestConfig fields set by options
-GenomeArg = Annotated[Path, typer.Argument(help="A genome JSON file.", show_default=False)]
 
 
 def register(app: typer.Typer) -> None:
@@ -25,8 +24,9 @@ def register(app: typer.Typer) -> None:
 
 
 def contest_command(
-    a: GenomeArg,
-    b: Annotated[Optional[Path], typer.Argument(help="The opponent's genome file (leave out with --solo).",
+    a: GenomePath,
+    b: Annotated[Optional[Path], typer.Argument(help="The opponent's genome file or example:NAME (leave out "
+                                                "with --solo).",
                                                 show_default=False)] = None,
     solo: Annotated[bool, typer.Option(help="One creature alone with the cube.")] = False,
     seconds: Annotated[float, typer.Option(help="Simulated contest time, seconds.")] = 8.0,
@@ -93,8 +93,9 @@ def _write_video(record, target: common.OutputFile) -> None:
 
 
 def export_command(
-    a: GenomeArg,
-    b: Annotated[Optional[Path], typer.Argument(help="A second genome: export the whole arena.",
+    a: GenomePath,
+    b: Annotated[Optional[Path], typer.Argument(help="A second genome file or example:NAME: export the "
+                                                "whole arena.",
                                                 show_default=False)] = None,
     mjcf: Annotated[Path, typer.Option(help="The MJCF (XML) file to write.")] = Path("creature.xml"),
 ) -> None:
