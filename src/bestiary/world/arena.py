@@ -82,7 +82,7 @@ def arena_spec(phenotypes: Sequence[Phenotype], timestep: float) -> mujoco.MjSpe
     spec = world_spec(timestep)
     add_cube(spec)
     for k, phenotype in enumerate(phenotypes):
-        build.add_creature(spec, phenotype, PREFIXES[k], rgba=build.CREATURE_RGBA[k])
+        build.add_creature(spec, phenotype, PREFIXES[k], rgba=build.CREATURE_RGBA[k], slot=k)
     return spec
 
 

@@ -71,8 +71,13 @@ LIMIT_SOLIMP = (0.95, 0.99, 0.001)  # MuJoCo impedance of the joint limits
 FRICTION = 1.0  # sliding friction coefficient of every contact
 GRAVITY = 9.81  # m/s^2
 
-# contype/conaffinity bit of every ordinary collision geom; proxies use explicit pairs only
-_COLLIDE = 1
+# Collision bits. The ground and the cube (WORLD) collide with everything; creature k's parts
+# carry CREATURE_BITS[k] and collide with the world and the other creature, never by default with
+# their own parts: those pairs are explicit, frictionless (condim 1), see `add_creature`.
+_WORLD = 1
+CREATURE_BITS = (2, 4)
+_ALL = _WORLD | CREATURE_BITS[0] | CREATURE_BITS[1]
+_COLLIDE = _WORLD  # kept for the ground's and cube's contype
 _FRICTION3 = (FRICTION, 0.005, 0.0001)
 _FRICTION5 = (FRICTION, FRICTION, 0.005, 0.0001, 0.0001)
 
@@ -130,8 +135,8 @@ def add_ground(spec: mujoco.MjSpec) -> None:
         type=mujoco.mjtGeom.mjGEOM_PLANE,
         size=(20.0, 20.0, 0.1),
         friction=_FRICTION3,
-        contype=_COLLIDE,
-        conaffinity=_COLLIDE,
+        contype=_WORLD,
+        conaffinity=_ALL,
         material="grid",
     )
 
@@ -154,10 +159,13 @@ def add_creature(
     phenotype: Phenotype | Body,
     prefix: str,
     rgba: tuple[float, float, float, float] = CREATURE_RGBA[0],
+    slot: int = 0,
 ) -> None:
-    """Add one creature to `spec` in its developed pose (its root where development put it)."""
+    """Add one creature to `spec` in its developed pose (its root where development put it);
+    `slot` (0 or 1) picks its collision bit."""
     body = phenotype.body if isinstance(phenotype, Phenotype) else phenotype
     parts = body.parts
+    own = CREATURE_BITS[slot]
     bodies: list[mujoco.MjsBody] = []
     for i, part in enumerate(parts):
         name = part_name(prefix, i)
@@ -203,11 +211,21 @@ def add_creature(
             size=0.5 * np.asarray(part.size, float),
             density=DENSITY,
             friction=_FRICTION3,
-            contype=_COLLIDE,
-            conaffinity=_COLLIDE,
+            contype=own,
+            conaffinity=_ALL & ~own,
             rgba=rgba,
         )
         bodies.append(b)
+
+    # own parts that are neither joined nor welded together collide through explicit pairs,
+    # frictionless: they may not pass through each other, but a creature's friction against
+    # itself would only cost (three constraint rows a contact instead of one; PHYSICS.md)
+    weld = [_weld_root(body, i) for i in range(len(parts))]
+    for i in range(len(parts)):
+        for j in range(i + 1, len(parts)):
+            if weld[i] == weld[j] or parts[j].parent == i or parts[i].parent == j:
+                continue
+            spec.add_pair(geomname1=part_name(prefix, i), geomname2=part_name(prefix, j), condim=1)
 
     for i, part in enumerate(parts):
         if part.parent < 0 or part.joint is JointType.RIGID:
@@ -240,7 +258,7 @@ def add_creature(
             group=3,  # hidden by default in viewers: it is not a part of its own
             rgba=(1.0, 1.0, 1.0, 0.2),
         )
-        spec.add_pair(geomname1=clip, geomname2=part_name(prefix, other), friction=_FRICTION5)
+        spec.add_pair(geomname1=clip, geomname2=part_name(prefix, other), condim=1)
 
 
 @dataclass(frozen=True, eq=False)
