@@ -15,6 +15,7 @@ from bestiary.genome.model import Connection, Genome, Input, JointType, Neuron, 
 from bestiary.genome.random import RandomSize, random_genome
 
 runner = CliRunner(env={"COLUMNS": "200"})
+narrow = CliRunner(env={"COLUMNS": "30"})  # a message that wrapped would show as more than one line
 
 
 def run(*args: str | Path):  # type: ignore[no-untyped-def]
@@ -174,11 +175,13 @@ def test_viable_draws_from_the_seed_until_the_creature_can_compete(tmp_path: Pat
 
 
 def test_viable_gives_up_after_its_tries(tmp_path: Path) -> None:
-    result = run("random", "--seed", "3", "--viable", "--tries", "1", "-o", tmp_path / "g.json")
-    assert result.exit_code == 1
-    assert result.output.strip() == ("error: no viable creature in 1 draw from seed 3 (the last: more than 40 "
-                                     "parts, too many parts); try another --seed, more --tries or smaller sizes")
-    assert not (tmp_path / "g.json").exists()
+    result = narrow.invoke(app, ["genome", "random", "--seed", "3", "--viable", "--tries", "1",
+                                 "-o", str(tmp_path / "g.json")])
+    assert result.exit_code == 1 and result.stdout == ""
+    assert result.stderr.splitlines() == ["error: no viable creature in 1 draw from seed 3 (the last: more than "
+                                          "40 parts, too many parts); try another --seed, more --tries or "
+                                          "smaller sizes"]
+    assert list(tmp_path.iterdir()) == []  # neither the file nor its partial
 
 
 @pytest.mark.parametrize(("args", "option", "fragment"), [
@@ -231,7 +234,7 @@ def test_show_and_check_take_example_names() -> None:
 def test_errors_of_a_genome_a_command_needs_are_error_lines_on_stderr(tmp_path: Path) -> None:
     path = tmp_path / "bad.json"
     path.write_text('{"format": 1, "nodes": [{"dimensions": [0.4, 0.2, 0.1], "colour": 1, "joint": "hinge"}]}')
-    result = run("show", path)
+    result = narrow.invoke(app, ["genome", "show", str(path)])
     assert result.exit_code == 1 and result.stdout == ""
     assert result.stderr.splitlines() == [
         f"error: {path}: 2 errors",
@@ -258,3 +261,57 @@ def test_show_never_truncates_or_wraps_when_not_on_a_terminal(tmp_path: Path) ->
     node_rows = [line for line in result.output.splitlines() if line.startswith("│ ")][:len(genome.nodes)]
     for i, node in enumerate(genome.nodes):  # one line per node, every neuron function on it
         assert all(n.function.value in node_rows[i] for n in node.neurons), node_rows[i]
+
+
+# --- random -o: the CLI's output-file conventions ---
+
+
+def test_random_writes_the_file_and_notes_it_on_stderr(tmp_path: Path) -> None:
+    out = tmp_path / "g.json"
+    result = run("random", "--seed", "2", "-o", out)
+    assert result.exit_code == 0, result.output
+    assert result.stdout == ""  # the genome is in the file; the line about it is a note
+    assert result.stderr.splitlines() == [f"wrote {out} (seed 2, 4 nodes, 9 connections, 7 neurons, "
+                                          "2 global neurons; 27 parts, viable)"]
+    assert load(out) == random_genome(np.random.default_rng(2))
+    assert [p.name for p in tmp_path.iterdir()] == ["g.json"]  # no partial file left beside it
+
+
+@pytest.mark.parametrize(("target", "message"), [
+    ("missing/g.json", "error: --output: cannot write {tmp}/missing/g.json: no such directory {tmp}/missing"),
+    (".", "error: --output: {tmp} is a directory, not a file"),
+    ("a-file/g.json", "error: --output: cannot write {tmp}/a-file/g.json: {tmp}/a-file is a file, not a directory"),
+])
+def test_random_refuses_a_bad_output_path_before_drawing(target: str, message: str, tmp_path: Path,
+                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    import bestiary.genome.random
+
+    def no_drawing(*args: object, **kwargs: object) -> Genome:
+        raise AssertionError("drew a genome before checking --output")
+
+    monkeypatch.setattr(bestiary.genome.random, "random_genome", no_drawing)
+    (tmp_path / "a-file").write_text("not a directory\n")
+    out = tmp_path if target == "." else tmp_path / target
+    result = narrow.invoke(app, ["genome", "random", "--seed", "2", "-o", str(out)])
+    assert result.exit_code == 1 and isinstance(result.exception, SystemExit), result.output
+    assert result.stdout == ""
+    assert result.stderr.splitlines() == [message.replace("{tmp}", str(tmp_path))]
+    assert [p.name for p in tmp_path.iterdir()] == ["a-file"] and (tmp_path / "a-file").read_text() == "not a directory\n"
+
+
+def test_random_leaves_the_old_file_whole_when_writing_fails(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import errno
+
+    import bestiary.genome.io
+
+    def half_then_full_disk(genome: Genome, path: Path) -> None:
+        Path(path).write_text('{"format": 1, "no')
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(bestiary.genome.io, "save", half_then_full_disk)
+    out = tmp_path / "g.json"
+    out.write_text("the old genome\n")
+    result = narrow.invoke(app, ["genome", "random", "--seed", "2", "-o", str(out)])
+    assert result.exit_code == 1 and result.stdout == ""
+    assert result.stderr.splitlines() == [f"error: --output: cannot write {out}: no space left on device"]
+    assert [p.name for p in tmp_path.iterdir()] == ["g.json"] and out.read_text() == "the old genome\n"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import secrets
+from contextlib import nullcontext
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Optional
 
@@ -12,11 +13,13 @@ from rich.markup import escape
 from rich.table import Table
 from rich.tree import Tree
 
+from bestiary.commands import common
 from bestiary.genome.model import FACES, SENSORS_PER_PART, Genome, Input, JointType, Source, Where
 from bestiary.genome.validate import GenomeError
 
 if TYPE_CHECKING:
     from bestiary.develop.phenotype import Phenotype
+    from bestiary.genome.random import RandomSize
 
 group = typer.Typer(help="Make, inspect and check genome files (JSON).", no_args_is_help=True)
 
@@ -72,11 +75,11 @@ def random_command(
 
     With --viable, genomes are drawn one after another from the seed's random stream until one
     is viable; the output says which draw it was. Exit status 1 if none is within --tries.
+    The genome is data (standard output, or --output); the seed and the verdict are a note on
+    standard error.
     """
-    import numpy as np
-
     from bestiary.genome.io import dumps, save
-    from bestiary.genome.random import RandomSize, random_genome
+    from bestiary.genome.random import RandomSize
 
     try:
         size = RandomSize(nodes=_span(nodes, "--nodes"), connections=_span(connections, "--connections"),
@@ -92,29 +95,34 @@ def random_command(
         raise typer.BadParameter(f"{tries} is outside [1, 100000]", param_hint="--tries")
     if seed is None:
         seed = secrets.randbelow(2**31)
+    with common.OutputFile(output, "--output") if output is not None else nullcontext() as target:
+        genome, verdict = _draw(seed, size, tries if viable else None)
+        if target is None:
+            typer.echo(dumps(genome))
+            common.note(f"seed {seed} ({verdict})")
+            return
+        target.write(lambda path: save(genome, path))
+    common.note(f"wrote {output} (seed {seed}, {_counts(genome)}; {verdict})")
+
+
+def _draw(seed: int, size: RandomSize, tries: int | None) -> tuple[Genome, str]:
+    """(the genome, its verdict): the seed's first genome, or with `tries` the first viable one
+    among that many draws from the seed's stream (none is a one-line error, exit status 1)."""
+    import numpy as np
+
+    from bestiary.genome.random import random_genome
+
     rng = np.random.default_rng(seed)
-    for draw in range(1, (tries if viable else 1) + 1):
+    for draw in range(1, (tries or 1) + 1):
         genome = random_genome(rng, size)
         parts, reason = _viability(genome)
-        if reason is None or not viable:
+        if reason is None or tries is None:
             break
     else:
-        typer.echo(f"error: no viable creature in {_count(tries, 'draw')} from seed {seed} (the last: "
-                   f"{parts}, {reason}); try another --seed, more --tries or smaller sizes", err=True)
-        raise typer.Exit(1)
+        raise common.fail(f"no viable creature in {_count(draw, 'draw')} from seed {seed} (the last: "
+                          f"{parts}, {reason}); try another --seed, more --tries or smaller sizes")
     verdict = f"{parts}, " + ("viable" if reason is None else f"not viable: {reason}")
-    if viable:
-        verdict += f", draw {draw}"
-    if output is None:
-        typer.echo(dumps(genome))
-        typer.echo(f"seed {seed} ({verdict})", err=True)
-        return
-    try:
-        save(genome, output)
-    except OSError as e:
-        typer.echo(f"error: cannot write {output}: {e.strerror or e}", err=True)
-        raise typer.Exit(1) from None
-    typer.echo(f"wrote {output} (seed {seed}, {_counts(genome)}; {verdict})")
+    return genome, verdict + (f", draw {draw}" if tries is not None else "")
 
 
 def _viability(genome: Genome) -> tuple[str, str | None]:
@@ -163,7 +171,7 @@ def show_command(
 ) -> None:
     """Summarise a genome: nodes, connections, global neurons and the developed body."""
     genome = load_or_exit(path, err=True)
-    console = _console()
+    console = common.console()  # on a pipe, tables are as wide as they need: nothing wraps or is cut
     console.print(f"[bold]{escape(str(path))}[/bold]: {_counts(genome)}")
     console.print(_nodes_table(genome))
     if any(n.connections for n in genome.nodes):
@@ -174,16 +182,6 @@ def show_command(
         console.print("no global neurons")
     if develop:
         _show_development(console, genome)
-
-
-def _console() -> Console:
-    """Standard output for tables: on a terminal, cells too wide for it fold onto more lines
-    (nothing is cut short); otherwise (a pipe, a file) lines never wrap."""
-    console = Console(highlight=False)
-    return console if console.is_terminal else Console(highlight=False, width=_UNWRAPPED)
-
-
-_UNWRAPPED = 100_000  # characters: wider than any line `show` prints
 
 
 def _table(title: str, columns: tuple[str, ...], right: tuple[str, ...] = ()) -> Table:
@@ -204,13 +202,16 @@ def load_or_exit(path: Path, err: bool) -> Genome:
     try:
         return load(path)
     except GenomeError as e:
-        lead = "error: " if err else ""
-        if 1 < len(e.errors) <= MAX_ERRORS:  # beyond, the last line counts the rest
-            typer.echo(f"{lead}{path}: {len(e.errors)} errors", err=err)
-        for message in e.errors:
-            shown = message if message.startswith(f"{path}:") else f"{path}: {message}"
-            typer.echo(lead + shown, err=err)
-        raise typer.Exit(1) from None
+        # a count first when there are several; beyond MAX_ERRORS, the last line counts the rest
+        lines = [f"{path}: {len(e.errors)} errors"] if 1 < len(e.errors) <= MAX_ERRORS else []
+        lines += [m if m.startswith(f"{path}:") else f"{path}: {m}" for m in e.errors]
+    if not err:
+        for line in lines:
+            typer.echo(line)
+        raise typer.Exit(common.EXIT_FAILURE)
+    for line in lines[:-1]:
+        common.error(line)
+    raise common.fail(lines[-1])
 
 
 def _count(n: int, noun: str) -> str:
