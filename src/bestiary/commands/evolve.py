@@ -1,8 +1,8 @@
 """`bestiary evolve|resume|status|best|plot`: run an evolution and look at its results.
 
 The defaults (see RunConfig) are a two-species all-vs-best run, 2 x 30 for 20 generations,
-that shows evolution happening in about 2 minutes on a 2-core machine. Values come from RunConfig's defaults, then a
-`--config` TOML file, then the options given.
+that shows evolution happening: `make run` (the README says how long it takes). Values come from
+RunConfig's defaults, then a `--config` TOML file, then the options given.
 """
 
 from __future__ import annotations
