@@ -8,7 +8,7 @@ directory keeps the fully resolved configuration in `config.toml`.
 
 The defaults are the paper's settings (all vs. best, survival 1/5, 40/30/30 reproduction,
 8-second contests) on a smaller run: two species of 30 for 20 generations instead of 300 for
-100. That run takes about 2 minutes on a 2-core machine and shows evolution happening: in the
+100. That run (`make run`; the README says how long it takes) shows evolution happening: in the
 reference run (seed 0) each species' best distance to the cube fell from about 1 m to about
 0.25 m, with the lead changing hands between the species as in the paper's Figure 8.
 
