@@ -69,7 +69,7 @@ class ContestConfig:
     """Everything that decides a contest (SI units). Check it with `problems`."""
 
     seconds: float = 8.0  # simulated contest time
-    timestep: float = 0.002  # physics step, s (benchmarks/PHYSICS.md)
+    timestep: float = 0.003  # physics step, s (benchmarks/PHYSICS.md)
     still_seconds: float = 1.0  # end early after this long without movement
     still_distance: float = 0.01  # m: "movement" is any box corner moving further
     repel_seconds: float = 0.2  # viability: passive simulation pushing parts apart

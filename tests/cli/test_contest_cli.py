@@ -46,7 +46,8 @@ def test_contest_prints_both_sides_and_the_reacher_wins():
 def test_a_contest_that_lasts_its_time_says_time_up():
     result = runner.invoke(app, ["contest", REACHER, WORM, "--seconds", "0.5"])
     assert result.exit_code == 0, result.output
-    assert "ended: time up, after 0.50 s simulated (250 steps)" in result.stdout
+    steps = round(0.5 / ContestConfig().timestep)
+    assert f"ended: time up, after {steps * ContestConfig().timestep:.2f} s simulated ({steps} steps)" in result.stdout
 
 
 class _Ended(enum.Enum):  # the typed values the core's `ended` is to become

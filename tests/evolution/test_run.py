@@ -504,8 +504,8 @@ def test_an_old_run_without_the_record_counts_as_another_environment(tmp_path):
 
     old = Path(shutil.copytree(Path(ROOT) / "tests" / "data" / "run-schema-1", tmp_path / "old"))
     config = replace(SMALL, population=4, generations=2)
-    # the energy-balance slack of Bestiary 0.1.0, stored in its config
-    config = replace(config, contest=replace(config.contest, balance_tolerance=0.5, balance_fraction=0.1))
+    # the timestep and energy-balance slack of Bestiary 0.1.0, stored in its config
+    config = replace(config, contest=replace(config.contest, timestep=0.002, balance_tolerance=0.5, balance_fraction=0.1))
     assert open_run(old).config == config and open_run(old).generations == 2
     with pytest.raises(StoreError, match=rf"\(physics unknown -> {PHYSICS_VERSION}, "
                                          rf"mujoco unknown -> {environment()['mujoco']}, "):

@@ -100,7 +100,7 @@ def _poison(data, c):
 
 def _leak(data, c):
     # energy from nowhere inside the creature: its joints sped up after every step
-    data.qvel[c.dofs.start + 6 : c.dofs.stop] += 0.5
+    data.qvel[c.dofs.start + 6 : c.dofs.stop] += 2.0
 
 
 @pytest.mark.parametrize(

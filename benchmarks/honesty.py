@@ -1,0 +1,155 @@
+"""Physics honesty audits (issue 7): momentum and energy, in the real contest loop.
+
+1. Momentum: seeded random viable creatures float free (no gravity, no ground) for 8 s, driven
+   by their own brains and by saturated square-wave oscillators (`genome.drive.oscillating`):
+   the largest change of centre-of-mass velocity (m/s) and of spin (rad/s), and how far the
+   centre of mass moved beyond its initial velocity (m), with the loop's momentum projection
+   and without it (what MuJoCo's integrator alone does).
+2. Energy: full contests of honest creatures (random pairs; evolved pairs of a stored run with
+   --run; oscillator-driven random pairs): how many the energy guard disqualifies (false
+   positives) and the largest rise of the energy balance (J/kg); then the same contests with a
+   lift of 1.05 x creature a's weight injected at its root: the share caught within 1 s.
+
+    python benchmarks/honesty.py [--creatures 30] [--pairs 40] [--run RUN] [--timestep 0.002]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from bestiary import contest as C
+from bestiary.develop import develop
+from bestiary.genome.drive import oscillating
+from bestiary.genome.random import random_genome
+from bestiary.world.sensors import ACTIVE, Ticker
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+
+def viable(n: int, seed: int) -> list:
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        g = random_genome(rng)
+        if C.viability(g) is None and develop(g).body.dofs > 0:
+            out.append(g)
+    return out
+
+
+def drift(genome, conserve: bool, seconds: float = 8.0) -> tuple[float, float, float]:
+    """(CoM velocity change m/s, spin change rad/s, CoM displacement m) of a creature in space."""
+    config = C.ContestConfig()
+    world = C.Arena.of((develop(genome),), config)
+    m, d = world.model, world.data
+    world.park()
+    m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_GRAVITY)
+    ground = m.geom("ground").id
+    m.geom_contype[ground] = m.geom_conaffinity[ground] = 0
+    ticker = Ticker(m, d, world.creatures, world.brains, world.cube_body, config.guard_config,
+                    still_seconds=1e9, conserve_momentum=conserve)  # fmt: skip
+    c = world.creatures[0]
+    mujoco.mj_forward(m, d)
+    mujoco.mj_subtreeVel(m, d)
+    v0, com0, l0 = d.subtree_linvel[c.root].copy(), d.subtree_com[c.root].copy(), d.subtree_angmom[c.root].copy()
+    inertia = _inertia(m, d, c)
+    ticker.start()
+    worst_v = worst_w = 0.0
+    steps = round(seconds / m.opt.timestep)
+    for k in range(0, steps, 25):
+        result, _ = ticker.advance(ACTIVE, k, 25, final=True)
+        if result & 0xFFFF:
+            return np.inf, np.inf, np.inf  # a guard stopped it
+        mujoco.mj_forward(m, d)
+        mujoco.mj_subtreeVel(m, d)
+        worst_v = max(worst_v, float(np.linalg.norm(d.subtree_linvel[c.root] - v0)))
+        worst_w = max(worst_w, float(np.linalg.norm(np.linalg.solve(inertia, d.subtree_angmom[c.root] - l0))))
+    moved = float(np.linalg.norm(d.subtree_com[c.root] - com0 - v0 * steps * m.opt.timestep))
+    return worst_v, worst_w, moved
+
+
+def _inertia(m, d, c) -> np.ndarray:
+    com = d.subtree_com[c.root]
+    total = np.zeros((3, 3))
+    for b in c.bodies:
+        r = d.xipos[b] - com
+        rot = d.ximat[b].reshape(3, 3)
+        total += rot @ np.diag(m.body_inertia[b]) @ rot.T + m.body_mass[b] * (r @ r * np.eye(3) - np.outer(r, r))
+    return total
+
+
+def momentum(creatures: list) -> None:
+    print(f"1. momentum: {len(creatures)} random viable creatures in space, 8 s "
+          "(largest CoM velocity change m/s | spin change rad/s | CoM displacement m)")
+    for drive in ("brains", "oscillators"):
+        genomes = creatures if drive == "brains" else [oscillating(g, seed=i) for i, g in enumerate(creatures)]
+        for conserve in (False, True):
+            rows = np.array([drift(g, conserve) for g in genomes])
+            over = int(((rows[:, 0] > 0.01) | (rows[:, 1] > 0.01)).sum())
+            print(f"   {drive:11s} projection {'on ' if conserve else 'off'}: velocity median {np.median(rows[:, 0]):.1e} "
+                  f"max {rows[:, 0].max():.1e} | spin max {rows[:, 1].max():.1e} | moved max {rows[:, 2].max():.3f} m"
+                  f" | over 1 cm/s or 0.01 rad/s: {over}/{len(rows)}", flush=True)
+
+
+def energy(sets: dict, config: C.ContestConfig) -> None:
+    print(f"2. energy: the balance guard (tolerance {config.balance_tolerance:g} J/kg), timestep {config.timestep * 1e3:g} ms")
+    worlds = []
+    saved = C.Arena.of
+
+    def of(phenotypes, cfg):
+        worlds.append(saved(phenotypes, cfg))
+        return worlds[-1]
+
+    def lift(m, d, step):
+        c = worlds[-1].creatures[0]
+        d.xfrc_applied[c.root, 2] = 1.05 * c.mass * 9.81
+
+    C.Arena.of = of
+    try:
+        for name, pairs in sets.items():
+            t = time.perf_counter()
+            false, peaks, caught = 0, [], []
+            for a, b in pairs:
+                r = C.run_contest(a, b, config)
+                peaks.append(worlds[-1].ticker.balance_peak())
+                false += sum((x or "").startswith("energy") for x in r.disqualified)
+                r = C.run_contest(a, b, config, on_step=lift)
+                caught.append(r.sim_time if (r.disqualified[0] or "").startswith("energy") else np.inf)
+            caught = np.array(caught)
+            print(f"   {name:18s} {len(pairs):4d} contests: honest creatures disqualified by the energy guard {false}; "
+                  f"largest balance rise {max(peaks):.3f} J/kg | lift caught within 1 s: {np.mean(caught <= 1.0):.0%} "
+                  f"(median {np.median(caught):.2f} s, worst {caught.max():.2f} s) [{time.perf_counter() - t:.0f} s]",
+                  flush=True)
+    finally:
+        C.Arena.of = saved
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--creatures", type=int, default=30)
+    parser.add_argument("--pairs", type=int, default=40)
+    parser.add_argument("--run", help="a stored run whose last generation supplies evolved pairs")
+    parser.add_argument("--timestep", type=float, default=C.ContestConfig().timestep)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--skip-momentum", action="store_true")
+    args = parser.parse_args()
+    if not args.skip_momentum:
+        momentum(viable(args.creatures, args.seed))
+    creatures = viable(2 * args.pairs, args.seed + 1)
+    pairs = [(creatures[2 * i], creatures[2 * i + 1]) for i in range(args.pairs)]
+    sets = {"random": pairs,
+            "random, oscillators": [(oscillating(a, seed=1), oscillating(b, seed=2)) for a, b in pairs]}
+    if args.run:
+        from contest import evolved_pairs
+
+        sets["evolved"] = evolved_pairs(args.run, args.pairs)
+    energy(sets, C.ContestConfig(timestep=args.timestep))
+
+
+if __name__ == "__main__":
+    main()
