@@ -46,8 +46,9 @@ exceed it, with ended "cut" and fitness 0 for both (the evolution's straggler ru
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import mujoco
 import numpy as np
@@ -421,29 +422,89 @@ class Arena:
 PARKING = 5.0  # m between the cube and a parked creature, beyond twice its own reach
 
 
-def _prepare(phenotypes: tuple[Phenotype, ...], config: ContestConfig, budget: _Budget,
-             reasons: list[str | None]) -> tuple[Arena | None, str | None]:  # fmt: skip
-    """Viability, relaxation and placement: (the arena at the start, None) or (maybe the
-    arena, the ending) with `reasons` filled in for the creatures that are out."""
-    for k, p in enumerate(phenotypes):
-        reasons[k] = _too_many(p, config)
-    if any(reasons):
-        return None, "not-viable"
+@dataclass(frozen=True, eq=False)
+class Prepared:
+    """One creature made ready to enter a contest, alone in its own arena (steps 1 and 2 of the
+    module docstring): a deterministic function of its genome and the configuration, so it is
+    computed once per genome and process and kept (`prepare`).
+
+    reason: None if it may enter, else why not; ended: "not-viable" (development, part bound,
+    MuJoCo, the repel run) or "disqualified" (a guard during relaxation); qpos: its own qpos
+    (free joint first) at rest after relaxation; cost: physics steps x moving bodies spent."""
+
+    phenotype: Phenotype | None
+    reason: str | None = None
+    ended: str | None = None
+    qpos: np.ndarray | None = None
+    cost: int = 0
+
+
+_PREPARED: OrderedDict[tuple[Genome, ContestConfig], Prepared] = OrderedDict()
+PREPARED_CAPACITY = 4096  # genomes kept per process (the one-to-beat of a generation is the usual hit)
+
+
+def prepare(creature: Genome | Phenotype, config: ContestConfig) -> Prepared:
+    """Develop, check and relax one creature alone; cached per (genome, configuration), since
+    the result is a function of them (caches never change results)."""
+    if not isinstance(creature, Genome):
+        return _prepare_alone(creature, config)
+    key = (creature, _preparation_config(config))
+    found = _PREPARED.get(key)
+    if found is None:
+        found = _PREPARED[key] = _prepare_alone(creature, config)
+        while len(_PREPARED) > PREPARED_CAPACITY:
+            _PREPARED.popitem(last=False)
+    else:
+        _PREPARED.move_to_end(key)
+    return found
+
+
+def _preparation_config(config: ContestConfig) -> ContestConfig:
+    """The configuration with the fields that do not touch preparation set to their defaults."""
+    d = ContestConfig()
+    return replace(config, seconds=d.seconds, still_seconds=d.still_seconds, still_distance=d.still_distance,
+                   max_cost=None, placement_seed=None)  # fmt: skip
+
+
+def _prepare_alone(creature: Genome | Phenotype, config: ContestConfig) -> Prepared:
+    phenotype, reason = _develop(creature)
+    if reason:
+        return Prepared(None, reason, "not-viable")
+    reason = _too_many(phenotype, config)
+    if reason:
+        return Prepared(phenotype, reason, "not-viable")
     try:
-        world = Arena.of(phenotypes, config)
-    except Exception as exc:  # e.g. MuJoCo refusing to compile an absurd body: whose?
-        for k, p in enumerate(phenotypes):
-            reasons[k] = _compile_problem(p, config)
-        if not any(reasons):
-            reasons[: len(phenotypes)] = [f"cannot simulate: {exc}"] * len(phenotypes)
-        return None, "not-viable"
+        world = Arena.of((phenotype,), config)
+    except Exception:  # e.g. MuJoCo refusing to compile an absurd body
+        return Prepared(phenotype, _compile_problem(phenotype, config) or "cannot simulate", "not-viable")
+    budget = _Budget(None)
     world.park()
-    reasons[: len(phenotypes)] = world.repel(config, budget)
+    reason = world.repel(config, budget)[0]
+    if reason:
+        return Prepared(phenotype, reason, "not-viable", cost=budget.spent)
+    reason = world.relax(config, budget)[0]
+    if reason:
+        return Prepared(phenotype, reason, "disqualified", cost=budget.spent)
+    qpos = world.data.qpos[world.creatures[0].qpos].copy()
+    return Prepared(phenotype, None, None, qpos, budget.spent)
+
+
+def _prepare(creatures: tuple[Genome | Phenotype, ...], config: ContestConfig, budget: _Budget,
+             reasons: list[str | None]) -> tuple[Arena | None, str | None]:  # fmt: skip
+    """Preparation of each creature (`prepare`) and placement: (the arena at the start, None),
+    or (None, the ending) with `reasons` filled in for the creatures that are out. The
+    preparations' cost is booked; raises _Cut if it already exceeds the budget."""
+    ready = [prepare(c, config) for c in creatures]
+    budget.spent += sum(r.cost for r in ready)
+    for k, r in enumerate(ready):
+        reasons[k] = r.reason
     if any(reasons):
-        return world, "not-viable"
-    reasons[: len(phenotypes)] = world.relax(config, budget)
-    if any(reasons):
-        return world, "disqualified"
+        return None, "not-viable" if any(r.ended == "not-viable" for r in ready) else "disqualified"
+    if budget.limit is not None and budget.spent > budget.limit:
+        raise _Cut
+    world = Arena.of(tuple(r.phenotype for r in ready), config)
+    for c, r in zip(world.creatures, ready):
+        world.data.qpos[c.qpos] = r.qpos
     world.place(config.placement_seed)
     return world, None
 
@@ -459,19 +520,10 @@ def _compile_problem(phenotype: Phenotype, config: ContestConfig) -> str | None:
 
 def viability(creature: Genome | Phenotype, config: ContestConfig = ContestConfig()) -> str | None:
     """None if the creature may compete, else why not: "too many parts", "persistent
-    interpenetration (depth)", a development error, or a guard reason from the repel run."""
-    phenotype, reason = _develop(creature)
-    if reason:
-        return reason
-    reason = _too_many(phenotype, config)
-    if reason:
-        return reason
-    try:
-        world = Arena.of((phenotype,), config)
-    except Exception:
-        return _compile_problem(phenotype, config) or "cannot simulate"
-    world.park()
-    return world.repel(config, _Budget(None))[0]
+    interpenetration (depth)", a development error, or a guard reason from the repel run. (Its
+    relaxation is prepared too, and kept for its contests: `prepare`.)"""
+    ready = prepare(creature, config)
+    return ready.reason if ready.ended == "not-viable" else None
 
 
 def build_arena(a: Genome | Phenotype, b: Genome | Phenotype | None = None,
@@ -480,11 +532,8 @@ def build_arena(a: Genome | Phenotype, b: Genome | Phenotype | None = None,
     for export (`arena.spec.to_xml()`) or rendering. Raises ValueError with the reasons if a
     creature cannot enter."""
     config.validate()
-    phenotypes, reasons = [], [None, None]
-    for k, creature in enumerate((a,) if b is None else (a, b)):
-        phenotype, reasons[k] = _develop(creature)
-        phenotypes.append(phenotype)
-    world, ended = (None, "not-viable") if any(reasons) else _prepare(tuple(phenotypes), config, _Budget(None), reasons)
+    reasons: list[str | None] = [None, None]
+    world, ended = _prepare((a,) if b is None else (a, b), config, _Budget(None), reasons)
     if ended:
         raise ValueError("; ".join(f"creature {arena.PREFIXES[k]}: {r}" for k, r in enumerate(reasons) if r))
     return world
@@ -565,10 +614,6 @@ def run_contest(
     solo = b is None
     budget = _Budget(config.max_cost)
     reasons: list[str | None] = [None, None]
-    phenotypes = []
-    for k, creature in enumerate((a,) if solo else (a, b)):
-        phenotype, reasons[k] = _develop(creature)
-        phenotypes.append(phenotype)
 
     def result(ended: str, fit=None, dist=(math.inf, math.inf), reach=(math.inf, math.inf),
                control=(0.0, 0.0), steps: int = 0) -> ContestResult:  # fmt: skip
@@ -585,11 +630,9 @@ def run_contest(
             solo=solo,
         )
 
-    if any(reasons):
-        return result("not-viable")
     config.validate()
     try:
-        world, ended = _prepare(tuple(phenotypes), config, budget, reasons)
+        world, ended = _prepare((a,) if solo else (a, b), config, budget, reasons)
         if ended:
             return result(ended)
         return _contest(world, config, budget, reasons, result, record, on_step)

@@ -514,3 +514,42 @@ def test_an_old_run_without_the_record_counts_as_another_environment(tmp_path):
     assert meta(old, "schema") == "2" and not open_run(old).reproducible
     new = run_serial(tmp_path, replace(config, generations=3), name="new")
     assert snapshot(old) == snapshot(new.path)
+
+
+# --- caches never change results (issue 7) ---
+
+
+class _NoCache:
+    """A stand-in for CachingEvaluator that runs every task."""
+
+    def __init__(self, inner):
+        self.inner = inner
+
+    def evaluate(self, tasks, progress=None):
+        return self.inner.evaluate(tasks, progress)
+
+    def close(self):
+        self.inner.close()
+
+
+def test_a_cached_and_an_uncached_run_are_identical(tmp_path, monkeypatch):
+    # real contests: results by task (the run's evaluator cache) and preparations by genome
+    # (contest.prepare) are reused in one run, recomputed every time in the other
+    from bestiary import contest
+    from bestiary.compute import perform
+
+    config = replace(SMALL, population=6, generations=4, contest=replace(SMALL.contest, seconds=1.0))
+    prepared = []
+    real = contest._prepare_alone
+    monkeypatch.setattr(contest, "_prepare_alone", lambda c, cfg: prepared.append(c) or real(c, cfg))
+    contest._PREPARED.clear()
+    cached = evolve(config, tmp_path / "cached", evaluator=SerialEvaluator(perform))
+    reused = len(prepared)
+    monkeypatch.setattr(contest, "PREPARED_CAPACITY", 0)
+    monkeypatch.setattr("bestiary.evolution.run.CachingEvaluator", _NoCache)
+    contest._PREPARED.clear()
+    prepared.clear()
+    uncached = evolve(config, tmp_path / "uncached", evaluator=SerialEvaluator(perform))
+    assert snapshot(cached.path) == snapshot(uncached.path)
+    assert len(prepared) > reused  # the caches did save work in the first run
+    assert sum(r["contests"] for r in cached.metrics) > 0
