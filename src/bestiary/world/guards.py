@@ -11,11 +11,13 @@ Every `interval` steps:
 - kinetic energy per unit mass below `max_kinetic`;
 - relaxation (passive): the creature's mechanical energy (kinetic + gravitational) never
   exceeds its value at the start by more than `passive_tolerance` per unit mass;
-- contest: the energy balance. Motors are the only source of energy, so the world's
-  mechanical energy (creatures and cube) may not exceed its start plus the work the motors
-  have done (sum over steps of torque . joint velocity . dt) by more than
-  `balance_tolerance` J per kg of moving mass plus `balance_fraction` of the absolute motor
-  work. The culprit is the creature whose own energy gain exceeds its own motors' work most.
+- contest: the energy balance, per creature. Its mechanical energy may not rise above its
+  start plus the work of every honest force on it (motors, passive forces, joint damping as the
+  implicit integrator applies it, constraints: contacts and joint limits; world.sensors `_work`)
+  by more than `balance_tolerance` J per kg of its own mass (plus `balance_fraction` of its
+  motors' work per kg, 0 by default), measured from the balance's lowest value so far: the
+  integrator on its own only dissipates, and that must not hide a later gain. Applied forces
+  (xfrc_applied, qfrc_applied) are no honest source: energy through them is a leak.
 
 MuJoCo's warning counters (bad qacc etc.) are checked by the compiled loop after every
 mj_step1 and mj_step2; a raised warning stops the phase (`warning_reason` names it).
@@ -67,7 +69,9 @@ class GuardConfig:
         build.MAX_JOINT_SPEED = 20 rad/s.
     max_kinetic (J/kg): kinetic energy per unit mass of a creature (an rms speed of 30 m/s).
     passive_tolerance (J/kg): relaxation energy slack (1 mm of height is 0.0098 J/kg).
-    balance_tolerance (J/kg) and balance_fraction: contest energy-balance slack.
+    balance_tolerance (J/kg) and balance_fraction: contest energy-balance slack (honest creatures'
+        balance rose at most 0.01 J/kg with their brains, 0.6 J/kg with saturated oscillators;
+        a lift of 1.05 x weight adds about 2.5 J/kg a second: benchmarks/PHYSICS.md).
     interval (steps): how often the slower checks run.
     """
 

@@ -18,11 +18,22 @@ is negated and their +y/-y contact faces swapped. A mirrored part's frame is the
 of its original's composed with a flip of local y (develop.body), so a mirrored limb reads
 exactly what its original reads in the mirror-image situation.
 
-One physics step is: mj_step1 (kinematics and collisions of the current state), guards,
-sensors, each brain's step (two substeps), effectors -> data.ctrl (MuJoCo clamps them to
-[-1, 1], so the torque never exceeds the motor's strength), mj_step2 (forces, constraint
-solver, integration). Together mj_step1 and mj_step2 are exactly mj_step; the split lets the
-brain sense the current state and act on it within the same step.
+One physics step is: mj_step1 (kinematics and collisions of the current state), the momentum
+projection, guards, sensors, each brain's step (two substeps), effectors -> data.ctrl (MuJoCo
+clamps them to [-1, 1], so the torque never exceeds the motor's strength), mj_step2 (forces,
+constraint solver, integration), then the step's external impulses and the work of its honest
+forces are booked. Apart from the projection, mj_step1 and mj_step2 are exactly mj_step; the split
+lets the brain sense the current state and act on it within the same step.
+
+Momentum (issue 7; benchmarks/PHYSICS.md). MuJoCo's semi-implicit Euler step conserves M(q) v
+only at the old configuration, so strong motors reversing make a free creature drift, by up to
+metres per second: internal forces would move its centre of mass. Each creature therefore keeps a
+reference linear momentum, angular momentum about its centre of mass, and centre-of-mass
+position. After every step the reference gains the external impulse (`_external`: on the root's
+free joint the generalized forces of internal pairs cancel, so those rows are the external force
+and torque), and at the next mj_step1 the root's velocity, then its position, are corrected onto
+the reference (`_conserve`). The step's kinematics stay those computed before the correction
+(a shift well under a millimetre). `Ticker(conserve_momentum=False)` turns it off, for audits.
 
 Speed (the headline figure of benchmarks/contest.py): the whole loop runs compiled. numba
 calls MuJoCo's C functions mj_step1/mj_step2 directly (through ctypes, from the library the
