@@ -43,7 +43,8 @@ _CORNER_SIGNS = np.array(
 
 
 def add_cube(spec: mujoco.MjSpec) -> None:
-    """The cube, resting on the ground at the origin, with a free joint named "cube"."""
+    """The cube, resting on the ground at the origin, with a free joint named "cube"; its
+    contacts are world contacts (build.Contacts)."""
     half = 0.5 * CUBE_EDGE
     body = spec.worldbody.add_body(name=CUBE, pos=(0.0, 0.0, half))
     body.add_freejoint(name=CUBE)
@@ -54,6 +55,7 @@ def add_cube(spec: mujoco.MjSpec) -> None:
         mass=CUBE_MASS,
         friction=(build.FRICTION, 0.005, 0.0001),
         rgba=(0.95, 0.8, 0.2, 1.0),
+        **build.CONTACTS.world_geom(),
     )
 
 

@@ -103,25 +103,80 @@ def dof_name(prefix: str, part: int, dof: int) -> str:
     return f"{prefix}/{part}/{dof}"
 
 
-def configure(spec: mujoco.MjSpec, timestep: float) -> None:
-    """World options: gravity, integrator, friction cone, and no silent auto-reset.
+@dataclass(frozen=True)
+class Contacts:
+    """How MuJoCo resolves contacts (SI units); CONTACTS is the one in use.
 
-    implicitfast with elliptic cones (MuJoCo's recommendation; evidence for the timestep in
-    benchmarks/PHYSICS.md). Auto-reset is disabled so a numerical blow-up stays visible to the
-    guards instead of being silently undone; the parent-child contact filter is disabled
-    because pairs are excluded explicitly (module docstring).
+    World contacts (a part or the cube against the ground or the cube) and part contacts (two
+    parts, of one creature or of both) have their own settings: the ground and the cube geoms
+    have priority 1, so theirs win in every contact they take part in.
+
+    timeconst (s), dampratio: solref of world contacts, a damped spring; MuJoCo raises the
+        time constant to 2 timesteps (refsafe).
+    solimp: (dmin, dmax, width m), impedance of world contacts: the fraction of the reference
+        acceleration a contact achieves (dmin at no penetration, dmax from `width` on); dmin
+        is also the friction's (higher: less creep).
+    part_timeconst, part_solimp: the same for part contacts (dampratio shared).
+    impratio: friction impedance over normal impedance (elliptic cones).
+    noslip_iterations: MuJoCo's NoSlip post-pass (hard friction), 0 = off.
+    cone: "elliptic" or "pyramidal" friction cones.
+    tolerance, iterations: the constraint solver's.
+    speculative: MuJoCo's speculative contacts (contacts before an impact, against tunnelling).
+    """
+
+    timeconst: float = 0.02
+    dampratio: float = 1.0
+    solimp: tuple[float, float, float] = (0.9, 0.95, 0.001)
+    part_timeconst: float = 0.02
+    part_solimp: tuple[float, float, float] = (0.9, 0.95, 0.001)
+    impratio: float = 1.0
+    noslip_iterations: int = 0
+    cone: str = "elliptic"
+    tolerance: float = 1e-8
+    iterations: int = 100
+    speculative: bool = False
+
+    def world_geom(self) -> dict[str, object]:
+        """add_geom options of a world geom (ground, cube): its contact settings, priority 1."""
+        return {"solref": (self.timeconst, self.dampratio), "solimp": (*self.solimp, 0.5, 2.0), "priority": 1}
+
+
+CONTACTS = Contacts()
+
+CONES = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}
+
+
+def configure(spec: mujoco.MjSpec, timestep: float) -> None:
+    """World options: gravity, integrator, the contact model (CONTACTS), no silent auto-reset.
+
+    implicitfast (MuJoCo's recommendation; evidence for the timestep in benchmarks/PHYSICS.md).
+    The part contact settings go into the spec's default classes, so every part and proxy
+    added after this call has them (world geoms take `CONTACTS.world_geom()`). Auto-reset is
+    disabled so a numerical blow-up stays visible to the guards instead of being silently
+    undone; the parent-child contact filter is disabled because pairs are excluded explicitly
+    (module docstring).
     """
     spec.compiler.degree = False  # angles in radians, like the genome
     opt = spec.option
     opt.timestep = timestep
     opt.gravity = (0.0, 0.0, -GRAVITY)
     opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET | mujoco.mjtDisableBit.mjDSBL_FILTERPARENT
+    c = CONTACTS
+    opt.cone = CONES[c.cone]
+    opt.impratio = c.impratio
+    opt.noslip_iterations = c.noslip_iterations
+    opt.tolerance = c.tolerance
+    opt.iterations = c.iterations
+    if c.speculative:
+        opt.enableflags |= mujoco.mjtEnableBit.mjENBL_SPECULATIVE
+    for default in (spec.default.geom, spec.default.pair):  # parts and proxies
+        default.solref, default.solimp = (c.part_timeconst, c.dampratio), (*c.part_solimp, 0.5, 2.0)
 
 
 def add_ground(spec: mujoco.MjSpec) -> None:
-    """The ground: the plane z = 0 (infinite for collisions), with a sun and a sky to see it by."""
+    """The ground: the plane z = 0 (infinite for collisions), with a sun and a sky to see it by;
+    its contacts are world contacts (`Contacts`)."""
     spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
                      rgb1=(0.55, 0.7, 0.85), rgb2=(0.05, 0.08, 0.15), width=32, height=192)
     spec.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
@@ -138,6 +193,7 @@ def add_ground(spec: mujoco.MjSpec) -> None:
         contype=_WORLD,
         conaffinity=_ALL,
         material="grid",
+        **CONTACTS.world_geom(),
     )
 
 
