@@ -36,6 +36,16 @@ Physical constants (SI units) and why:
   spring returns it (the softer 0.05 s let motors hold joints 0.2 to 0.5 rad past).
 - Friction: sliding coefficient FRICTION = 1.0 for every contact, elliptic cones (see
   `configure`), torsional and rolling friction at MuJoCo's defaults (condim 3: none).
+- Contacts (`Contacts`, measured in benchmarks/PHYSICS-contacts.md): contacts with the ground
+  and the cube are stiffer than MuJoCo's defaults: impedance 0.99 (static friction holds
+  below the Coulomb limit: creep 0.2 mm/s at 0.9 of it, 4.2 with the defaults; a part pressed
+  as hard as a motor can sinks 1.3 mm, 25 with the defaults) and a time constant of 10 ms
+  (an impact is stopped within about 5 ms: a 5 cm part thrown at the cube passes through it
+  from 80 m/s on, 40 with the defaults). Stiffer still would cost nothing but makes sliding
+  parts hop (MuJoCo's convex contacts turn some sliding into normal motion, more so the
+  shorter the time constant is against the timestep). Contacts between parts keep MuJoCo's
+  defaults: stiffer ones make a creature's own parts that overlap within the viability
+  tolerance jam against joint limits and gain energy when released.
 
 Collisions. Every part collides with the ground, the cube, the other creature and the parts of
 its own creature that are not its parent or child. MuJoCo's parent-child filter is disabled
@@ -105,7 +115,7 @@ def dof_name(prefix: str, part: int, dof: int) -> str:
 
 @dataclass(frozen=True)
 class Contacts:
-    """How MuJoCo resolves contacts (SI units); CONTACTS is the one in use.
+    """How MuJoCo resolves contacts (SI units); CONTACTS is the one in use (module docstring).
 
     World contacts (a part or the cube against the ground or the cube) and part contacts (two
     parts, of one creature or of both) have their own settings: the ground and the cube geoms
@@ -124,9 +134,9 @@ class Contacts:
     speculative: MuJoCo's speculative contacts (contacts before an impact, against tunnelling).
     """
 
-    timeconst: float = 0.02
+    timeconst: float = 0.01
     dampratio: float = 1.0
-    solimp: tuple[float, float, float] = (0.9, 0.95, 0.001)
+    solimp: tuple[float, float, float] = (0.99, 0.99, 0.001)
     part_timeconst: float = 0.02
     part_solimp: tuple[float, float, float] = (0.9, 0.95, 0.001)
     impratio: float = 1.0
