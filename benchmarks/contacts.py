@@ -86,7 +86,7 @@ def parse_candidate(text: str) -> tuple[str, build.Contacts]:
     if not body:
         name, body = text, text
     values = {}
-    kinds = {f.name: f.type for f in dataclasses.fields(build.Contacts)}
+    kinds = [f.name for f in dataclasses.fields(build.Contacts)]
     for item in body.split():
         key, _, raw = item.partition("=")
         if key not in kinds:
@@ -396,7 +396,7 @@ def proxies(pairs, timestep: float) -> tuple[float, float, float, list[str]]:
 
 
 def wall_times(settings: list[tuple[str, build.Contacts, float]], pairs, repeat: int) -> list[float]:
-    """Best-of-`repeat` wall seconds of all `pairs` per setting, rounds interleaved."""
+    """Best-of-`repeat` CPU seconds of all `pairs` per setting (this process), rounds interleaved."""
     best = [math.inf] * len(settings)
     for _ in range(repeat):
         for i, (_, contacts, dt) in enumerate(settings):
