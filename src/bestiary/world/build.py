@@ -41,11 +41,11 @@ Physical constants (SI units) and why:
   below the Coulomb limit: creep 0.2 mm/s at 0.9 of it, 4.2 with the defaults; a part pressed
   as hard as a motor can sinks 1.3 mm, 25 with the defaults) and a time constant of 10 ms
   (an impact is stopped within about 5 ms: a 5 cm part thrown at the cube passes through it
-  from 80 m/s on, 75 at a 4 ms timestep, 40 with the defaults). Stiffer still costs no more
-  but makes sliding parts hop (MuJoCo's convex contacts turn some sliding into normal
-  motion, the more so the shorter the time constant is against the timestep). Contacts between parts keep MuJoCo's
-  defaults: stiffer ones make a creature's own parts that overlap within the viability
-  tolerance jam against joint limits and gain energy when released.
+  from 80 m/s on, 40 with the defaults). Stiffer still costs no more but makes sliding parts
+  hop (MuJoCo's convex contacts turn some sliding into normal motion, the more so the shorter
+  the time constant is against the timestep). Contacts between parts keep MuJoCo's defaults:
+  stiffer ones make a creature's own parts that overlap within the viability tolerance jam
+  against joint limits and gain energy when released.
 
 Collisions. Every part collides with the ground, the cube, the other creature and the parts of
 its own creature that are not its parent or child. MuJoCo's parent-child filter is disabled
