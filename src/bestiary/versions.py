@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from importlib import metadata
 
-PHYSICS_VERSION = 2
+PHYSICS_VERSION = 3  # 3: stiffer contacts with the ground and the cube (benchmarks/PHYSICS-contacts.md)
 
 _LIBRARIES = ("mujoco", "numba", "numpy")
 
