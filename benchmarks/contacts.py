@@ -71,13 +71,16 @@ SPEEDS = (5.0, 10.0, 20.0, 50.0, 75.0, 100.0)
 
 @contextlib.contextmanager
 def using(contacts: build.Contacts) -> Iterator[None]:
-    """Models built inside use `contacts`."""
+    """Models built inside use `contacts`. The contest's per-genome cache of relaxed creatures
+    (contest.prepare) does not know the contact settings: it is emptied on the way in and out."""
     saved = build.CONTACTS
     build.CONTACTS = contacts
+    C._PREPARED.clear()
     try:
         yield
     finally:
         build.CONTACTS = saved
+        C._PREPARED.clear()
 
 
 def parse_candidate(text: str) -> tuple[str, build.Contacts]:
