@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from importlib import metadata
 
-PHYSICS_VERSION = 3  # 3: stiffer contacts with the ground and the cube (benchmarks/PHYSICS-contacts.md)
+PHYSICS_VERSION = 3  # 3: stiffer world contacts (benchmarks/PHYSICS-contacts.md), pyramidal cones, solver tolerance 1e-6
 
 _LIBRARIES = ("mujoco", "numba", "numpy")
 

@@ -34,7 +34,7 @@ Physical constants (SI units) and why:
   LIMIT_SOLIMP. Measured (benchmarks/PHYSICS.md): a full-strength motor holds a joint 0.002 to
   0.04 rad past its limit, and a full-speed swing overshoots by 0.1 to 0.25 rad before the
   spring returns it (the softer 0.05 s let motors hold joints 0.2 to 0.5 rad past).
-- Friction: sliding coefficient FRICTION = 1.0 for every contact, elliptic cones (see
+- Friction: sliding coefficient FRICTION = 1.0 for every contact, pyramidal cones (see
   `configure`), torsional and rolling friction at MuJoCo's defaults (condim 3: none).
 - Contacts (`Contacts`, measured in benchmarks/PHYSICS-contacts.md): contacts with the ground
   and the cube are stiffer than MuJoCo's defaults: impedance 0.99 (static friction holds
@@ -141,8 +141,8 @@ class Contacts:
     part_solimp: tuple[float, float, float] = (0.9, 0.95, 0.001)
     impratio: float = 1.0
     noslip_iterations: int = 0
-    cone: str = "elliptic"
-    tolerance: float = 1e-8
+    cone: str = "pyramidal"  # x0.6 of elliptic's cost on cube-pushing evolved pairs; creep 0.78 mm/s at 0.9
+    tolerance: float = 1e-6
     iterations: int = 100
     speculative: bool = False
 
