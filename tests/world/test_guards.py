@@ -109,7 +109,7 @@ def _leak(data, c):
         (0, _lift, ("energy leak (gained more energy than its motors supplied)",)),
         (1, _lift, ("energy leak (gained more energy than its motors supplied)",)),
         (0, _fling, ("absurd speed",)),
-        (1, _spin, ("absurd angular speed",)),
+        (1, _spin, ("absurd angular speed", "absurd speed")),  # its corners pass 50 m/s first
         (1, _poison, ("non-finite state", "MuJoCo warning mjWARN_BADQVEL")),
         (0, _leak, ("energy leak (gained more energy than its motors supplied)",)),
     ],
@@ -171,3 +171,29 @@ def test_the_guards_energy_is_mujocos(kit):
     cube_potential = m.body_mass[cube] * 9.81 * d.xipos[cube, 2]
     assert kin.sum() + pot.sum() + cube_potential == pytest.approx(total, rel=1e-12)
     assert (kin > 0).all()
+
+
+def test_a_part_faster_than_the_speed_guard_is_caught_even_when_its_root_is_slow(kit):
+    # a 2 m arm swung at 60 rad/s: its tip moves at about 100 m/s (it would tunnel through the
+    # cube), while the heavy root barely moves and every joint rate stays far below max_spin
+    genome = kit.limb(root=(0.8, 0.8, 0.8), child=(2.0, 0.1, 0.1), limit=3.0)
+    world = kit.scene(genome)
+    kit.set_root(world, 0, (-4.0, 0.0, 3.0))
+    c = world.creatures[0]
+    world.data.qvel[c.dofs.start + 6] = 60.0
+    mujoco.mj_forward(world.model, world.data)
+    world.ticker.start()
+    result, steps = world.ticker.advance(PASSIVE, 0, 10)
+    assert guards.reason(Ticker.bits(result, 0)) == "absurd speed" and steps == 0
+    assert np.linalg.norm(world.data.qvel[c.dofs.start : c.dofs.start + 3]) < 50.0
+
+
+def test_a_part_below_the_speed_guard_is_not_caught(kit):
+    genome = kit.limb(root=(0.8, 0.8, 0.8), child=(2.0, 0.1, 0.1), limit=3.0)
+    world = kit.scene(genome)
+    kit.set_root(world, 0, (-4.0, 0.0, 3.0))
+    world.data.qvel[world.creatures[0].dofs.start + 6] = 15.0  # tip about 30 m/s
+    mujoco.mj_forward(world.model, world.data)
+    world.ticker.start()
+    result, steps = world.ticker.advance(PASSIVE, 0, 10)
+    assert Ticker.bits(result, 0) == 0 and steps == 10

@@ -4,8 +4,9 @@ The checks run inside the compiled per-step call of world.sensors (which holds t
 code, so that numba's cache never goes stale across modules); an offending creature is
 disqualified with the reason and nothing is reset or raised.
 
-Every step, per creature: qpos and qvel finite; the root's linear speed below `max_speed`; the
-root's spin and every joint rate below `max_spin`.
+Every step, per creature: qpos and qvel finite; the root's linear speed, and the speed of every
+part's fastest corner, below `max_speed` (a part faster than that could pass through the cube);
+the root's spin and every joint rate below `max_spin`.
 
 Every `interval` steps:
 - kinetic energy per unit mass below `max_kinetic`;

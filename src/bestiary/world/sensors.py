@@ -355,6 +355,30 @@ def _slow_checks(buf, I, F, S, mode, step):
     return status
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _part_speeds(buf, I, F):
+    """TOO_FAST for each creature one of whose parts has a corner faster than max_speed: |v| at
+    the box centre plus |w| times its half diagonal, a bound on every point of the box. Not only
+    the root: a fast part would tunnel through the cube (benchmarks/PHYSICS.md, contacts)."""
+    cvel, xpos, subcom, parts, half, rootid = I[_B_CVEL], I[_B_XPOS], I[_B_SUBCOM], I[_O_PARTS], I[_F_HALF], I[_O_ROOTID]
+    limit = F[_MAXSPEED]
+    status = 0
+    for p in range(I[_NPARTS]):
+        row = parts + _PCOLS * p
+        b = I[row + _P_BODY]
+        v, x, c = cvel + 6 * b, xpos + 3 * b, subcom + 3 * I[rootid + b]
+        wx, wy, wz = buf[v], buf[v + 1], buf[v + 2]
+        rx, ry, rz = buf[x] - buf[c], buf[x + 1] - buf[c + 1], buf[x + 2] - buf[c + 2]
+        vx = buf[v + 3] + wy * rz - wz * ry
+        vy = buf[v + 4] + wz * rx - wx * rz
+        vz = buf[v + 5] + wx * ry - wy * rx
+        h = half + 3 * p
+        reach = np.sqrt(F[h] * F[h] + F[h + 1] * F[h + 1] + F[h + 2] * F[h + 2])
+        if np.sqrt(vx * vx + vy * vy + vz * vz) + np.sqrt(wx * wx + wy * wy + wz * wz) * reach > limit:
+            status |= _TOO_FAST << (8 * I[row + _P_CRE])
+    return status
+
+
 @numba.njit(cache=True, nogil=True)
 def _check(buf, I, F, S, mode, step):
     """Guards on the current state (after mj_step1); guard bits and flags."""
@@ -365,6 +389,7 @@ def _check(buf, I, F, S, mode, step):
         v0, v1 = qvel + I[row + _K_V0], qvel + I[row + _K_V1]
         bits = _motion_status(buf, qpos + I[row + _K_Q0], qpos + I[row + _K_Q1], v0, v1, F[_MAXSPEED], F[_MAXSPIN])
         status |= bits << (8 * c)
+    status |= _part_speeds(buf, I, F)
     if mode != REPEL and step % I[_INTERVAL] == 0:
         status |= _slow_checks(buf, I, F, S, mode, step)
     return status
