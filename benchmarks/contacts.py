@@ -2,7 +2,7 @@
 
 For today's contact settings ("today": MuJoCo's defaults, what main used before issue 7), the
 settings in use (`bestiary.world.build.CONTACTS`, "chosen") and any candidates given on the
-command line, at each timestep asked for, this prints (evidence: benchmarks/PHYSICS-contacts.md):
+command line, at each timestep asked for, this prints (evidence: benchmarks/PHYSICS.md, section 5):
 
 (a) friction. Creep: a 27 kg box (0.3 m cube of density 1000, a one-part creature) resting on
     the ground, pushed horizontally through its centre of mass by k * mu * m * g for `--push`

@@ -8,7 +8,8 @@
 2. Energy: full contests of honest creatures (random pairs; evolved pairs of a stored run with
    --run; oscillator-driven random pairs): how many the energy guard disqualifies (false
    positives) and the largest rise of the energy balance (J/kg); then the same contests with a
-   lift of 1.05 x creature a's weight injected at its root: the share caught within 1 s.
+   lift of 1.05 x creature a's weight injected at its root: the share caught (disqualified, by
+   whichever guard) within 1 s.
 
     python benchmarks/honesty.py [--creatures 30] [--pairs 40] [--run RUN] [--timestep 0.002]
 """
@@ -113,17 +114,19 @@ def energy(sets: dict, config: C.ContestConfig) -> None:
     try:
         for name, pairs in sets.items():
             t = time.perf_counter()
-            false, peaks, caught = 0, [], []
+            false, peaks, caught, how = 0, [], [], {}
             for a, b in pairs:
                 r = C.run_contest(a, b, config)
                 peaks.append(worlds[-1].ticker.balance_peak())
                 false += sum((x or "").startswith("energy") for x in r.disqualified)
                 r = C.run_contest(a, b, config, on_step=lift)
-                caught.append(r.sim_time if (r.disqualified[0] or "").startswith("energy") else np.inf)
+                caught.append(r.sim_time if r.disqualified[0] else np.inf)
+                if r.disqualified[0]:
+                    how[r.disqualified[0]] = how.get(r.disqualified[0], 0) + 1
             caught = np.array(caught)
             print(f"   {name:18s} {len(pairs):4d} contests: honest creatures disqualified by the energy guard {false}; "
                   f"largest balance rise {max(peaks):.3f} J/kg | lift caught within 1 s: {np.mean(caught <= 1.0):.0%} "
-                  f"(median {np.median(caught):.2f} s, worst {caught.max():.2f} s) [{time.perf_counter() - t:.0f} s]",
+                  f"(median {np.median(caught):.2f} s, worst {caught.max():.2f} s; by {how}) [{time.perf_counter() - t:.0f} s]",
                   flush=True)
     finally:
         C.Arena.of = saved

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from importlib import metadata
 
-PHYSICS_VERSION = 3  # 3: stiffer world contacts (benchmarks/PHYSICS-contacts.md), pyramidal cones, solver tolerance 1e-6
+PHYSICS_VERSION = 3  # 3: stiffer world contacts (benchmarks/PHYSICS.md, section 5), pyramidal cones, solver tolerance 1e-6
 
 _LIBRARIES = ("mujoco", "numba", "numpy")
 

@@ -1,4 +1,4 @@
-"""Contacts evolution cannot cheat (issue 7 item 3; evidence in benchmarks/PHYSICS-contacts.md).
+"""Contacts evolution cannot cheat (issue 7 item 3; evidence in benchmarks/PHYSICS.md, section 5).
 
 Static friction holds below the Coulomb limit (no creep), a part pressed as hard as a motor can
 press it does not sink, and nothing thrown as fast as the guards allow passes through the cube

@@ -36,9 +36,10 @@ Physical constants (SI units) and why:
   spring returns it (the softer 0.05 s let motors hold joints 0.2 to 0.5 rad past).
 - Friction: sliding coefficient FRICTION = 1.0 for every contact, pyramidal cones (see
   `configure`), torsional and rolling friction at MuJoCo's defaults (condim 3: none).
-- Contacts (`Contacts`, measured in benchmarks/PHYSICS-contacts.md): contacts with the ground
+- Contacts (`Contacts`, measured in benchmarks/PHYSICS.md, section 5): contacts with the ground
   and the cube are stiffer than MuJoCo's defaults: impedance 0.99 (static friction holds
-  below the Coulomb limit: creep 0.2 mm/s at 0.9 of it, 4.2 with the defaults; a part pressed
+  below the Coulomb limit: creep 0.8 mm/s at 0.9 of it with our pyramidal cones, 4.2 with the
+  defaults; a part pressed
   as hard as a motor can sinks 1.3 mm, 25 with the defaults) and a time constant of 10 ms
   (an impact is stopped within about 5 ms: a 5 cm part thrown at the cube passes through it
   from 80 m/s on, 40 with the defaults). Stiffer still costs no more but makes sliding parts
