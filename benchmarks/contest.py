@@ -133,6 +133,7 @@ def breakdown(a, b, config: C.ContestConfig, bare_phases: list[float]) -> dict[s
     try:
         for k, (owner, attr) in originals.items():
             setattr(owner, attr, timed(k, saved[k]))
+        C._PREPARED.clear()
         t = time.perf_counter()
         C.contest(a, b, config)
         times["total"] = time.perf_counter() - t
@@ -168,7 +169,7 @@ def main() -> None:
     worst = None
     for i, (a, b) in enumerate(pairs):
         bare, steps, result = bare_time(a, b, config, args.repeat)
-        best = min(_timed(lambda: C.contest(a, b, config)) for _ in range(args.repeat))
+        best = min(_timed(lambda: C.contest(a, b, config)) for _ in range(args.repeat))  # cold: see _timed
         whole_sum += best
         bare_sum += bare
         parts = f"{len(develop(a).body.parts)}+{len(develop(b).body.parts)}"
@@ -183,12 +184,12 @@ def main() -> None:
         C.contest(a, b, config)
     bare_phases = [replay(p) for p in spy.phases]
     times = breakdown(a, b, config, bare_phases)
-    other = times["total"] - times["phases"] - times["develop"] - times["build"] - times["score"]
+    other = times["total"] - times["phases"] - times.get("develop", 0.0) - times["build"] - times["score"]
     print("where the time of the least favourable contest goes (ms):")
     rows = [
         ("mj_step (bare, replayed)", times["bare"]),
         ("loop around it: sensors, brains, guards", times["phases"] - times["bare"]),
-        ("develop", times["develop"]),
+        ("develop", times.get("develop", 0.0)),
         ("build: spec, compile, data, tables", times["build"]),
         ("scoring", times["score"]),
         ("the rest: parking, placement, glue", other),
@@ -224,6 +225,7 @@ def body_seconds(run_dir: str, n: int, seconds: float) -> None:
     cpu = simulated = 0.0
     parts = []
     for a, b in pairs:
+        C._PREPARED.clear()  # the whole cost: both creatures prepared
         t = time.process_time()
         r = C.contest(a, b, config)
         cpu += time.process_time() - t
@@ -236,6 +238,9 @@ def body_seconds(run_dir: str, n: int, seconds: float) -> None:
 
 
 def _timed(fn) -> float:
+    """Wall seconds of fn(), with the per-genome preparation cache emptied first: the whole
+    cost of a contest includes preparing both creatures."""
+    C._PREPARED.clear()
     t = time.perf_counter()
     fn()
     return time.perf_counter() - t
