@@ -1,8 +1,9 @@
 """Contacts that evolution cannot cheat: friction, penetration, tunnelling and cost, by setting.
 
-For today's contact settings ("today": MuJoCo's defaults, what main used before issue 7), the
-settings in use (`bestiary.world.build.CONTACTS`, "chosen") and any candidates given on the
-command line, at each timestep asked for, this prints (evidence: benchmarks/PHYSICS.md, section 5):
+For today's contact settings ("today": MuJoCo's defaults, what physics versions 1 and 2
+used), the settings in use (`bestiary.world.build.CONTACTS`, "chosen") and any candidates given
+on the command line, at each timestep asked for (default: 2 ms, the contest default, 4 ms),
+this prints (evidence: benchmarks/PHYSICS.md, section 5):
 
 (a) friction. Creep: a 27 kg box (0.3 m cube of density 1000, a one-part creature) resting on
     the ground, pushed horizontally through its centre of mass by k * mu * m * g for `--push`
@@ -30,7 +31,7 @@ command line, at each timestep asked for, this prints (evidence: benchmarks/PHYS
     (deterministic proxies), disqualifications, and CPU time relative to the first setting at
     the first timestep, measured interleaved in this one process, best of `--repeat` rounds.
 
-    python benchmarks/contacts.py                                  # today vs chosen, 2 and 4 ms
+    python benchmarks/contacts.py                                  # today vs chosen, 2, 3, 4 ms
     python benchmarks/contacts.py --candidate "stiff: timeconst=0.004 solimp=0.99,0.99,0.001"
     python benchmarks/contacts.py --sweep --only friction,tunnel    # the levers one by one
     python benchmarks/contacts.py --pairs 40 --timestep 0.002 0.004 --repeat 3
@@ -440,7 +441,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--candidate", action="append", default=[], help='"name: field=value ..." (repeatable)')
     parser.add_argument("--sweep", action="store_true", help="add the levers one by one and some combinations")
-    parser.add_argument("--timestep", type=float, nargs="+", default=[0.002, 0.004])
+    parser.add_argument("--timestep", type=float, nargs="+", default=sorted({0.002, C.ContestConfig().timestep, 0.004}),
+                        help="s (default: 2 ms, the contest default, 4 ms)")
     parser.add_argument("--pairs", type=int, default=20, help="contests for penetration and cost")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--repeat", type=int, default=2, help="rounds of the wall-time measurement (0: none)")

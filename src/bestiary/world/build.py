@@ -39,10 +39,9 @@ Physical constants (SI units) and why:
 - Contacts (`Contacts`, measured in benchmarks/PHYSICS.md, section 5): contacts with the ground
   and the cube are stiffer than MuJoCo's defaults: impedance 0.99 (static friction holds
   below the Coulomb limit: creep 0.8 mm/s at 0.9 of it with our pyramidal cones, 4.2 with the
-  defaults; a part pressed
-  as hard as a motor can sinks 1.3 mm, 25 with the defaults) and a time constant of 10 ms
-  (an impact is stopped within about 5 ms: a 5 cm part thrown at the cube passes through it
-  from 80 m/s on, 40 with the defaults). Stiffer still costs no more but makes sliding parts
+  defaults; a part pressed as hard as a motor can sinks 1.3 mm, 25 with the defaults) and a
+  time constant of 10 ms (an impact is stopped within about 5 ms: a 5 cm part thrown at the
+  cube passes through it from 80 m/s on, 40 with the defaults). Stiffer still costs no more but makes sliding parts
   hop (MuJoCo's convex contacts turn some sliding into normal motion, the more so the shorter
   the time constant is against the timestep). Contacts between parts keep MuJoCo's defaults:
   stiffer ones make a creature's own parts that overlap within the viability tolerance jam
