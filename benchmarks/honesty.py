@@ -28,6 +28,7 @@ from bestiary import contest as C
 from bestiary.develop import develop
 from bestiary.genome.drive import oscillating
 from bestiary.genome.random import random_genome
+from bestiary.world import guards
 from bestiary.world.sensors import ACTIVE, Ticker
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -58,7 +59,7 @@ def drift(genome, conserve: bool, seconds: float = 8.0) -> tuple[float, float, f
     mujoco.mj_forward(m, d)
     mujoco.mj_subtreeVel(m, d)
     v0, com0, l0 = d.subtree_linvel[c.root].copy(), d.subtree_com[c.root].copy(), d.subtree_angmom[c.root].copy()
-    inertia = _inertia(m, d, c)
+    inertia = guards.inertia(m, d, c)
     ticker.start()
     worst_v = worst_w = 0.0
     steps = round(seconds / m.opt.timestep)
@@ -72,16 +73,6 @@ def drift(genome, conserve: bool, seconds: float = 8.0) -> tuple[float, float, f
         worst_w = max(worst_w, float(np.linalg.norm(np.linalg.solve(inertia, d.subtree_angmom[c.root] - l0))))
     moved = float(np.linalg.norm(d.subtree_com[c.root] - com0 - v0 * steps * m.opt.timestep))
     return worst_v, worst_w, moved
-
-
-def _inertia(m, d, c) -> np.ndarray:
-    com = d.subtree_com[c.root]
-    total = np.zeros((3, 3))
-    for b in c.bodies:
-        r = d.xipos[b] - com
-        rot = d.ximat[b].reshape(3, 3)
-        total += rot @ np.diag(m.body_inertia[b]) @ rot.T + m.body_mass[b] * (r @ r * np.eye(3) - np.outer(r, r))
-    return total
 
 
 def momentum(creatures: list) -> None:

@@ -17,6 +17,7 @@ from bestiary.contest import Arena, ContestConfig
 from bestiary.develop import develop
 from bestiary.genome.drive import oscillating
 from bestiary.genome.model import JointType
+from bestiary.world import guards
 from bestiary.world.sensors import ACTIVE, Ticker
 
 
@@ -39,7 +40,7 @@ def _flail(world: Arena, seconds: float, conserve: bool = True) -> tuple[float, 
     mujoco.mj_forward(m, d)
     mujoco.mj_subtreeVel(m, d)
     v0, com0 = d.subtree_linvel[c.root].copy(), d.subtree_com[c.root].copy()
-    inertia = _inertia(m, d, c)
+    inertia = guards.inertia(m, d, c)
     l0 = d.subtree_angmom[c.root].copy()
     ticker.start()
     worst_v = worst_w = 0.0
@@ -54,17 +55,6 @@ def _flail(world: Arena, seconds: float, conserve: bool = True) -> tuple[float, 
         worst_w = max(worst_w, float(np.linalg.norm(spin)))
     moved = float(np.linalg.norm(d.subtree_com[c.root] - com0 - v0 * steps * m.opt.timestep))
     return worst_v, worst_w, moved
-
-
-def _inertia(m, d, c) -> np.ndarray:
-    """The creature's inertia tensor about its centre of mass now, kg m^2."""
-    com = d.subtree_com[c.root]
-    total = np.zeros((3, 3))
-    for b in c.bodies:
-        r = d.xipos[b] - com
-        rot = d.ximat[b].reshape(3, 3)
-        total += rot @ np.diag(m.body_inertia[b]) @ rot.T + m.body_mass[b] * (r @ r * np.eye(3) - np.outer(r, r))
-    return total
 
 
 def _flailer(kit):

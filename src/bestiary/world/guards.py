@@ -100,3 +100,16 @@ DOF_WARNINGS = (
     int(mujoco.mjtWarning.mjWARN_BADQVEL),
     int(mujoco.mjtWarning.mjWARN_BADQPOS),
 )
+
+
+def inertia(model: mujoco.MjModel, data: mujoco.MjData, creature) -> np.ndarray:
+    """A creature's inertia tensor about its centre of mass, kg m^2 (from the current
+    kinematics): turns an angular-momentum change into a spin change, for momentum audits.
+    `creature` is a world.build.CreatureIndex."""
+    com = data.subtree_com[creature.root]
+    total = np.zeros((3, 3))
+    for b in creature.bodies:
+        r = data.xipos[b] - com
+        rot = data.ximat[b].reshape(3, 3)
+        total += rot @ np.diag(model.body_inertia[b]) @ rot.T + model.body_mass[b] * (r @ r * np.eye(3) - np.outer(r, r))
+    return total
