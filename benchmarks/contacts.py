@@ -148,14 +148,22 @@ def creep(timestep: float, pushes=PUSHES, push_seconds: float = 4.0, window: flo
     return out
 
 
-def _pushed_box(timestep: float, push, seconds: float, window: float) -> float:
-    world = one_box_world(0.3, timestep)
+def settled_box(dims: tuple[float, float, float], timestep: float, settle: float) -> C.Arena:
+    """A one-box creature of `dims` metres resting on the ground after `settle` seconds."""
+    world = C.Arena.of((develop(Genome(nodes=(Node(dimensions=dims),))),), C.ContestConfig(timestep=timestep))
     m, d = world.model, world.data
     c = world.creatures[0]
-    d.qpos[c.qpos.start : c.qpos.start + 3] = (-2.0, 0.0, 0.15)
+    d.qpos[c.qpos.start : c.qpos.start + 3] = (-2.0, 0.0, 0.5 * dims[2])
     mujoco.mj_forward(m, d)
-    for _ in range(round(0.5 / timestep)):  # settle
+    for _ in range(round(settle / timestep)):
         mujoco.mj_step(m, d)
+    return world
+
+
+def _pushed_box(timestep: float, push, seconds: float, window: float) -> float:
+    world = settled_box((0.3, 0.3, 0.3), timestep, 0.5)
+    m, d = world.model, world.data
+    c = world.creatures[0]
     limit = c.mass * build.GRAVITY * build.FRICTION
     steps = round(seconds / timestep)
     start = round((seconds - window) / timestep)
@@ -171,13 +179,9 @@ def _pushed_box(timestep: float, push, seconds: float, window: float) -> float:
 def skid(timestep: float, speed: float) -> tuple[float, float]:
     """A flat box (0.3 x 0.3 x 0.1 m) launched sliding at `speed`: (highest hop m, sliding
     distance / v^2 / (2 mu g))."""
-    world = C.Arena.of((develop(Genome(nodes=(Node(dimensions=(0.3, 0.3, 0.1)),))),), C.ContestConfig(timestep=timestep))
+    world = settled_box((0.3, 0.3, 0.1), timestep, 0.2)
     m, d = world.model, world.data
     c = world.creatures[0]
-    d.qpos[c.qpos.start : c.qpos.start + 3] = (-2.0, 0.0, 0.05)
-    mujoco.mj_forward(m, d)
-    for _ in range(round(0.2 / timestep)):  # settle
-        mujoco.mj_step(m, d)
     d.qvel[c.dofs.start] = -speed
     x0, z0, hop = float(d.xpos[c.root][0]), float(d.xpos[c.root][2]), 0.0
     for _ in range(round((speed / (build.FRICTION * build.GRAVITY) + 0.5) / timestep)):

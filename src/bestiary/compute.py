@@ -75,15 +75,14 @@ ProgressCallback = Callable[[int, int], None]  # (tasks done, tasks in the batch
 def perform(task: Task) -> Result:
     """The default task function: the real viability check and contest."""
     from bestiary import contest
-    from bestiary.develop import develop, grow
+    from bestiary.develop import grow
 
     if isinstance(task, Check):
-        try:
-            phenotype = develop(task.genome)
-        except Exception:  # cannot develop: as before, viability says why
-            return Checked(contest.viability(task.genome, task.config), len(grow(task.genome).parts))
-        parts = len(phenotype.body.parts)
-        return Checked(contest.viability(phenotype, task.config), parts)
+        # by genome, so the preparation is kept for the genome's contests in this process
+        reason = contest.viability(task.genome, task.config)
+        phenotype = contest.prepare(task.genome, task.config).phenotype  # kept: no new work
+        parts = len((phenotype.body if phenotype is not None else grow(task.genome)).parts)
+        return Checked(reason, parts)
     if task.b is None:
         return contest.solo(task.a, task.config)
     return contest.contest(task.a, task.b, task.config)
@@ -322,8 +321,8 @@ class CachingEvaluator:
 
     def evaluate(self, tasks: Sequence[Task], progress: ProgressCallback | None = None) -> list[Result]:
         todo = list(dict.fromkeys(t for t in tasks if t not in self._results))
-        self.hits += len(tasks) - len(todo)
         known = len(tasks) - len(todo)
+        self.hits += known
 
         def forward(done: int, total: int) -> None:
             if progress is not None:

@@ -1,16 +1,18 @@
 """The contest for the cube (paper §2) and the viability checks (§7).
 
-A contest, step by step, all in one MuJoCo model (world.arena: ground, cube, the creatures):
+A contest, step by step. Steps 1 and 2 happen for each creature alone, in an arena of its own
+(`prepare`: a function of the genome, so it is kept per genome and process); steps 3 to 5 in one
+MuJoCo model of both (world.arena: ground, cube, the creatures):
 
 1. Viability, per creature (`viability`): no more parts than the bound, and no persistent
-   interpenetration. The creatures, parked far apart (`Arena.park`), are simulated passive,
+   interpenetration. The creature, parked far from the cube (`Arena.park`), is simulated passive,
    without gravity or ground contact, for `repel_seconds`, letting contacts push intersecting
    parts apart; if two parts of one creature then still overlap deeper than
    `interpenetration` metres (MuJoCo contacts, including the clipped proxies of joined parts,
    and a box overlap test for non-adjacent parts welded together, which MuJoCo never
    collides), it is not viable.
 2. Relaxation: with gravity and ground, effectors off, from the repelled pose at rest with
-   the lowest corner on the ground, until each creature's kinetic energy stays below
+   the lowest corner on the ground, until the creature's kinetic energy stays below
    `relax_rest` J/kg for `relax_settle` seconds, or `relax_seconds` pass. Being passive, a
    creature may not gain mechanical energy (guard).
 3. Placement (world.arena): the relaxed pose is wedged into its starting zone; the second
@@ -300,8 +302,8 @@ def _too_many(phenotype: Phenotype, config: ContestConfig) -> str | None:
 class Arena:
     """One contest world (ground, cube, one or two creatures) and where everything lives in it.
 
-    The repel and relaxation runs happen in this same model, the creatures parked far apart
-    (PARKING metres from the cube plus their own size) where nothing else can touch them.
+    Preparation (`prepare`) runs the repel and relaxation in an arena of one creature, parked
+    (PARKING metres from the cube plus its own size) where nothing else can touch it.
     After `place`, `data` holds the starting state of the contest and `spec` holds it too, as
     keyframe "start" (added after `model` was compiled; recompile the spec for a model with
     the keyframe, the layout is the same).

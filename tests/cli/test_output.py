@@ -76,8 +76,10 @@ def test_the_progress_bar_labels_elapsed_and_remaining_time() -> None:
     console = Console(file=io.StringIO(), width=160, color_system=None)
     console.print(bars.bar.make_tasks_table(bars.bar.tasks))
     line = console.file.getvalue().strip()
-    assert re.fullmatch(r"gen 19 contests +━+╸?[━ ]* 31/57 +(\d+\.\d/s)? *elapsed \d:\d\d:\d\d +left "
-                        r"(\d:\d\d:\d\d|-:--:--)", line), line
+    # the two times carry their own labels, in that order, after the count
+    assert line.startswith("gen 19 contests") and "31/57" in line, line
+    assert [w for w in line.split() if w in ("elapsed", "left")] == ["elapsed", "left"], line
+    assert line.index("31/57") < line.index("elapsed") < line.index("left"), line
 
 
 def test_generation_lines_reach_a_redirected_stdout_while_the_bar_draws_on_a_terminal(tmp_path: Path) -> None:

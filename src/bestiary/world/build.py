@@ -41,9 +41,9 @@ Physical constants (SI units) and why:
   below the Coulomb limit: creep 0.8 mm/s at 0.9 of it with our pyramidal cones, 4.2 with the
   defaults; a part pressed as hard as a motor can sinks 1.3 mm, 25 with the defaults) and a
   time constant of 10 ms (an impact is stopped within about 5 ms: a 5 cm part thrown at the
-  cube passes through it from 80 m/s on, 40 with the defaults). Stiffer still costs no more but makes sliding parts
-  hop (MuJoCo's convex contacts turn some sliding into normal motion, the more so the shorter
-  the time constant is against the timestep). Contacts between parts keep MuJoCo's defaults:
+  cube passes through it from 75-80 m/s on, 40 with the defaults). Stiffer still costs no more
+  but makes sliding parts hop (MuJoCo's convex contacts turn some sliding into normal motion,
+  the more so the shorter the time constant is against the timestep). Contacts between parts keep MuJoCo's defaults:
   stiffer ones make a creature's own parts that overlap within the viability tolerance jam
   against joint limits and gain energy when released.
 
@@ -87,7 +87,6 @@ GRAVITY = 9.81  # m/s^2
 _WORLD = 1
 CREATURE_BITS = (2, 4)
 _ALL = _WORLD | CREATURE_BITS[0] | CREATURE_BITS[1]
-_COLLIDE = _WORLD  # kept for the ground's and cube's contype
 _FRICTION3 = (FRICTION, 0.005, 0.0001)
 _FRICTION5 = (FRICTION, FRICTION, 0.005, 0.0001, 0.0001)
 

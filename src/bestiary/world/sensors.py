@@ -94,21 +94,21 @@ _GUARD_MASK = (1 << 16) - 1
 # each sub-table starts in the int table (_O_), float table (_F_) and state array (_S_)
 (_NPARTS, _NCRE, _NBODY, _CUBE, _INTERVAL, _STILL_STEPS, _SETTLE,
  _B_QPOS, _B_QVEL, _B_XPOS, _B_XMAT, _B_SUBCOM, _B_QFRC, _B_CTRL, _B_XIPOS, _B_XIMAT, _B_CVEL,
- _B_QCON, _B_QAPP, _B_XFRC, _B_QPAS, _B_QDMP, _CUBE_V0,
+ _B_QCON, _B_QAPP, _B_XFRC, _B_QPAS, _B_QDMP,
  _C_GEOM, _C_EXCLUDE, _C_FRAME,
  _O_PARTS, _O_GEOMPART, _O_CRE, _O_OWNER, _O_ROOTID,
- _F_BMASS, _F_BINERTIA, _F_HALF, _F_CMASS, _F_ARMATURE, _F_DAMPING,
- _S_WORK, _S_MOTOR, _S_OWN0, _S_KIN, _S_POT, _S_QUIET, _S_ANCHOR, _S_TOUCH, _S_MOM, _S_CORR, _S_LOW, _PROJECT,
- _IHEADER) = range(50)  # fmt: skip
+ _F_BMASS, _F_BINERTIA, _F_HALF, _F_CMASS, _F_ARMATURE, _F_DAMPING, _F_REACH,
+ _S_WORK, _S_MOTOR, _S_OWN0, _S_KIN, _S_POT, _S_QUIET, _S_ANCHOR, _S_TOUCH, _S_MOM, _S_LOW, _PROJECT,
+ _IHEADER) = range(49)  # fmt: skip
 # part table columns
 _P_BODY, _P_CRE, _P_ROW, _P_MIRROR, _P_Q, _PCOLS = 0, 1, 2, 3, 4, 7
 # creature table columns
 _K_Q0, _K_Q1, _K_V0, _K_V1, _K_A0, _K_A1, _K_OPP, _K_SENS, _K_EFF, _K_ROOT, _KCOLS = range(11)
 # float table header
 (_DT, _MAXSPEED, _MAXSPIN, _MAXKIN, _PASSIVE, _BALANCE, _FRACTION, _STILL, _REST, _GRAVITY,
- _MASS, _GRAVITY_NOW, _FHEADER) = range(13)  # fmt: skip
+ _GRAVITY_NOW, _FHEADER) = range(12)  # fmt: skip
 # state header
-_E0, _ANCHOR_STEP, _WORLD_WORK, _PEAK, _SHEADER = 0, 1, 2, 3, 4
+_ANCHOR_STEP, _PEAK, _SHEADER = 0, 1, 2
 
 _BUFFER_FIELDS = ("qpos", "qvel", "xpos", "xmat", "subtree_com", "qfrc_actuator", "ctrl", "xipos",
                   "ximat", "cvel", "qfrc_constraint", "qfrc_applied", "xfrc_applied", "qfrc_passive", "qfrc_damper")  # fmt: skip
@@ -137,6 +137,14 @@ def _motion_status(buf, q0, q1, v0, v1, max_speed, max_spin):
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
+def _velocity_at(buf, v, rx, ry, rz):
+    """World velocity of the point at (rx, ry, rz) from its tree's centre of mass, moving with
+    the body whose cvel (angular, then linear velocity at that centre) is buf[v:v+6]."""
+    wx, wy, wz = buf[v], buf[v + 1], buf[v + 2]
+    return buf[v + 3] + wy * rz - wz * ry, buf[v + 4] + wz * rx - wx * rz, buf[v + 5] + wx * ry - wy * rx
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
 def _body_energy(buf, v, x, r, c, mass, inertia, i0):
     """(kinetic, height * mass) of one body from mjData arrays in the flat view `buf`.
 
@@ -146,9 +154,7 @@ def _body_energy(buf, v, x, r, c, mass, inertia, i0):
     """
     wx, wy, wz = buf[v], buf[v + 1], buf[v + 2]
     dx, dy, dz = buf[x] - buf[c], buf[x + 1] - buf[c + 1], buf[x + 2] - buf[c + 2]
-    vx = buf[v + 3] + wy * dz - wz * dy
-    vy = buf[v + 4] + wz * dx - wx * dz
-    vz = buf[v + 5] + wx * dy - wy * dx
+    vx, vy, vz = _velocity_at(buf, v, dx, dy, dz)
     # angular velocity in the inertia frame: R^T w
     lx = buf[r] * wx + buf[r + 3] * wy + buf[r + 6] * wz
     ly = buf[r + 1] * wx + buf[r + 4] * wy + buf[r + 7] * wz
@@ -311,10 +317,9 @@ def _slow_checks(buf, I, F, S, mode, step):
     n_cre = I[_NCRE]
     kin, pot, own0, work, motor, cmass = I[_S_KIN], I[_S_POT], I[_S_OWN0], I[_S_WORK], I[_S_MOTOR], I[_F_CMASS]
     low = I[_S_LOW]
-    total = _energy(buf, I, F, S)
+    _energy(buf, I, F, S)
     quiet = I[_S_QUIET]
     if step == 0:
-        S[_E0] = total
         for c in range(n_cre):
             S[own0 + c] = S[kin + c] + S[pot + c]
             S[quiet + c] = 0.0
@@ -360,7 +365,7 @@ def _part_speeds(buf, I, F):
     """TOO_FAST for each creature one of whose parts has a corner faster than max_speed: |v| at
     the box centre plus |w| times its half diagonal, a bound on every point of the box. Not only
     the root: a fast part would tunnel through the cube (benchmarks/PHYSICS.md, contacts)."""
-    cvel, xpos, subcom, parts, half, rootid = I[_B_CVEL], I[_B_XPOS], I[_B_SUBCOM], I[_O_PARTS], I[_F_HALF], I[_O_ROOTID]
+    cvel, xpos, subcom, parts, reach, rootid = I[_B_CVEL], I[_B_XPOS], I[_B_SUBCOM], I[_O_PARTS], I[_F_REACH], I[_O_ROOTID]
     limit = F[_MAXSPEED]
     status = 0
     for p in range(I[_NPARTS]):
@@ -369,12 +374,8 @@ def _part_speeds(buf, I, F):
         v, x, c = cvel + 6 * b, xpos + 3 * b, subcom + 3 * I[rootid + b]
         wx, wy, wz = buf[v], buf[v + 1], buf[v + 2]
         rx, ry, rz = buf[x] - buf[c], buf[x + 1] - buf[c + 1], buf[x + 2] - buf[c + 2]
-        vx = buf[v + 3] + wy * rz - wz * ry
-        vy = buf[v + 4] + wz * rx - wx * rz
-        vz = buf[v + 5] + wx * ry - wy * rx
-        h = half + 3 * p
-        reach = np.sqrt(F[h] * F[h] + F[h + 1] * F[h + 1] + F[h + 2] * F[h + 2])
-        if np.sqrt(vx * vx + vy * vy + vz * vz) + np.sqrt(wx * wx + wy * wy + wz * wz) * reach > limit:
+        vx, vy, vz = _velocity_at(buf, v, rx, ry, rz)
+        if np.sqrt(vx * vx + vy * vy + vz * vz) + np.sqrt(wx * wx + wy * wy + wz * wz) * F[reach + p] > limit:
             status |= _TOO_FAST << (8 * I[row + _P_CRE])
     return status
 
@@ -401,8 +402,7 @@ def _work(buf, I, F, S):
     times the velocity it produced (the energy balance's budget, module docstring of guards).
 
     Per creature: motors, passive forces, joint damping as the implicit integrator applies it
-    (-b v at the new velocity) and constraints (contacts, joint limits); the cube's
-    constraint work goes to the world's. Applied forces (qfrc_applied, xfrc_applied) are not
+    (-b v at the new velocity) and constraints (contacts, joint limits). Applied forces (qfrc_applied, xfrc_applied) are not
     honest sources and are left out: an energy leak through them is what the guard finds."""
     cre, qvel, act, qpas, qdmp, qcon = I[_O_CRE], I[_B_QVEL], I[_B_QFRC], I[_B_QPAS], I[_B_QDMP], I[_B_QCON]
     work, motor, damping, dt = I[_S_WORK], I[_S_MOTOR], I[_F_DAMPING], F[_DT]
@@ -417,12 +417,6 @@ def _work(buf, I, F, S):
             total += m + (buf[qpas + i] - buf[qdmp + i] + buf[qcon + i]) * v - F[damping + i] * v * v
         S[work + c] += total * dt
         S[motor + c] += motors * dt
-    v0 = I[_CUBE_V0]
-    if v0 >= 0:
-        total = 0.0
-        for i in range(v0, v0 + 6):
-            total += (buf[qpas + i] + buf[qcon + i]) * buf[qvel + i]
-        S[_WORLD_WORK] += total * dt
 
 
 @numba.njit(cache=True, nogil=True)
@@ -443,9 +437,7 @@ def _momenta(buf, I, F, c, out):
         wx, wy, wz = buf[v], buf[v + 1], buf[v + 2]
         rx, ry, rz = buf[x] - buf[cx], buf[x + 1] - buf[cx + 1], buf[x + 2] - buf[cx + 2]
         # cvel's linear part is the velocity of the point at the tree's centre of mass
-        vx = buf[v + 3] + wy * rz - wz * ry
-        vy = buf[v + 4] + wz * rx - wx * rz
-        vz = buf[v + 5] + wx * ry - wy * rx
+        vx, vy, vz = _velocity_at(buf, v, rx, ry, rz)
         out[0] += m * vx
         out[1] += m * vy
         out[2] += m * vz
@@ -486,12 +478,12 @@ def _conserve(buf, I, F, S, step, tmp):
     equal the reference exactly: the first-order integrator's momentum error is removed at
     every step (module docstring)."""
     cre, qpos, qvel, xpos, xmat, subcom = I[_O_CRE], I[_B_QPOS], I[_B_QVEL], I[_B_XPOS], I[_B_XMAT], I[_B_SUBCOM]
-    mom, corr = I[_S_MOM], I[_S_CORR]
+    if I[_PROJECT] == 0:
+        return
+    mom = I[_S_MOM]
     for c in range(I[_NCRE]):
         _momenta(buf, I, F, c, tmp)
         ref = mom + 9 * c
-        if I[_PROJECT] == 0:
-            continue
         if step == 0:
             for i in range(6):
                 S[ref + i] = tmp[i]
@@ -534,9 +526,6 @@ def _conserve(buf, I, F, S, step, tmp):
         for i in range(3):
             S[ref + 6 + i] += dt * S[ref + i] / mass
             buf[q0 + i] += S[ref + 6 + i] - buf[cx + i]
-        size = np.sqrt(ux * ux + uy * uy + uz * uz)
-        if size > S[corr + c]:
-            S[corr + c] = size
 
 
 @numba.njit(cache=True, nogil=True)
@@ -861,7 +850,6 @@ class Ticker:
         header = np.zeros(_IHEADER, np.int64)
         header[_NPARTS], header[_NCRE], header[_NBODY] = n_parts, n_cre, model.nbody
         header[_CUBE] = max(int(cube_body), 0)
-        header[_CUBE_V0] = int(model.body_dofadr[cube_body]) if cube_body > 0 else -1
         header[_INTERVAL] = guard.interval
         header[_PROJECT] = int(conserve_momentum)
         header[_STILL_STEPS] = round(still_seconds / dt)
@@ -877,20 +865,19 @@ class Ticker:
         half = np.concatenate([c.half_size.ravel() for c in creatures])
         sections_f = [model.body_mass.astype(float), model.body_inertia.astype(float).ravel(), half,
                       np.array([c.mass for c in creatures]), model.dof_armature.astype(float),
-                      model.dof_damping.astype(float)]  # fmt: skip
+                      model.dof_damping.astype(float), np.linalg.norm(half.reshape(-1, 3), axis=1)]  # fmt: skip
         f_head = np.zeros(_FHEADER)
         f_head[_DT], f_head[_MAXSPEED], f_head[_MAXSPIN] = dt, guard.max_speed, guard.max_spin
         f_head[_MAXKIN], f_head[_PASSIVE] = guard.max_kinetic, guard.passive_tolerance
         f_head[_BALANCE], f_head[_FRACTION] = guard.balance_tolerance, guard.balance_fraction
         f_head[_STILL], f_head[_REST] = still_distance, relax_rest
         f_head[_GRAVITY] = f_head[_GRAVITY_NOW] = -float(model.opt.gravity[2])
-        f_head[_MASS] = float(model.body_mass[1:].sum())
         at_f = _FHEADER
-        for slot, section in zip(range(_F_BMASS, _F_DAMPING + 1), sections_f):
+        for slot, section in zip(range(_F_BMASS, _F_REACH + 1), sections_f):
             header[slot] = at_f
             at_f += len(section)
 
-        sizes = [n_cre, n_cre, n_cre, n_cre, n_cre, n_cre, 24 * n_parts, 6 * n_parts, 9 * n_cre, n_cre, n_cre]
+        sizes = [n_cre, n_cre, n_cre, n_cre, n_cre, n_cre, 24 * n_parts, 6 * n_parts, 9 * n_cre, n_cre]
         at_s = _SHEADER
         for slot, size in zip(range(_S_WORK, _S_LOW + 1), sizes):
             header[slot] = at_s
@@ -913,18 +900,12 @@ class Ticker:
         F[I[_F_BMASS] : I[_F_BMASS] + m.nbody] = m.body_mass
         F[I[_F_BINERTIA] : I[_F_BINERTIA] + 3 * m.nbody] = m.body_inertia.ravel()
         F[I[_F_CMASS] : I[_F_CMASS] + n_cre] = [m.body_subtreemass[c.root] for c in self.creatures]
-        F[_MASS] = float(m.body_mass[1:].sum())
 
     def balance_peak(self) -> float:
-        """The largest energy surplus of the phase so far (world energy gained beyond the work of
-        its honest forces), J per kg of moving mass: how close the phase came to the guard."""
+        """The largest rise of any creature's energy balance in the phase so far (energy gained
+        beyond the work of the honest forces on it), J per kg of its own mass: how close the
+        phase came to the guard."""
         return float(self.S[_PEAK])
-
-    def corrections(self) -> np.ndarray:
-        """Per creature, the largest momentum correction of the phase so far, m/s (module
-        docstring: momentum)."""
-        at = self.I[_S_CORR]
-        return self.S[at : at + len(self.creatures)].copy()
 
     def advance(self, mode: int, step0: int, n: int, stop: int = 0, final: bool = False) -> tuple[int, int]:
         """Run up to n physics steps (class docstring); (result, steps taken)."""
