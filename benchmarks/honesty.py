@@ -53,7 +53,7 @@ def drift(genome, conserve: bool, seconds: float = 8.0) -> tuple[float, float, f
     m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_GRAVITY)
     ground = m.geom("ground").id
     m.geom_contype[ground] = m.geom_conaffinity[ground] = 0
-    ticker = Ticker(m, d, world.creatures, world.brains, world.cube_body, config.guard_config,
+    ticker = Ticker(m, d, world.creatures, world.brains, world.cube_body, config.guard,
                     still_seconds=1e9, conserve_momentum=conserve)  # fmt: skip
     c = world.creatures[0]
     mujoco.mj_forward(m, d)
@@ -89,7 +89,7 @@ def momentum(creatures: list) -> None:
 
 
 def energy(sets: dict, config: C.ContestConfig) -> None:
-    print(f"2. energy: the balance guard (tolerance {config.balance_tolerance:g} J/kg), timestep {config.timestep * 1e3:g} ms")
+    print(f"2. energy: the balance guard (tolerance {config.guard.balance_tolerance:g} J/kg), timestep {config.timestep * 1e3:g} ms")
     worlds = []
     saved = C.Arena.of
 

@@ -12,7 +12,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from bestiary import checks
 from bestiary import contest as C
+from bestiary.world.guards import GuardConfig
 from bestiary.develop import develop
 from bestiary.genome.model import FACES, Connection, Genome, Input, JointType, Node, Source
 
@@ -207,10 +209,14 @@ def test_viability():
 
 
 def test_config_problems_name_the_field():
-    assert C.ContestConfig().problems() == []
-    bad = C.ContestConfig(seconds=-1.0, timestep=0.5, guard_interval=0, max_cost=-3)
-    text = " ".join(bad.problems())
-    for field in ("seconds", "timestep", "guard_interval", "max_cost"):
-        assert field in text
-    with pytest.raises(ValueError, match="timestep"):
-        C.contest(box(), box(), bad)
+    assert checks.problems(C.ContestConfig()) == []
+    with pytest.raises(checks.Invalid) as e:
+        C.ContestConfig(seconds=-1.0, timestep=0.5, max_cost=-3, placement_seed=1.5)
+    assert [name for name, _ in e.value.problems] == ["seconds", "timestep", "max_cost", "placement_seed"]
+    assert dict(e.value.problems)["timestep"] == "0.5 is outside [0.0001, 0.02]"
+    assert isinstance(e.value, ValueError)
+    with pytest.raises(checks.Invalid) as e:
+        C.ContestConfig(guard=GuardConfig(interval=0))
+    assert e.value.problems == [("interval", "0 is outside [1, 1000]")]
+    with pytest.raises(checks.Invalid, match="guard: expected a GuardConfig"):
+        C.ContestConfig(guard=3)

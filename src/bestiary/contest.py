@@ -55,7 +55,9 @@ from dataclasses import asdict, dataclass, field, replace
 import mujoco
 import numpy as np
 
+from bestiary import checks
 from bestiary.brain import Brain
+from bestiary.checks import bounded
 from bestiary.develop import develop
 from bestiary.develop.phenotype import Phenotype
 from bestiary.genome import bounds
@@ -69,87 +71,26 @@ CONTROL_CREDIT = 0.1  # m, the most a distance is reduced for touching the cube'
 
 @dataclass(frozen=True)
 class ContestConfig:
-    """Everything that decides a contest (SI units). Check it with `problems`."""
+    """Everything that decides a contest (SI units); bad values raise checks.Invalid naming
+    every field. The guards' thresholds are the nested `guard` (world.guards.GuardConfig)."""
 
-    seconds: float = 8.0  # simulated contest time
-    timestep: float = 0.003  # physics step, s (benchmarks/PHYSICS.md)
-    still_seconds: float = 1.0  # end early after this long without movement
-    still_distance: float = 0.01  # m: "movement" is any box corner moving further
-    repel_seconds: float = 0.2  # viability: passive simulation pushing parts apart
-    interpenetration: float = 0.02  # m: deepest overlap of two own parts tolerated after that
-    relax_seconds: float = 3.0  # cap on the relaxation
-    relax_rest: float = 1e-3  # J/kg: kinetic energy per unit mass counted as at rest
-    relax_settle: float = 0.2  # s the creature must stay at rest to end relaxation
-    max_parts: int = bounds.MAX_PARTS
-    max_cost: int | None = None  # None: unlimited
-    placement_seed: int | None = None  # None: the paper's exact start; else a seeded jitter of it
-    # guards (world.guards, whose GuardConfig documents them): SI units
-    max_speed: float = GuardConfig.max_speed  # m/s, a root's linear speed
-    max_spin: float = GuardConfig.max_spin  # rad/s, a root's spin or any joint rate
-    max_kinetic: float = GuardConfig.max_kinetic  # J/kg, a creature's kinetic energy per kg
-    passive_tolerance: float = GuardConfig.passive_tolerance  # J/kg gained while relaxing
-    balance_tolerance: float = GuardConfig.balance_tolerance  # J/kg energy-balance slack
-    balance_fraction: float = GuardConfig.balance_fraction  # slack, fraction of motor work
-    guard_interval: int = GuardConfig.interval  # steps between the slower checks
+    seconds: float = bounded(8.0, 0.0, 600.0, open_low=True)  # simulated contest time
+    timestep: float = bounded(0.003, 1e-4, 0.02)  # physics step, s (benchmarks/PHYSICS.md)
+    still_seconds: float = bounded(1.0, 0.0, 600.0)  # end early after this long without movement
+    still_distance: float = bounded(0.01, 0.0, 1.0)  # m: "movement" is any box corner moving further
+    repel_seconds: float = bounded(0.2, 0.0, 10.0)  # viability: passive simulation pushing parts apart
+    interpenetration: float = bounded(0.02, 0.0, 1.0)  # m: deepest own-part overlap tolerated after that
+    relax_seconds: float = bounded(3.0, 0.0, 60.0)  # cap on the relaxation
+    relax_rest: float = bounded(1e-3, 0.0, 100.0)  # J/kg: kinetic energy per unit mass counted as at rest
+    relax_settle: float = bounded(0.2, 0.0, 60.0)  # s the creature must stay at rest to end relaxation
+    max_parts: int = bounded(bounds.MAX_PARTS, 1, 1000, integer=True)
+    max_cost: int | None = bounded(None, 0, None, integer=True, optional=True)  # None: unlimited
+    # None: the paper's exact start; else a seeded jitter of it
+    placement_seed: int | None = bounded(None, 0, None, integer=True, optional=True)
+    guard: GuardConfig = GuardConfig()  # the guards' thresholds (world.guards)
 
-    @property
-    def guard_config(self) -> GuardConfig:
-        """The guard thresholds as world.guards takes them."""
-        return GuardConfig(
-            max_speed=self.max_speed,
-            max_spin=self.max_spin,
-            max_kinetic=self.max_kinetic,
-            passive_tolerance=self.passive_tolerance,
-            balance_tolerance=self.balance_tolerance,
-            balance_fraction=self.balance_fraction,
-            interval=self.guard_interval,
-        )
-
-    def problems(self) -> list[str]:
-        """Every out-of-range field as 'field: value is outside [low, high]' (empty: valid)."""
-        out = []
-        ranges = {
-            "seconds": (0.0, 600.0),
-            "timestep": (1e-4, 0.02),
-            "still_seconds": (0.0, 600.0),
-            "still_distance": (0.0, 1.0),
-            "repel_seconds": (0.0, 10.0),
-            "interpenetration": (0.0, 1.0),
-            "relax_seconds": (0.0, 60.0),
-            "relax_rest": (0.0, 100.0),
-            "relax_settle": (0.0, 60.0),
-            "max_speed": (1e-3, 1e6),
-            "max_spin": (1e-3, 1e6),
-            "max_kinetic": (1e-3, 1e9),
-            "passive_tolerance": (0.0, 1e6),
-            "balance_tolerance": (0.0, 1e6),
-            "balance_fraction": (0.0, 1.0),
-        }
-        for name, (low, high) in ranges.items():
-            value = getattr(self, name)
-            open_low = name == "seconds"  # a contest of no time decides nothing
-            if isinstance(value, bool) or not (isinstance(value, (int, float)) and low <= value <= high
-                                               and not (open_low and value == low)):
-                out.append(f"{name}: {value!r} is outside {'(' if open_low else '['}{low:g}, {high:g}]")
-        for name, (low, high) in (("max_parts", (1, 1000)), ("guard_interval", (1, 1000))):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not (isinstance(value, int) and low <= value <= high):
-                out.append(f"{name}: {value!r} is outside [{low}, {high}] (an integer)")
-        if self.max_cost is not None and (
-            isinstance(self.max_cost, bool) or not (isinstance(self.max_cost, int) and self.max_cost >= 0)
-        ):
-            out.append(f"max_cost: {self.max_cost!r} must be None or an integer >= 0")
-        if self.placement_seed is not None and (
-            isinstance(self.placement_seed, bool) or not (isinstance(self.placement_seed, int) and self.placement_seed >= 0)
-        ):
-            out.append(f"placement_seed: {self.placement_seed!r} must be None or an integer >= 0")
-        return out
-
-    def validate(self) -> None:
-        """Raise ValueError naming every bad field."""
-        problems = self.problems()
-        if problems:
-            raise ValueError("; ".join(problems))
+    def __post_init__(self) -> None:
+        checks.enforce(self, checks.nested("guard", self.guard, GuardConfig))
 
 
 @dataclass(frozen=True)
@@ -326,7 +267,7 @@ class Arena:
         creatures = tuple(build.index_creature(model, p.body, arena.PREFIXES[k]) for k, p in enumerate(phenotypes))
         brains = tuple(Brain(p.wiring) for p in phenotypes)
         cube = model.body(arena.CUBE).id
-        ticker = Ticker(model, data, creatures, brains, cube, config.guard_config, still_distance=config.still_distance,
+        ticker = Ticker(model, data, creatures, brains, cube, config.guard, still_distance=config.still_distance,
                         still_seconds=config.still_seconds, relax_rest=config.relax_rest,
                         relax_settle=config.relax_settle)  # fmt: skip
         return cls(spec, model, data, creatures, phenotypes, cube, ticker, brains)
@@ -533,7 +474,6 @@ def build_arena(a: Genome | Phenotype, b: Genome | Phenotype | None = None,
     """The arena at the start of a contest of a and b (or of a alone), relaxed and placed:
     for export (`arena.spec.to_xml()`) or rendering. Raises ValueError with the reasons if a
     creature cannot enter."""
-    config.validate()
     reasons: list[str | None] = [None, None]
     world, ended = _prepare((a,) if b is None else (a, b), config, _Budget(None), reasons)
     if ended:
@@ -632,7 +572,6 @@ def run_contest(
             solo=solo,
         )
 
-    config.validate()
     try:
         world, ended = _prepare((a,) if solo else (a, b), config, budget, reasons)
         if ended:

@@ -13,6 +13,7 @@ import pytest
 from PIL import Image
 from typer.testing import CliRunner
 
+from bestiary import checks
 from bestiary.cli import app
 from bestiary.commands.common import describe_end
 from bestiary.contest import ContestConfig, build_arena
@@ -100,8 +101,8 @@ def test_a_broken_genome_file_is_a_clear_error(tmp_path):
 def test_out_of_range_seconds_names_the_option():
     result = runner.invoke(app, ["contest", REACHER, STILL, "--seconds", "-1"])
     assert result.exit_code == 2
-    [problem] = ContestConfig(seconds=-1.0).problems()  # "seconds: -1.0 is outside ...", the core's words
-    assert result.stderr.startswith(f"error: --{problem} (see bestiary contest --help)")
+    problem = checks.bound_of(ContestConfig, "seconds").problem(-1.0)  # "-1.0 is outside ...", the core's words
+    assert result.stderr.startswith(f"error: --seconds: {problem} (see bestiary contest --help)")
 
 
 def test_mp4_has_30_frames_per_second_and_shows_something(tmp_path):

@@ -22,6 +22,7 @@ from bestiary.evolution.run import Progress, evolve, open_run, resume
 from bestiary.genome.io import save
 from bestiary.genome.model import Genome
 from bestiary.store import StoreError, decode_genome
+from bestiary.world.guards import GuardConfig
 
 ROOT = str(Path(__file__).resolve().parents[2])
 
@@ -505,7 +506,7 @@ def test_an_old_run_without_the_record_counts_as_another_environment(tmp_path):
     old = Path(shutil.copytree(Path(ROOT) / "tests" / "data" / "run-schema-1", tmp_path / "old"))
     config = replace(SMALL, population=4, generations=2)
     # the timestep and energy-balance slack of Bestiary 0.1.0, stored in its config
-    config = replace(config, contest=replace(config.contest, timestep=0.002, balance_tolerance=0.5, balance_fraction=0.1))
+    config = replace(config, contest=replace(config.contest, timestep=0.002, guard=GuardConfig(balance_tolerance=0.5, balance_fraction=0.1)))
     assert open_run(old).config == config and open_run(old).generations == 2
     with pytest.raises(StoreError, match=rf"\(physics unknown -> {PHYSICS_VERSION}, "
                                          rf"mujoco unknown -> {environment()['mujoco']}, "):

@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from bestiary import checks
 from bestiary.genome import bounds
 from bestiary.genome.model import Genome, JointType, Source, Where
 from bestiary.genome.random import (
@@ -138,9 +139,10 @@ def test_all_input_kinds_are_drawn() -> None:
     ("neurons", 3, "(min, max)"),
 ])
 def test_random_size_rejects_bad_ranges(field: str, value: object, fragment: str) -> None:
-    with pytest.raises(ValueError, match=rf"RandomSize\.{field}") as raised:
+    with pytest.raises(checks.Invalid) as raised:
         RandomSize(**{field: value})
-    assert fragment in str(raised.value)
+    [(name, message)] = raised.value.problems
+    assert name == field and fragment in message
 
 
 # --- building blocks reused by mutation ---

@@ -141,7 +141,7 @@ def _throw(kit, dt: float, speed: float, target: str, gap: float) -> tuple[float
 
 @pytest.mark.parametrize("dt", TIMESTEPS)
 def test_nothing_thrown_at_the_root_speed_limit_passes_through_the_cube(kit, dt):
-    speed = ContestConfig().max_speed  # the guard's limit: 50 m/s
+    speed = ContestConfig().guard.max_speed  # the guard's limit: 50 m/s
     for phase in (0.0, 0.25, 0.5, 0.75):  # where in a step the box reaches the face
         beyond, depth = _throw(kit, dt, speed, "cube", gap=0.01 + phase * speed * dt)
         assert beyond < 0.0, f"through the cube from phase {phase}"  # MuJoCo's defaults: through
@@ -150,7 +150,7 @@ def test_nothing_thrown_at_the_root_speed_limit_passes_through_the_cube(kit, dt)
 
 @pytest.mark.parametrize("dt", TIMESTEPS)
 def test_the_ground_stops_at_the_root_speed_limit_what_the_cube_stops(kit, dt):
-    speed = ContestConfig().max_speed
+    speed = ContestConfig().guard.max_speed
     for phase in (0.0, 0.5):
         beyond, depth = _throw(kit, dt, speed, "ground", gap=0.01 + phase * speed * dt)
         assert beyond < 0.0  # it does not stay under the ground

@@ -14,6 +14,7 @@ from bestiary.develop import develop
 from bestiary.develop.phenotype import Body, Phenotype
 from bestiary.genome.model import JointType
 from bestiary.world import guards
+from bestiary.world.guards import GuardConfig
 from bestiary.world.sensors import PASSIVE, REST, Ticker
 
 SHORT = ContestConfig(seconds=1.0, relax_seconds=1.0)
@@ -38,7 +39,7 @@ def test_a_dropped_passive_creature_comes_to_rest_without_gaining_energy(kit):
         _, kin, pot = ticker.energies()
         gains.append((kin[0] + pot[0] - own0) / mass)
         kinetic.append(kin[0] / mass)
-    assert max(gains) <= ContestConfig().passive_tolerance
+    assert max(gains) <= ContestConfig().guard.passive_tolerance
     assert kinetic[-1] < ContestConfig().relax_rest  # at rest
     assert min(kinetic) < max(kinetic)  # it did fall
 
@@ -123,7 +124,7 @@ def test_a_cheat_or_blow_up_disqualifies_the_culprit(kit, creature, change, reas
 
 
 def test_kinetic_energy_per_unit_mass_is_bounded(kit):
-    r = _contest_with(kit, 0, _lift, config=dataclasses.replace(SHORT, max_kinetic=0.01, balance_tolerance=1e6))
+    r = _contest_with(kit, 0, _lift, config=dataclasses.replace(SHORT, guard=GuardConfig(max_kinetic=0.01, balance_tolerance=1e6)))
     assert r.disqualified == ("absurd kinetic energy", None)
 
 

@@ -34,7 +34,7 @@ def _flail(world: Arena, seconds: float, conserve: bool = True) -> tuple[float, 
     change rad/s, centre-of-mass displacement beyond its initial velocity's, m)."""
     m, d = world.model, world.data
     config = ContestConfig()
-    ticker = Ticker(m, d, world.creatures, world.brains, world.cube_body, config.guard_config,
+    ticker = Ticker(m, d, world.creatures, world.brains, world.cube_body, config.guard,
                     conserve_momentum=conserve)  # fmt: skip
     c = world.creatures[0]
     mujoco.mj_forward(m, d)
@@ -93,7 +93,7 @@ def test_a_creature_in_free_fall_keeps_the_momentum_gravity_gives_it(kit):
     world.model.geom_conaffinity[world.model.geom("ground").id] = 0
     m, d = world.model, world.data
     config = ContestConfig()
-    ticker = Ticker(m, d, world.creatures, world.brains, world.cube_body, config.guard_config)
+    ticker = Ticker(m, d, world.creatures, world.brains, world.cube_body, config.guard)
     c = world.creatures[0]
     mujoco.mj_forward(m, d)
     com0 = d.subtree_com[c.root].copy()

@@ -36,6 +36,7 @@ def contest_command(
                                                   "second) or .gif (15), headless.", show_default=False)] = None,
 ) -> None:
     """Run the contest for the cube between two creatures (or one, with --solo) and print the scores."""
+    from bestiary.checks import Invalid
     from bestiary.contest import ContestConfig, Recording, run_contest
     from bestiary.viz.render import RenderError, frame_rate
 
@@ -44,9 +45,10 @@ def contest_command(
     if not solo and b is None:
         raise typer.BadParameter("the opponent's genome file is missing (or give --solo for one creature alone)",
                                  param_hint="B")
-    config = ContestConfig(seconds=seconds, placement_seed=seed)
-    if problems := config.problems():
-        raise common.usage("; ".join(_with_option_name(p) for p in problems))
+    try:
+        config = ContestConfig(seconds=seconds, placement_seed=seed)
+    except Invalid as e:
+        raise common.usage("; ".join(f"{_OPTIONS.get(name, name)}: {message}" for name, message in e.problems)) from None
     try:
         fps = frame_rate(video) if video else None
     except RenderError as e:
@@ -58,12 +60,6 @@ def contest_command(
         _print_result(result, [a] if b is None else [a, b])
         if target is not None:
             _write_video(record, target)
-
-
-def _with_option_name(problem: str) -> str:
-    """ContestConfig's "field: what is wrong", with the option's name for the field."""
-    field, colon, rest = problem.partition(":")
-    return f"{_OPTIONS.get(field, field)}{colon}{rest}"
 
 
 def _print_result(result, paths: list[Path]) -> None:

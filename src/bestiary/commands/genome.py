@@ -79,6 +79,7 @@ def random_command(
     standard error.
     """
     from bestiary.genome.io import dumps, save
+    from bestiary.checks import Invalid
     from bestiary.genome.random import RandomSize
 
     try:
@@ -86,9 +87,9 @@ def random_command(
                           neurons=_span(neurons, "--neurons"),
                           global_neurons=_span(global_neurons, "--global-neurons"),
                           recursive_limit=_span(recursive_limit, "--recursive-limit"))
-    except ValueError as e:  # "RandomSize.<field>: ..." names the option
-        field = str(e).split(":", 1)[0].removeprefix("RandomSize.")
-        raise typer.BadParameter(str(e).split(": ", 1)[-1], param_hint="--" + field.replace("_", "-")) from None
+    except Invalid as e:
+        field, message = e.problems[0]
+        raise typer.BadParameter(message, param_hint="--" + field.replace("_", "-")) from None
     if seed is not None and not SEED_RANGE[0] <= seed <= SEED_RANGE[1]:
         raise typer.BadParameter(f"{seed} is outside [0, 2^63-1]", param_hint="--seed")
     if not 1 <= tries <= 100_000:

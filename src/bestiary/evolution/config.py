@@ -31,18 +31,31 @@ from typing import Any
 
 import tomli_w
 
+from bestiary import checks
+from bestiary.checks import bounded
 from bestiary.contest import ContestConfig
 from bestiary.evolution.mutate import MutationConfig
 from bestiary.evolution.patterns import Pattern
 from bestiary.genome.io import is_example
 from bestiary.genome.random import RandomSize
 
-class ConfigError(ValueError):
-    """A bad run configuration; `errors` lists every problem as "key: message"."""
+class ConfigError(checks.Invalid):
+    """A bad run configuration: `problems` lists every problem as (key, message), `errors` as
+    "key: message" lines."""
 
-    def __init__(self, errors: list[str] | str) -> None:
-        self.errors = [errors] if isinstance(errors, str) else list(errors)
-        super().__init__("; ".join(self.errors))
+    def __init__(self, errors: Iterable[checks.Problem | str] | str) -> None:
+        items = [errors] if isinstance(errors, str) else list(errors)
+        super().__init__(e if isinstance(e, tuple) else _as_problem(e) for e in items)
+
+    @property
+    def errors(self) -> list[str]:
+        return [f"{name}: {message}" if name else message for name, message in self.problems]
+
+
+def _as_problem(text: str) -> checks.Problem:
+    """("key", "message") of a "key: message" line; ("", text) when it names no key."""
+    key, sep, message = text.partition(": ")
+    return (key, message) if sep and " " not in key else ("", text)
 
 
 @dataclass(frozen=True)
@@ -68,29 +81,29 @@ class RunConfig:
         (children of matings are mutated at the reduced rate mutation.mating_scale).
     """
 
-    species: int = 2
-    population: int = 30
-    generations: int = 20
+    species: int = bounded(2, 1, 16, integer=True)
+    population: int = bounded(30, 2, 10000, integer=True)
+    generations: int = bounded(20, 1, 1_000_000, integer=True)
     pattern: str = Pattern.ALL_VS_BEST.value
-    opponents: int = 3
-    survival: float = 0.2
-    asexual: float = 0.4
-    crossover: float = 0.3
-    graft: float = 0.3
-    seed: int = 0
-    initial_rounds: int = 20
-    straggler_fraction: float = 0.02
-    contest_max_cost: int | None = None
-    workers: int = 0
+    opponents: int = bounded(3, 1, 100, integer=True)
+    survival: float = bounded(0.2, 0.0, 1.0, open_low=True, open_high=True)
+    asexual: float = bounded(0.4, 0.0, 1.0)
+    crossover: float = bounded(0.3, 0.0, 1.0)
+    graft: float = bounded(0.3, 0.0, 1.0)
+    seed: int = bounded(0, 0, 2**63 - 1, integer=True)
+    initial_rounds: int = bounded(20, 1, 1000, integer=True)
+    straggler_fraction: float = bounded(0.02, 0.0, 0.5)
+    contest_max_cost: int | None = bounded(None, 1, 2**62, integer=True, optional=True)
+    workers: int = bounded(0, 0, 1024, integer=True)
     seed_genomes: tuple[str, ...] = ()
     contest: ContestConfig = field(default_factory=ContestConfig)
     mutation: MutationConfig = field(default_factory=MutationConfig)
     random: RandomSize = field(default_factory=RandomSize)
 
     def __post_init__(self) -> None:
-        errors = _check(self)
-        if errors:
-            raise ConfigError(errors)
+        found = checks.problems(self) + _rules(self)
+        if found:
+            raise ConfigError(found)
 
     @property
     def ratios(self) -> tuple[float, float, float]:
@@ -103,70 +116,31 @@ class RunConfig:
         return replace(self.contest, max_cost=self.contest_max_cost)
 
 
-_INT_RANGES = {
-    "species": (1, 16),
-    "population": (2, 10000),
-    "generations": (1, 1_000_000),
-    "opponents": (1, 100),
-    "seed": (0, 2**63 - 1),
-    "initial_rounds": (1, 1000),
-    "contest_max_cost": (1, 2**62),
-    "workers": (0, 1024),
-}
-_REAL_RANGES = {
-    "asexual": (0.0, 1.0),
-    "crossover": (0.0, 1.0),
-    "graft": (0.0, 1.0),
-    "straggler_fraction": (0.0, 0.5),
-}
-
-
-def _check(c: RunConfig) -> list[str]:
-    errors = []
-    for name, (low, high) in _INT_RANGES.items():
-        value = getattr(c, name)
-        if value is None and name == "contest_max_cost":
-            continue
-        if not _is_int(value):
-            errors.append(f"{name}: expected an integer, got {value!r}")
-        elif not low <= value <= high:
-            errors.append(f"{name}: {value} is outside [{low}, {high}]")
-    for name, (low, high) in _REAL_RANGES.items():
-        value = getattr(c, name)
-        if not _is_real(value):
-            errors.append(f"{name}: expected a number, got {value!r}")
-        elif not low <= value <= high:
-            errors.append(f"{name}: {value:g} is outside [{low:g}, {high:g}]")
-    if not _is_real(c.survival):
-        errors.append(f"survival: expected a number, got {c.survival!r}")
-    elif not 0 < c.survival < 1:
-        errors.append(f"survival: {c.survival:g} is outside (0, 1)")
-    if not errors and abs(sum(c.ratios) - 1) > 1e-9:
-        errors.append(f"asexual + crossover + graft: {sum(c.ratios):g}, must be 1")
+def _rules(c: RunConfig) -> list[checks.Problem]:
+    """The checks that relate fields, beyond each field's declared bound."""
+    errors: list[checks.Problem] = []
+    bad = {name for name, _ in checks.problems(c)}
+    if not bad & {"asexual", "crossover", "graft"} and abs(sum(c.ratios) - 1) > 1e-9:
+        errors.append(("asexual + crossover + graft", f"{sum(c.ratios):g}, must be 1"))
     patterns = [p.value for p in Pattern]
     if c.pattern not in patterns:
-        errors.append(f"pattern: {c.pattern!r} is not one of {', '.join(patterns)}")
+        errors.append(("pattern", f"{c.pattern!r} is not one of {', '.join(patterns)}"))
     elif c.pattern == Pattern.TOURNAMENT.value and c.species != 1:
-        errors.append(f"pattern: 'tournament' needs species = 1, not {c.species} "
-                      "(paper §3: it does not apply easily to several species)")
-    elif c.pattern == Pattern.K_RANDOM.value and not any(e.startswith(("species", "population", "opponents"))
-                                                         for e in errors):
+        errors.append(("pattern", f"'tournament' needs species = 1, not {c.species} "
+                       "(paper §3: it does not apply easily to several species)"))
+    elif c.pattern == Pattern.K_RANDOM.value and not bad & {"species", "population", "opponents"}:
         possible = c.population - 1 if c.species == 1 else (c.species - 1) * c.population
         if c.opponents > possible:
             among = "population - 1, with one species" if c.species == 1 else "the members of the other species"
-            errors.append(f"opponents: {c.opponents} is outside [1, {possible}] (k-random: at most the "
-                          f"possible opponents of an individual, {among})")
+            errors.append(("opponents", f"{c.opponents} is outside [1, {possible}] (k-random: at most the "
+                           f"possible opponents of an individual, {among})"))
     if not isinstance(c.seed_genomes, tuple) or not all(isinstance(p, str) for p in c.seed_genomes):
-        errors.append(f"seed_genomes: expected a list of file names, got {c.seed_genomes!r}")
-    elif _is_int(c.species) and len(c.seed_genomes) > c.species:
-        errors.append(f"seed_genomes: {len(c.seed_genomes)} files for {c.species} species "
-                      "(at most one per species)")
+        errors.append(("seed_genomes", f"expected a list of file names, got {c.seed_genomes!r}"))
+    elif "species" not in bad and len(c.seed_genomes) > c.species:
+        errors.append(("seed_genomes", f"{len(c.seed_genomes)} files for {c.species} species "
+                       "(at most one per species)"))
     for name, cls in (("contest", ContestConfig), ("mutation", MutationConfig), ("random", RandomSize)):
-        if not isinstance(getattr(c, name), cls):
-            errors.append(f"{name}: expected a {cls.__name__}, got {getattr(c, name)!r}")
-    if isinstance(c.contest, ContestConfig):  # ContestConfig checks itself only on request
-        errors += [f"contest.{problem}" for problem in c.contest.problems()
-                   if not problem.startswith("max_cost")]
+        errors += checks.nested(name, getattr(c, name), cls)
     return errors
 
 
@@ -221,6 +195,8 @@ def from_dict(data: Mapping[str, Any], base: Path | None = None) -> RunConfig:
         if key not in names:
             errors.append(_unknown(key, key, names))
         elif key in _TABLES:
+            if key == "contest":
+                value = _guards_nested(value)
             built = _table(getattr(_DEFAULT, key), value, key, errors)
             if built is not None:
                 kwargs[key] = built
@@ -306,12 +282,33 @@ def _table(base: Any, value: Any, prefix: str, errors: list[str]) -> Any:
         return None
     try:
         return replace(base, **kwargs)
+    except checks.Invalid as e:
+        errors += [f"{name}: {message}" for name, message in e.within(prefix).problems]
+        return None
     except (ValueError, TypeError) as e:
         errors.append(f"{prefix}: {e}")
         return None
 
 
 _BAD = object()
+
+# Before the guards had a table of their own ([contest.guard]), their thresholds were keys of
+# [contest]; run directories written then still say so.
+_LEGACY_GUARD_KEYS = {"max_speed": "max_speed", "max_spin": "max_spin", "max_kinetic": "max_kinetic",
+                      "passive_tolerance": "passive_tolerance", "balance_tolerance": "balance_tolerance",
+                      "balance_fraction": "balance_fraction", "guard_interval": "interval"}
+
+
+def _guards_nested(table: Any) -> Any:
+    """A [contest] table with any legacy guard keys moved into its `guard` table."""
+    if not isinstance(table, Mapping) or not _LEGACY_GUARD_KEYS.keys() & table.keys():
+        return table
+    out = {k: v for k, v in table.items() if k not in _LEGACY_GUARD_KEYS}
+    guard = dict(out.get("guard", {})) if isinstance(out.get("guard", {}), Mapping) else out["guard"]
+    if isinstance(guard, dict):
+        guard.update({_LEGACY_GUARD_KEYS[k]: v for k, v in table.items() if k in _LEGACY_GUARD_KEYS})
+    out["guard"] = guard
+    return out
 
 
 def _unknown(path: str, key: str, known: Iterable[str]) -> str:

@@ -45,6 +45,8 @@ from typing import TypeVar
 
 import numpy as np
 
+from bestiary import checks
+from bestiary.checks import bounded
 from bestiary.genome import bounds
 from bestiary.genome.bounds import Range
 from bestiary.genome.model import FACES, Connection, Genome, Input, JointType, Neuron, NeuronFn, Node, Where
@@ -78,62 +80,39 @@ class MutationConfig:
     """
 
     # Outer graph, per node
-    dimensions: float = 0.2  # each of the 3 edge lengths
-    joint: float = 0.1  # new random joint type
-    limits: float = 0.2  # each joint limit
-    recursive_limit: float = 0.1  # a step of +-1
-    add_connection: float = 0.2  # a new random connection
+    dimensions: float = bounded(0.2, 0.0, 10.0)  # each of the 3 edge lengths
+    joint: float = bounded(0.1, 0.0, 10.0)  # new random joint type
+    limits: float = bounded(0.2, 0.0, 10.0)  # each joint limit
+    recursive_limit: float = bounded(0.1, 0.0, 10.0)  # a step of +-1
+    add_connection: float = bounded(0.2, 0.0, 10.0)  # a new random connection
     # Outer graph, per connection
-    face: float = 0.1  # new random face
-    position: float = 0.15  # each of u, v
-    orientation: float = 0.1  # each of roll, pitch, yaw
-    scale: float = 0.15
-    reflection: float = 0.05  # flip
-    terminal_only: float = 0.05  # flip
-    child: float = 0.1  # move the child pointer to another random node
-    remove_connection: float = 0.1
+    face: float = bounded(0.1, 0.0, 10.0)  # new random face
+    position: float = bounded(0.15, 0.0, 10.0)  # each of u, v
+    orientation: float = bounded(0.1, 0.0, 10.0)  # each of roll, pitch, yaw
+    scale: float = bounded(0.15, 0.0, 10.0)
+    reflection: float = bounded(0.05, 0.0, 10.0)  # flip
+    terminal_only: float = bounded(0.05, 0.0, 10.0)  # flip
+    child: float = bounded(0.1, 0.0, 10.0)  # move the child pointer to another random node
+    remove_connection: float = bounded(0.1, 0.0, 10.0)
     # Inner graphs
-    function: float = 0.2  # per neuron: new random function
-    weight: float = 0.6  # per input of a neuron or effector
-    source: float = 0.4  # per input: re-draw where it reads from (the weight stays)
+    function: float = bounded(0.2, 0.0, 10.0)  # per neuron: new random function
+    weight: float = bounded(0.6, 0.0, 10.0)  # per input of a neuron or effector
+    source: float = bounded(0.4, 0.0, 10.0)  # per input: re-draw where it reads from (the weight stays)
     # How a scalar changes: value + change * max(|value|, floor * span) * g, with g the sum of
     # `terms` uniforms on [-1, 1] normalised to unit variance (Gaussian-like), span the width of
     # the legal range; with probability `negation` (where negative values are legal) the
     # mutation negates the value instead. Then the value is clamped to its bounds.
-    change: float = 0.3
-    terms: int = 3
-    negation: float = 0.1
-    floor: float = 0.1
+    change: float = bounded(0.3, 0.0, 10.0)
+    terms: int = bounded(3, 1, 12, integer=True)
+    negation: float = bounded(0.1, 0.0, 1.0)
+    floor: float = bounded(0.1, 0.0, 1.0)
     # Rate at which the reproduction code mutates children of crossover and grafting.
-    mating_scale: float = 0.5
+    mating_scale: float = bounded(0.5, 0.0, 1.0)
     # Sizes of the random nodes and neurons that mutation adds.
     size: RandomSize = field(default_factory=RandomSize)
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if f.name == "size":
-                if not isinstance(value, RandomSize):
-                    raise ValueError(f"MutationConfig.size: expected a RandomSize, "
-                                     f"got {type(value).__name__}")
-                continue
-            if f.name == "terms":
-                if not isinstance(value, int) or isinstance(value, bool) or not 1 <= value <= 12:
-                    raise ValueError(f"MutationConfig.terms: {value!r} must be an integer in [1, 12]")
-                continue
-            low, high = _CONFIG_RANGES.get(f.name, (0.0, 10.0))
-            if (not isinstance(value, (int, float)) or isinstance(value, bool)
-                    or not math.isfinite(value) or not low <= value <= high):
-                raise ValueError(f"MutationConfig.{f.name}: {value!r} is outside [{low:g}, {high:g}]")
-
-
-# Legal ranges of the MutationConfig fields that are not frequencies in [0, 10].
-_CONFIG_RANGES = {
-    "change": (0.0, 10.0),
-    "negation": (0.0, 1.0),
-    "floor": (0.0, 1.0),
-    "mating_scale": (0.0, 1.0),
-}
+        checks.enforce(self, checks.nested("size", self.size, RandomSize))
 
 
 def mutate(genome: Genome, rng: np.random.Generator, config: MutationConfig = MutationConfig(),

@@ -24,6 +24,8 @@ from typing import TypeVar
 
 import numpy as np
 
+from bestiary import checks
+from bestiary.checks import bounded
 from bestiary.genome import bounds
 from bestiary.genome.bounds import Range
 from bestiary.genome.model import (
@@ -67,31 +69,16 @@ class RandomSize:
     bounds.MAX_PARTS more often).
     """
 
-    nodes: tuple[int, int] = (1, 4)
-    connections: tuple[int, int] = (0, 3)
-    neurons: tuple[int, int] = (0, 3)
-    global_neurons: tuple[int, int] = (0, 2)
-    recursive_limit: tuple[int, int] = (1, 3)
+    nodes: tuple[int, int] = bounded((1, 4), 1, bounds.MAX_NODES, integer=True, pair=True)
+    connections: tuple[int, int] = bounded((0, 3), 0, bounds.MAX_CONNECTIONS, integer=True, pair=True)
+    neurons: tuple[int, int] = bounded((0, 3), 0, bounds.MAX_NEURONS, integer=True, pair=True)
+    global_neurons: tuple[int, int] = bounded((0, 2), 0, bounds.MAX_GLOBAL_NEURONS, integer=True, pair=True)
+    recursive_limit: tuple[int, int] = bounded((1, 3), bounds.RECURSIVE_LIMIT.low, bounds.RECURSIVE_LIMIT.high,
+                                               integer=True, pair=True)
 
     def __post_init__(self) -> None:
-        legal = {
-            "nodes": (1, bounds.MAX_NODES),
-            "connections": (0, bounds.MAX_CONNECTIONS),
-            "neurons": (0, bounds.MAX_NEURONS),
-            "global_neurons": (0, bounds.MAX_GLOBAL_NEURONS),
-            "recursive_limit": (int(bounds.RECURSIVE_LIMIT.low), int(bounds.RECURSIVE_LIMIT.high)),
-        }
-        for f in fields(self):
-            value = getattr(self, f.name)
-            low, high = legal[f.name]
-            if (not isinstance(value, (tuple, list)) or len(value) != 2
-                    or not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in value)):
-                raise ValueError(f"RandomSize.{f.name}: expected (min, max) integers, got {value!r}")
-            lo, hi = int(value[0]), int(value[1])
-            if not low <= lo <= hi <= high:
-                raise ValueError(f"RandomSize.{f.name}: ({lo}, {hi}) must satisfy "
-                                 f"{low} <= min <= max <= {high}")
-            object.__setattr__(self, f.name, (lo, hi))
+        checks.enforce(self)
+        checks.normalise_pairs(self)
 
 
 def random_genome(rng: np.random.Generator, size: RandomSize = RandomSize()) -> Genome:

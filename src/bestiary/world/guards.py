@@ -35,6 +35,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from bestiary import checks
+from bestiary.checks import bounded
+
 # Per-creature guard bits
 NON_FINITE = 1
 TOO_FAST = 2
@@ -76,13 +79,16 @@ class GuardConfig:
     interval (steps): how often the slower checks run.
     """
 
-    max_speed: float = 50.0
-    max_spin: float = 500.0
-    max_kinetic: float = 450.0
-    passive_tolerance: float = 0.05
-    balance_tolerance: float = 1.0
-    balance_fraction: float = 0.0
-    interval: int = 25
+    max_speed: float = bounded(50.0, 1e-3, 1e6)
+    max_spin: float = bounded(500.0, 1e-3, 1e6)
+    max_kinetic: float = bounded(450.0, 1e-3, 1e9)
+    passive_tolerance: float = bounded(0.05, 0.0, 1e6)
+    balance_tolerance: float = bounded(1.0, 0.0, 1e6)
+    balance_fraction: float = bounded(0.0, 0.0, 1.0)
+    interval: int = bounded(25, 1, 1000, integer=True)
+
+    def __post_init__(self) -> None:
+        checks.enforce(self)
 
 
 def warning_reason(data: mujoco.MjData) -> tuple[str, int, int] | None:
