@@ -28,6 +28,7 @@ from rich.table import Table
 from rich.text import Text
 
 from bestiary.commands import common
+from bestiary.cluster import ADDRESS_HELP, EVALUATOR_HELP, EvaluatorKind, cluster_options, resumed_evaluator
 from bestiary.commands.common import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_USAGE, fail, note
 from bestiary.evolution.config import RunConfig
 from bestiary.evolution.patterns import Pattern
@@ -79,6 +80,11 @@ def evolve_command(
                                                "none")] = None,
     initial_rounds: Annotated[Optional[int], _option("At most this many rounds redraw generation 0.",
                                                      _D.initial_rounds)] = None,
+    evaluator: Annotated[Optional[EvaluatorKind], _option(EVALUATOR_HELP, "process")] = None,
+    address: Annotated[Optional[str], _option(ADDRESS_HELP, "local")] = None,
+    straggler_seconds: Annotated[Optional[float], _option(
+        "With Ray: cut contests unfinished this many seconds into a batch (the paper's rule; the run "
+        "is then not reproducible).", "none")] = None,
 ) -> None:
     """Evolve creatures by competition into a new run directory."""
     from bestiary.evolution import config as config_io
@@ -101,6 +107,7 @@ def evolve_command(
         data.update({k: v for k, v in options.items() if v is not None})
         if seconds is not None:
             data["contest"]["seconds"] = seconds
+        cluster_options(data, evaluator.value if evaluator else None, address, straggler_seconds)
         run_config = config_io.from_dict(data)
     except ConfigError as e:
         raise fail(str(e), EXIT_USAGE) from None
@@ -127,6 +134,9 @@ def resume_command(
     force: Annotated[bool, typer.Option("--force", help="Continue even under another physics version or "
                                         "other library versions than the run was written with; the run "
                                         "is then marked as no longer reproducible.")] = False,
+    evaluator: Annotated[Optional[EvaluatorKind], typer.Option(help=EVALUATOR_HELP + " For this resumption.",
+                                                           show_default="the run's")] = None,
+    address: Annotated[Optional[str], typer.Option(help=ADDRESS_HELP, show_default="the run's")] = None,
 ) -> None:
     """Continue a run from its last complete generation, exactly as if never interrupted."""
     from bestiary.evolution.config import ConfigError
@@ -143,8 +153,10 @@ def resume_command(
         if before.generations >= config.generations:
             note(f"{run} is complete ({before.generations} generations); nothing to do.")
             return
-        with _Bars(banner=f"Resuming {run} at generation {before.generations}: {_summary(config)}") as bars:
-            done = resume(run, progress=bars, generations=generations, workers=workers, force=force)
+        pool = resumed_evaluator(config, evaluator.value if evaluator else None, address, workers)
+        with _Bars(banner=f"Resuming {run} at generation {before.generations}: {_summary(config)}") as bars, \
+                pool or nullcontext():
+            done = resume(run, pool, progress=bars, generations=generations, workers=workers, force=force)
     except (ConfigError, StoreError, ValueError) as e:
         raise fail(str(e), EXIT_USAGE if isinstance(e, ConfigError) else EXIT_FAILURE) from None
     except KeyboardInterrupt:

@@ -33,6 +33,7 @@ import tomli_w
 
 from bestiary import checks
 from bestiary.checks import bounded
+from bestiary.cluster import ClusterConfig
 from bestiary.contest import ContestConfig
 from bestiary.evolution.mutate import MutationConfig
 from bestiary.evolution.patterns import Pattern
@@ -79,6 +80,8 @@ class RunConfig:
     seed_genomes: genome files; the i-th seeds species i (an empty string leaves it random).
     contest, mutation, random: passed to the contest, mutation and random-genome code
         (children of matings are mutated at the reduced rate mutation.mating_scale).
+    cluster: None evaluates on the local process pool; a ClusterConfig (TOML table [cluster])
+        on a Ray cluster (`bestiary.cluster`), where `workers` does not apply.
     """
 
     species: int = bounded(2, 1, 16, integer=True)
@@ -99,6 +102,7 @@ class RunConfig:
     contest: ContestConfig = field(default_factory=ContestConfig)
     mutation: MutationConfig = field(default_factory=MutationConfig)
     random: RandomSize = field(default_factory=RandomSize)
+    cluster: ClusterConfig | None = None
 
     def __post_init__(self) -> None:
         found = checks.problems(self) + _rules(self)
@@ -141,6 +145,8 @@ def _rules(c: RunConfig) -> list[checks.Problem]:
                        "(at most one per species)"))
     for name, cls in (("contest", ContestConfig), ("mutation", MutationConfig), ("random", RandomSize)):
         errors += checks.nested(name, getattr(c, name), cls)
+    if c.cluster is not None:
+        errors += checks.nested("cluster", c.cluster, ClusterConfig)
     return errors
 
 
@@ -194,10 +200,10 @@ def from_dict(data: Mapping[str, Any], base: Path | None = None) -> RunConfig:
     for key, value in data.items():
         if key not in names:
             errors.append(_unknown(key, key, names))
-        elif key in _TABLES:
+        elif key in _TABLES or key == "cluster":
             if key == "contest":
                 value = _guards_nested(value)
-            built = _table(getattr(_DEFAULT, key), value, key, errors)
+            built = _table(getattr(_DEFAULT, key) or ClusterConfig(), value, key, errors)
             if built is not None:
                 kwargs[key] = built
         elif key == "seed_genomes":

@@ -43,7 +43,8 @@ from pathlib import Path
 from typing import Any
 
 from bestiary import versions
-from bestiary.compute import CachingEvaluator, Check, Evaluator, Match, make_evaluator, stragglers
+from bestiary.cluster import evaluator_for
+from bestiary.compute import CachingEvaluator, Check, Evaluator, Match, stragglers
 from bestiary.evolution import config as config_io
 from bestiary.evolution.config import ConfigError, RunConfig
 from bestiary.evolution.patterns import Outcome, Pairing, Schedule, score
@@ -307,10 +308,11 @@ def _environment_changes(store: Store, force: bool) -> str:
     return differs
 
 
-def _mark_not_reproducible(store: Store, generation: int, differs: str) -> None:
+def _mark_not_reproducible(store: Store, generation: int, differs: str, how: str = "resumed by force") -> None:
     """Record that generations from `generation` on run under this environment, which differs
-    from the recorded one by `differs`, and make this one the recorded environment."""
-    note = f"generations from {generation} were run with {differs} (resumed by force on " \
+    from the recorded one by `differs` (or under a rule that depends on timing, `how` says), and
+    make this one the recorded environment."""
+    note = f"generations from {generation} were run with {differs} ({how} on " \
            f"{datetime.now().date().isoformat()})"
     earlier = store.meta("not_reproducible")
     store.set_meta({"reproducible": "0", "not_reproducible": f"{earlier}; {note}" if earlier else note,
@@ -341,7 +343,9 @@ def _continue(path: Path, evaluator: Evaluator | None, progress: Progress | None
             raise StoreError(f"{path}: run.db is damaged: its meta table has no seed_genomes entry")
         seeds = [None if text is None else genome_loads(text) for text in json.loads(stored_seeds)]
         own = evaluator is None
-        inner = evaluator or make_evaluator(config.workers)
+        inner = evaluator or evaluator_for(config)
+        if last + 1 < config.generations and (rule := getattr(inner, "not_reproducible", None)):
+            _mark_not_reproducible(store, last + 1, rule, "evolved" if last < 0 else "resumed")
         evaluator = CachingEvaluator(inner)
         try:
             members = _load_population(store, last, config) if last >= 0 else None
