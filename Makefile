@@ -23,7 +23,7 @@ run: $(STAMP_RUN)
 	MUJOCO_GL=egl $(BIN)/bestiary evolve
 
 test: $(STAMP_TEST)
-	MUJOCO_GL=egl $(BIN)/python -m pytest -q -n 2
+	MUJOCO_GL=egl $(BIN)/python -m pytest -q -n 2 --dist loadgroup  # loadgroup: tests/test_ray.py shares one Ray
 
 bench: $(STAMP_RUN)
 	for b in benchmarks/*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done

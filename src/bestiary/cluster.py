@@ -164,6 +164,16 @@ def resumed_evaluator(config: RunConfig, evaluator: str | None, address: str | N
     return evaluator_for(config_io.from_dict(data))
 
 
+def preflight(config: RunConfig) -> None:
+    """Before anything is written: a one-line ClusterError if the run asks for Ray and Ray is not
+    installed or its HOST:PORT address does not answer."""
+    if getattr(config, "cluster", None) is None:
+        return
+    import_ray()
+    if config.cluster.address not in (LOCAL, AUTO):
+        _reachable(config.cluster.address)
+
+
 def import_ray() -> Any:
     """The `ray` module, or a one-line ClusterError saying how to install it."""
     try:
@@ -363,7 +373,7 @@ class RayEvaluator:
             differs = versions.differences(here, theirs)
             if differs:
                 raise ClusterError(f"the Ray cluster's node {node.get('NodeManagerAddress', node['NodeID'])} runs "
-                                   f"other versions than this machine ({', '.join(differs)}); install the same "
+                                   f"other versions than this machine (here -> there: {', '.join(differs)}); install the same "
                                    "Python, Ray, Bestiary and MuJoCo on every node (results would silently differ)")
             self._checked.add(node["NodeID"])
 

@@ -28,7 +28,15 @@ from rich.table import Table
 from rich.text import Text
 
 from bestiary.commands import common
-from bestiary.cluster import ADDRESS_HELP, EVALUATOR_HELP, EvaluatorKind, cluster_options, resumed_evaluator
+from bestiary.cluster import (
+    ADDRESS_HELP,
+    EVALUATOR_HELP,
+    ClusterError,
+    EvaluatorKind,
+    cluster_options,
+    preflight,
+    resumed_evaluator,
+)
 from bestiary.commands.common import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_USAGE, fail, note
 from bestiary.evolution.config import RunConfig
 from bestiary.evolution.patterns import Pattern
@@ -111,6 +119,10 @@ def evolve_command(
         run_config = config_io.from_dict(data)
     except ConfigError as e:
         raise fail(str(e), EXIT_USAGE) from None
+    try:
+        preflight(run_config)
+    except ClusterError as e:
+        raise fail(str(e)) from None
     out = out if out is not None else default_out()
     try:
         # The banner waits for the run's first event: by then every check has passed.
