@@ -12,6 +12,14 @@ the rate.
 
     python benchmarks/evolve.py            # 2 x 60, 10 generations
     python benchmarks/evolve.py --quick    # 2 x 12, 3 generations, 2 s contests
+    python benchmarks/evolve.py --evaluator ray [--address auto|HOST:PORT]
+    python benchmarks/evolve.py --quick --compare 2   # process pool and Ray, interleaved (RAY.md)
+
+`--compare N` runs seeds 0..N-1 each on the process pool and on Ray (a local Ray of this
+machine's CPUs unless --address), alternating which goes first, with both evaluators kept
+alive across runs; it prints each run's contests per second and Ray's rate over the pool's
+(the median of the per-seed ratios: on a shared machine ratios of neighbours are what holds),
+and the per-job scheduling round trip of each evaluator measured on empty jobs.
 """
 
 from __future__ import annotations
@@ -24,8 +32,10 @@ import time
 from pathlib import Path
 
 from _common import add_run_options, run_config
+from bestiary.compute import Check, ProcessEvaluator, crashed
 from bestiary.evolution.patterns import expected_contests
 from bestiary.evolution.run import Progress, evolve
+from bestiary.genome.model import Genome, Node
 
 PAPER_HOURS = 4.0
 PAPER_SPECIES, PAPER_POPULATION, PAPER_GENERATIONS = 2, 300, 100
@@ -44,23 +54,27 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--quick", action="store_true", help="2 x 12, 3 generations, 2 s contests")
     parser.add_argument("--out", type=Path, help="run directory (default: a temporary one)")
+    parser.add_argument("--evaluator", choices=("process", "ray"), default="process")
+    parser.add_argument("--address", default="local", help="with Ray: local, auto or HOST:PORT")
+    parser.add_argument("--compare", type=int, metavar="N", help="N seeds on the pool and on Ray, interleaved")
     args = parser.parse_args()
     if args.quick:
         args.population, args.generations, args.seconds = 12, 3, 2.0
+    if args.compare:
+        compare(args)
+        return
     config = run_config(args, args.seed, pattern="all-vs-best")
-    workers = args.workers or os.cpu_count()
+    evaluator = make(args.evaluator, args)
+    workers = evaluator.cpus() if args.evaluator == "ray" else evaluator.workers
     print(f"evolve: {args.species} species x {args.population}, {args.generations} generations, "
-          f"all-vs-best, {args.seconds:g} s contests, {workers} workers")
-    with tempfile.TemporaryDirectory() as tmp:
+          f"all-vs-best, {args.seconds:g} s contests, {workers} {args.evaluator} workers")
+    with tempfile.TemporaryDirectory() as tmp, evaluator:
         out = args.out or Path(tmp) / "run"
         started = time.perf_counter()
-        run = evolve(config, out, progress=Lines())
+        run = evolve(config, out, evaluator=evaluator, progress=Lines())
         wall = time.perf_counter() - started
         metrics = run.metrics
-    later = metrics[1:] or metrics
-    contests = sum(m["contests"] for m in later)
-    seconds = sum(m["wall_seconds"] for m in later)
-    rate = contests / seconds if seconds else float("nan")
+    rate = contest_rate(metrics)
     full = expected_contests("all-vs-best", PAPER_SPECIES, PAPER_POPULATION) * PAPER_GENERATIONS
     hours = full / rate / 3600
     print(f"wall time              {wall:8.1f} s  ({len(metrics)} generations)")
@@ -72,6 +86,60 @@ def main() -> None:
     print(f"  extrapolated here    {hours:8.2f} h  on {workers} workers "
           f"({'at ' + format(args.seconds, 'g') + ' s contests, ' if args.seconds != 8.0 else ''}a lower bound)")
     print(f"  the paper            {PAPER_HOURS:8.2f} h  on a 32-processor CM-5 ('about four hours')")
+
+
+def make(kind: str, args: argparse.Namespace):
+    """The evaluator of --evaluator."""
+    if kind == "ray":
+        from bestiary.cluster import RayEvaluator
+
+        return RayEvaluator(args.address)
+    return ProcessEvaluator(args.workers or os.cpu_count())
+
+
+def contest_rate(metrics: list[dict]) -> float:
+    """Contests per second of generations 1+ (generation 0 may be redrawn several times)."""
+    later = metrics[1:] or metrics
+    seconds = sum(m["wall_seconds"] for m in later)
+    return sum(m["contests"] for m in later) / seconds if seconds else float("nan")
+
+
+def round_trip_ms(evaluator, jobs: int = 400) -> float:
+    """Milliseconds per job of a batch of empty jobs (the pool sends one job a message, Ray chunks)."""
+    batch = [Check(Genome((Node((0.1 + i * 1e-4, 0.1, 0.1)),)), None) for i in range(jobs)]
+    evaluator.evaluate(batch[:20])  # workers started
+    started = time.perf_counter()
+    evaluator.evaluate(batch)
+    return (time.perf_counter() - started) / jobs * 1e3
+
+
+def compare(args: argparse.Namespace) -> None:
+    """Seeds 0..N-1 on the process pool and on Ray, interleaved; Ray's rate over the pool's."""
+    import statistics
+
+    started = time.perf_counter()
+    evaluators = {"process": ProcessEvaluator(args.workers or os.cpu_count()), "ray": make("ray", args)}
+    print(f"compare: {args.species} x {args.population}, {args.generations} generations, {args.seconds:g} s "
+          f"contests; {evaluators['process'].workers} pool workers, {evaluators['ray'].cpus()} Ray CPUs "
+          f"(Ray up in {time.perf_counter() - started:.1f} s)")
+    rates: dict[str, list[float]] = {"process": [], "ray": []}
+    with tempfile.TemporaryDirectory() as tmp:
+        for seed in range(args.compare):
+            order = ["process", "ray"] if seed % 2 == 0 else ["ray", "process"]
+            for kind in order:
+                run = evolve(run_config(args, seed, pattern="all-vs-best"), Path(tmp) / f"{kind}-{seed}",
+                             evaluator=evaluators[kind])
+                rates[kind].append(contest_rate(run.metrics))
+                print(f"  seed {seed} {kind:>7}: {rates[kind][-1]:6.2f} contests/s "
+                      f"({sum(m['contests'] for m in run.metrics)} contests)", flush=True)
+    ratios = [r / p for r, p in zip(rates["ray"], rates["process"])]
+    print(f"Ray / pool contests per second: median {statistics.median(ratios):.3f} "
+          f"(per seed: {', '.join(f'{x:.3f}' for x in ratios)})")
+    for kind, evaluator in evaluators.items():
+        evaluator.function = crashed  # an importable job function doing no work
+        print(f"round trip of an empty job, {kind:>7}: {round_trip_ms(evaluator):.2f} ms")
+    for evaluator in evaluators.values():
+        evaluator.close()
 
 
 if __name__ == "__main__":
