@@ -49,15 +49,11 @@ import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from enum import Enum
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from bestiary import checks, versions
 from bestiary.checks import bounded
 from bestiary.compute import Check, Evaluator, ProgressCallback, Result, TaskFunction, crashed, perform
-
-if TYPE_CHECKING:
-    from bestiary.evolution.config import RunConfig
 
 CHUNK_MOST = 8  # jobs per Ray task at most: a contest is ~0.1-1 s, a Ray task ~1-2 ms of overhead
 LOCAL, AUTO = "local", "auto"
@@ -103,75 +99,14 @@ def _host_port(address: str) -> tuple[str, int]:
     return (m["ip6"] or m["host"], int(m["port"]))
 
 
-class EvaluatorKind(str, Enum):
-    """Where a run's contests are played (the CLI's --evaluator)."""
-
-    PROCESS = "process"
-    RAY = "ray"
-
-
-EVALUATOR_HELP = "Where contests run: the local process pool, or a Ray cluster (Ray comes with Bestiary's ray extra)."
-ADDRESS_HELP = ("With --evaluator ray: local (a Ray of this machine's CPUs, on loopback), auto (the cluster "
-                "`ray start` runs here) or HOST:PORT of a cluster's head.")
-
-
-def evaluator_for(config: RunConfig, function: TaskFunction = perform) -> Evaluator:
-    """The evaluator a run's configuration asks for: Ray when `config.cluster` is set, else the
+def evaluator_for(config: Any, function: TaskFunction = perform) -> Evaluator:
+    """The evaluator a run's configuration (a RunConfig) asks for: Ray when `config.cluster` is set, else the
     local process pool of `config.workers`."""
     from bestiary.compute import make_evaluator
 
     if getattr(config, "cluster", None) is None:
         return make_evaluator(config.workers, function)
     return RayEvaluator(config.cluster.address, function, config.cluster.straggler_seconds)
-
-
-def cluster_options(data: dict[str, Any], evaluator: str | None, address: str | None,
-                    straggler_seconds: float | None) -> None:
-    """Apply the CLI's --evaluator, --address and --straggler-seconds to a configuration's plain
-    data (as from `config.to_dict`), in place; a ConfigError for --address or
-    --straggler-seconds without Ray."""
-    from bestiary.evolution.config import ConfigError
-
-    if evaluator == "process":
-        data.pop("cluster", None)
-    elif evaluator == "ray":
-        data.setdefault("cluster", {})
-    if "cluster" not in data:
-        for name, value in (("--address", address), ("--straggler-seconds", straggler_seconds)):
-            if value is not None:
-                raise ConfigError(f"{name}: {value!r} needs --evaluator ray (or a [cluster] table in the config)")
-        return
-    if address is not None:
-        data["cluster"]["address"] = address
-    if straggler_seconds is not None:
-        data["cluster"]["straggler_seconds"] = straggler_seconds
-
-
-def resumed_evaluator(config: RunConfig, evaluator: str | None, address: str | None,
-                      workers: int | None = None) -> Evaluator | None:
-    """The evaluator `bestiary resume --evaluator/--address` asks for (None: the run's own).
-
-    It serves this resumption only; the run's stored configuration keeps its own evaluator.
-    """
-    if evaluator is None and address is None:
-        return None
-    from bestiary.evolution import config as config_io
-
-    data = config_io.to_dict(config)
-    if workers is not None:
-        data["workers"] = workers
-    cluster_options(data, evaluator, address, None)
-    return evaluator_for(config_io.from_dict(data))
-
-
-def preflight(config: RunConfig) -> None:
-    """Before anything is written: a one-line ClusterError if the run asks for Ray and Ray is not
-    installed or its HOST:PORT address does not answer."""
-    if getattr(config, "cluster", None) is None:
-        return
-    import_ray()
-    if config.cluster.address not in (LOCAL, AUTO):
-        _reachable(config.cluster.address)
 
 
 def import_ray() -> Any:
@@ -250,7 +185,7 @@ class RayEvaluator:
         self.address, self.function, self.straggler_seconds = address, function, straggler_seconds
         self.chunk_most = chunk_most
         if address not in (LOCAL, AUTO):
-            _reachable(address)
+            reachable(address)
         if address == LOCAL and "ray" not in sys.modules:
             # A Ray for this run alone listens on the loopback interface, never on the network.
             os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
@@ -378,7 +313,7 @@ class RayEvaluator:
             self._checked.add(node["NodeID"])
 
 
-def _reachable(address: str) -> None:
+def reachable(address: str) -> None:
     """A ClusterError unless something listens at HOST:PORT (ray.init would wait a long time)."""
     host, port = _host_port(address)
     try:

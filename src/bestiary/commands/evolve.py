@@ -27,11 +27,11 @@ from rich.progress import Progress as RichBar
 from rich.table import Table
 from rich.text import Text
 
+from bestiary.cluster import ClusterError
 from bestiary.commands import common
-from bestiary.cluster import (
+from bestiary.commands.cluster import (
     ADDRESS_HELP,
     EVALUATOR_HELP,
-    ClusterError,
     EvaluatorKind,
     cluster_options,
     preflight,
