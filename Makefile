@@ -16,14 +16,14 @@ $(STAMP_RUN): pyproject.toml | $(BIN)/python
 	touch $@
 
 $(STAMP_TEST): pyproject.toml | $(BIN)/python
-	$(BIN)/pip install --quiet -e ".[test]"
+	$(BIN)/pip install --quiet -e ".[test,ray]"
 	touch $@ $(STAMP_RUN)
 
 run: $(STAMP_RUN)
 	MUJOCO_GL=egl $(BIN)/bestiary evolve
 
 test: $(STAMP_TEST)
-	MUJOCO_GL=egl $(BIN)/python -m pytest -q -n 2
+	MUJOCO_GL=egl $(BIN)/python -m pytest -q -n 2 --dist loadgroup  # loadgroup: tests/test_ray.py shares one Ray
 
 bench: $(STAMP_RUN)
 	for b in benchmarks/*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
