@@ -9,8 +9,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from bestiary.evolution.mutate import MutationConfig
-from bestiary.evolution.population import Individual
+from bestiary.evolution.population import Individual, Operator
 from bestiary.evolution.reproduce import (
+    MATINGS,
     apportion,
     next_generation,
     plan,
@@ -72,14 +73,14 @@ def test_operator_ratios_hold_statistically():
     assert counts["crossover"] / n == pytest.approx(0.3, abs=0.04)
     assert counts["graft"] / n == pytest.approx(0.3, abs=0.04)
     _, only_grafts = plan(fitness, 0.2, (0.0, 0.0, 1.0), np.random.default_rng(0))
-    assert {p.operator for p in only_grafts} == {"graft"}
+    assert {p.operator for p in only_grafts} == {Operator.GRAFT}
 
 
 def test_second_parents_are_other_survivors():
     fitness = list(np.random.default_rng(6).uniform(0.1, 2, 50))
     survivors, plans = plan(fitness, 0.2, RATIOS, np.random.default_rng(7))
     for p in plans:
-        if p.operator == "asexual":
+        if p.operator is Operator.ASEXUAL:
             assert p.parent_b is None
         else:
             assert p.parent_b in survivors and p.parent_b != p.parent_a
@@ -110,10 +111,10 @@ def test_next_generation_keeps_survivors_first_and_records_lineage():
     order = rank([m.fitness for m in members])
     assert len(children) == 10
     assert [c.genome for c in children[:2]] == [members[order[0]].genome, members[order[1]].genome]
-    assert [c.operator for c in children[:2]] == ["survivor", "survivor"]
+    assert [c.operator for c in children[:2]] == [Operator.SURVIVOR, Operator.SURVIVOR]
     assert [c.parents[0] for c in children[:2]] == order[:2]
     for child in children[2:]:
-        assert child.operator in ("asexual", "crossover", "graft")
+        assert child.operator in MATINGS
         assert child.parents[0] in order[:2] and child.viable is None
         assert validate(child.genome) == []
     assert any(c.genome not in {m.genome for m in members} for c in children[2:])

@@ -15,7 +15,7 @@ most `RunConfig.initial_rounds` rounds; after that the run goes on with what it 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from enum import IntEnum
+from enum import Enum, IntEnum
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -41,7 +41,18 @@ def stream(seed: int, generation: int, species: int, purpose: Purpose, *more: in
     return np.random.default_rng([seed, generation, species, int(purpose), *more])
 
 
-OPERATORS = ("random", "seed", "survivor", "asexual", "crossover", "graft")
+class Operator(str, Enum):
+    """How an individual came to be (str-valued: run.db stores the value)."""
+
+    RANDOM = "random"  # a random initial genome
+    SEED = "seed"  # a seed genome (or a mutant of it) in generation 0
+    SURVIVOR = "survivor"  # kept from the previous generation
+    ASEXUAL = "asexual"  # a mutated copy of one parent
+    CROSSOVER = "crossover"  # two parents crossed over, then mutated
+    GRAFT = "graft"  # two parents grafted, then mutated
+
+
+OPERATORS = tuple(Operator)
 
 
 @dataclass
@@ -49,14 +60,14 @@ class Individual:
     """One member of a species in one generation.
 
     `parents` are indices into the same species' previous generation (a survivor's is its own
-    former index); `operator` is one of OPERATORS. The viability check fills `viable`,
+    former index). The viability check fills `viable`,
     `viability` (the reason it is not viable) and `parts`; evaluation fills `fitness`,
     `reason` (why the fitness is zero: not viable, disqualified, cut, no opponent) and
     `contests` (how many counted).
     """
 
     genome: Genome
-    operator: str
+    operator: Operator
     parents: tuple[int | None, int | None] = (None, None)
     viable: bool | None = None  # None until checked
     viability: str | None = None
@@ -77,12 +88,12 @@ def initial_genome(seed: int, species: int, index: int, round_: int, seed_genome
     if seed_genome is None:
         from bestiary.genome.random import random_genome
 
-        return Individual(random_genome(rng, random_size), "random")
+        return Individual(random_genome(rng, random_size), Operator.RANDOM)
     if index == 0 and round_ == 0:
-        return Individual(seed_genome, "seed")
+        return Individual(seed_genome, Operator.SEED)
     from bestiary.evolution.mutate import mutate
 
-    return Individual(mutate(seed_genome, rng, mutation), "seed")
+    return Individual(mutate(seed_genome, rng, mutation), Operator.SEED)
 
 
 def initial_population(seed: int, species: int, size: int, seed_genome: Genome | None,

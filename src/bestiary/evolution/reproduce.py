@@ -20,13 +20,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from bestiary.evolution.population import Individual, Purpose, stream
+from bestiary.evolution.population import Individual, Operator, Purpose, stream
 from bestiary.genome.model import Genome
 
 if TYPE_CHECKING:
     from bestiary.evolution.mutate import MutationConfig
 
-MATINGS = ("asexual", "crossover", "graft")
+MATINGS = (Operator.ASEXUAL, Operator.CROSSOVER, Operator.GRAFT)  # in the order of RunConfig.ratios
 
 
 def survivor_count(population: int, survival: float) -> int:
@@ -60,7 +60,7 @@ def apportion(weights: Sequence[float], total: int) -> list[int]:
 class ChildPlan:
     """How one child is made: the operator and its parents (indices in the old generation)."""
 
-    operator: str  # one of MATINGS
+    operator: Operator  # one of MATINGS
     parent_a: int
     parent_b: int | None
 
@@ -80,7 +80,7 @@ def plan(fitness: Sequence[float], survival: float, ratios: Sequence[float],
         for _ in range(share):
             operator = MATINGS[int(rng.choice(len(MATINGS), p=ratios))]
             mate = None
-            if operator != "asexual":
+            if operator is not Operator.ASEXUAL:
                 mate = others[int(rng.integers(len(others)))] if others else parent
             plans.append(ChildPlan(operator, parent, mate))
     return survivors, plans
@@ -93,10 +93,10 @@ def make_child(child: ChildPlan, genomes: Sequence[Genome], rng: np.random.Gener
     from bestiary.evolution.mutate import mutate
 
     a = genomes[child.parent_a]
-    if child.operator == "asexual":
+    if child.operator is Operator.ASEXUAL:
         return mutate(a, rng, mutation)
     b = genomes[child.parent_b]
-    mated = crossover(a, b, rng) if child.operator == "crossover" else graft(a, b, rng)
+    mated = crossover(a, b, rng) if child.operator is Operator.CROSSOVER else graft(a, b, rng)
     return mutate(mated, rng, mutation, rate=mutation.mating_scale) if mutation.mating_scale > 0 else mated
 
 
@@ -107,7 +107,7 @@ def next_generation(members: Sequence[Individual], *, seed: int, generation: int
     survivors, plans = plan(fitness, survival, ratios, stream(seed, generation, species, Purpose.PLAN))
     genomes = [m.genome for m in members]
     # Viability is a function of the genome: a survivor need not be checked again.
-    kept = [Individual(members[i].genome, "survivor", (i, None), viable=members[i].viable,
+    kept = [Individual(members[i].genome, Operator.SURVIVOR, (i, None), viable=members[i].viable,
                        viability=members[i].viability, parts=members[i].parts)
             for i in survivors]
     children = [

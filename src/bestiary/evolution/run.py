@@ -48,7 +48,7 @@ from bestiary.compute import CachingEvaluator, Check, Evaluator, Match, straggle
 from bestiary.evolution import config as config_io
 from bestiary.evolution.config import ConfigError, RunConfig
 from bestiary.evolution.patterns import Outcome, Pairing, Schedule, score
-from bestiary.evolution.population import Individual, Purpose, initial_population, redraw, stream
+from bestiary.evolution.population import Individual, Operator, Purpose, initial_population, redraw, stream
 from bestiary.evolution.reproduce import next_generation, rank, survivor_count
 from bestiary.genome.io import dumps as genome_dumps
 from bestiary.genome.io import load as genome_load
@@ -510,7 +510,7 @@ def _load_population(store: Store, generation: int, config: RunConfig) -> list[l
         reason = row["reason"]
         viable = bool(row["viable"])
         members[row["species"]].append(Individual(
-            store.decode(row), row["operator"], (row["parent_a"], row["parent_b"]),
+            store.decode(row), Operator(row["operator"]), (row["parent_a"], row["parent_b"]),
             viable=viable, viability=None if viable else (reason or "")[len(NOT_VIABLE):],
             parts=row["parts"], fitness=row["fitness"], reason=reason, contests=row["contests"]))
     if any(len(m) != config.population for m in members):
