@@ -1,0 +1,53 @@
+"""The cube task gives bit for bit what the contest gave before the task seam (issue 9).
+
+The expected results in tests/data/cube_pins.json were written by `_compute` on main at commit
+a5c0d24, before the refactor (`python tests/tasks/test_cube_pinned.py --write` rewrites them:
+only do that for a deliberate change of physics or scoring, and say so in the commit).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+from bestiary import contest as C
+from bestiary.genome import io
+
+PINS = Path(__file__).resolve().parents[1] / "data" / "cube_pins.json"
+
+# name -> (genome a, genome b or None for a solo, ContestConfig fields)
+CASES: dict[str, tuple[str, str | None, dict]] = {
+    "reacher-still": ("reacher", "still", {"seconds": 3.0}),
+    "reacher-worm": ("reacher", "worm", {"seconds": 3.0}),
+    "mirrored-tree-jittered": ("legs_mirrored", "tree", {"seconds": 3.0, "placement_seed": 1}),
+    "worm-legs_many": ("worm", "legs_many", {"seconds": 2.0}),
+    "solo-legs_many": ("legs_many", None, {"seconds": 3.0}),
+    "solo-worm": ("worm", None, {"seconds": 3.0}),
+    "cut": ("reacher", "worm", {"seconds": 3.0, "max_cost": 8_000}),
+    "not-viable": ("legs_many", "still", {"seconds": 1.0, "max_parts": 2}),
+}
+
+
+def _compute(name: str) -> dict:
+    a, b, fields = CASES[name]
+    config = C.ContestConfig(**fields)
+    ga = io.load(f"example:{a}")
+    result = C.solo(ga, config) if b is None else C.contest(ga, io.load(f"example:{b}"), config)
+    return result.to_dict()
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_cube_results_are_unchanged(name):
+    expected = json.loads(PINS.read_text())[name]
+    got = _compute(name)
+    assert {key: got[key] for key in expected} == expected  # fields added since may be extra
+
+
+if __name__ == "__main__":
+    if sys.argv[1:] != ["--write"]:
+        sys.exit("usage: python tests/tasks/test_cube_pinned.py --write")
+    PINS.write_text(json.dumps({n: _compute(n) for n in sorted(CASES)}, indent=1) + "\n")
+    print(f"wrote {PINS}")
