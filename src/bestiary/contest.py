@@ -1,33 +1,34 @@
-"""The contest for the cube (paper §2) and the viability checks (§7).
+"""Trials of a task (bestiary.tasks: the contest for the cube of paper §2, walking, swimming)
+and the viability checks (§7).
 
-A contest, step by step. Steps 1 and 2 happen for each creature alone, in an arena of its own
-(`prepare`: a function of the genome, so it is kept per genome and process); steps 3 to 5 in one
-MuJoCo model of both (world.arena: ground, cube, the creatures):
+The phases here are generic and know no task; the task (`ContestConfig.task`, a name for
+`bestiary.tasks.get`) says what the world holds (its scene: ground, cube, gravity, water), how
+creatures are placed, what the photosensors' first colour sees, and how a trial is scored and
+turned into fitness. A trial, step by step. Steps 1 and 2 happen for each creature alone, in a
+world of the task's scene of its own (`prepare`: a function of the genome and the configuration,
+task included, so it is kept per genome and process); steps 3 to 5 in one MuJoCo model of all
+(world.arena: the scene, the creatures):
 
 1. Viability, per creature (`viability`): no more parts than the bound, and no persistent
-   interpenetration. The creature, parked far from the cube (`Arena.park`), is simulated passive,
+   interpenetration. The creature, parked far from the origin (`Arena.park`), is simulated passive,
    without gravity or ground contact, for `repel_seconds`, letting contacts push intersecting
    parts apart; if two parts of one creature then still overlap deeper than
    `interpenetration` metres (MuJoCo contacts, including the clipped proxies of joined parts,
    and a box overlap test for non-adjacent parts welded together, which MuJoCo never
    collides), it is not viable.
-2. Relaxation: with gravity and ground, effectors off, from the repelled pose at rest with
-   the lowest corner on the ground, until the creature's kinetic energy stays below
+2. Relaxation: with the scene's gravity and ground, effectors off, from the repelled pose at
+   rest with the lowest corner on the ground (if there is one), until the creature's kinetic
+   energy stays below
    `relax_rest` J/kg for `relax_settle` seconds, or `relax_seconds` pass. Being passive, a
    creature may not gain mechanical energy (guard).
-3. Placement (world.arena): the relaxed pose is wedged into its starting zone; the second
-   creature is turned by 180 degrees about z.
+3. Placement (`Task.place`; the cube: wedged into its starting zone, the second creature
+   turned by 180 degrees about z), at rest; each centre of mass is recorded there.
 4. Simulation: brains on, `seconds` of simulated time, one brain step (two substeps) per
-   physics step. It ends early ("still") when no corner of any part of either creature has
+   physics step. It ends early ("still") when no corner of any part of any creature has
    moved more than `still_distance` metres for `still_seconds`.
-5. Scoring: a creature's distance is the shortest distance from any point of its boxes to the
-   cube centre (0 if the centre were inside a box), minus the control credit: if the creature
-   touches the cube at a point on the far side of the cube from its own centre of mass
-   (with u the direction from the cube centre to the contact point and w to the creature's
-   centre of mass, cos = u.w / |u||w| < 0), the distance is reduced by CONTROL_CREDIT *
-   max(-cos) over those contacts: at most CONTROL_CREDIT = 0.1 m, less than the cube's half
-   edge, so a touching creature's distance stays positive. f1 = 1 + (d2 - d1) / (d1 + d2),
-   f2 = 2 - f1 (1 each if both distances are 0).
+5. Scoring (`Task.measure`, `Task.fitness`): the result's `distance` holds each creature's
+   score in the task's unit (cube: distance to the cube, after the control credit, see
+   bestiary.tasks.cube; walk, swim: distance travelled by the centre of mass).
 
 Disqualification. A creature that cannot develop, is not viable, or trips a guard
 (world.guards) gets fitness 0 and its reason; the other side wins with fitness 2 (both 0 when
@@ -35,13 +36,12 @@ both fail). ended is "not-viable" when a creature failed before the relaxation, 
 when a guard tripped. Nothing raises out of `contest`, `solo` or `run_contest` because of a
 creature.
 
-Solo. One creature with the cube, scored against a phantom opponent that stays where the
-starting plane meets the ground: fitness = 1 + (PLANE_DISTANCE - d) / (PLANE_DISTANCE + d), in
-[0, 2]; 1 for a creature that ends where it would by falling over. The result's second entries
-are fitness 0, distance inf and disqualified None.
+Solo. One creature (walk and swim always; the cube scored against a phantom opponent at the
+starting plane's foot). The result's second entries are fitness 0, distance inf and
+disqualified None.
 
 Cost: the physics steps of every phase (repel, relaxation, contest) times the moving bodies of
-the model (creature parts and cube), a deterministic measure of work. With `max_cost` set, a contest stops before the step that would
+the model (creature parts, and the cube if any), a deterministic measure of work. With `max_cost` set, a contest stops before the step that would
 exceed it, with ended "cut" and fitness 0 for both (the evolution's straggler rule).
 """
 
@@ -55,7 +55,7 @@ from dataclasses import asdict, dataclass, field, replace
 import mujoco
 import numpy as np
 
-from bestiary import checks
+from bestiary import checks, tasks
 from bestiary.brain import Brain
 from bestiary.checks import bounded
 from bestiary.develop import develop
@@ -66,7 +66,8 @@ from bestiary.world import arena, build, guards
 from bestiary.world.guards import GuardConfig
 from bestiary.world.sensors import ACTIVE, PASSIVE, REPEL, REST, STILL, WARNED, Ticker
 
-CONTROL_CREDIT = 0.1  # m, the most a distance is reduced for touching the cube's far side
+# The cube task's scoring, also here where it always was (the README's API)
+from bestiary.tasks.cube import CONTROL_CREDIT, control_credit, fitness, score, solo_fitness  # noqa: E402, F401
 
 
 @dataclass(frozen=True)
@@ -88,18 +89,22 @@ class ContestConfig:
     # None: the paper's exact start; else a seeded jitter of it
     placement_seed: int | None = bounded(None, 0, None, integer=True, optional=True)
     guard: GuardConfig = GuardConfig()  # the guards' thresholds (world.guards)
+    task: str = tasks.DEFAULT  # what the trial asks (bestiary.tasks.NAMES)
 
     def __post_init__(self) -> None:
-        checks.enforce(self, checks.nested("guard", self.guard, GuardConfig))
+        task = tasks.problem(self.task)
+        checks.enforce(self, checks.nested("guard", self.guard, GuardConfig) + ([("task", task)] if task else []))
 
 
 @dataclass(frozen=True)
 class ContestResult:
     """The outcome of a contest (or of `solo`, whose second entries are placeholders).
 
-    distance: scoring distances (m, after the control credit; inf if never scored); reach:
-    the plain shortest distances; control: the credit subtracted; sim_time: simulated contest
-    seconds; steps: contest physics steps; cost: see the module docstring.
+    distance: each creature's score in the task's unit (`tasks.get(task).score_kind`; the cube:
+    distance to the cube, m, after the control credit; inf if never scored); reach: the cube's
+    plain shortest distances (the score itself for other tasks); control: the credit
+    subtracted; sim_time: simulated contest seconds; steps: contest physics steps; cost: see the
+    module docstring; task: the task's name.
     """
 
     fitness: tuple[float, float]
@@ -112,6 +117,7 @@ class ContestResult:
     reach: tuple[float, float] = (math.inf, math.inf)
     control: tuple[float, float] = (0.0, 0.0)
     solo: bool = False
+    task: str = tasks.DEFAULT
 
     def to_dict(self) -> dict:
         """JSON-ready: tuples become lists, infinite distances None."""
@@ -241,10 +247,10 @@ def _too_many(phenotype: Phenotype, config: ContestConfig) -> str | None:
 
 @dataclass(eq=False)
 class Arena:
-    """One contest world (ground, cube, one or two creatures) and where everything lives in it.
+    """One trial's world (the task's scene, one or two creatures) and where everything lives in it.
 
     Preparation (`prepare`) runs the repel and relaxation in an arena of one creature, parked
-    (PARKING metres from the cube plus its own size) where nothing else can touch it.
+    (PARKING metres from the origin plus its own size) where nothing else can touch it.
     After `place`, `data` holds the starting state of the contest and `spec` holds it too, as
     keyframe "start" (added after `model` was compiled; recompile the spec for a model with
     the keyframe, the layout is the same).
@@ -255,22 +261,26 @@ class Arena:
     data: mujoco.MjData
     creatures: tuple[build.CreatureIndex, ...]
     phenotypes: tuple[Phenotype, ...]
-    cube_body: int
+    cube_body: int  # -1 without a cube
     ticker: Ticker
     brains: tuple[Brain, ...]
+    task: tasks.Task
+    start_com: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # set by `place`
 
     @classmethod
     def of(cls, phenotypes: tuple[Phenotype, ...], config: ContestConfig) -> Arena:
-        spec = arena.arena_spec(phenotypes, config.timestep)
+        task = tasks.get(config.task)
+        spec = arena.arena_spec(phenotypes, config.timestep, task.scene)
         model = spec.compile()
         data = mujoco.MjData(model)
         creatures = tuple(build.index_creature(model, p.body, arena.PREFIXES[k]) for k, p in enumerate(phenotypes))
         brains = tuple(Brain(p.wiring) for p in phenotypes)
-        cube = model.body(arena.CUBE).id
-        ticker = Ticker(model, data, creatures, brains, cube, config.guard, still_distance=config.still_distance,
-                        still_seconds=config.still_seconds, relax_rest=config.relax_rest,
-                        relax_settle=config.relax_settle)  # fmt: skip
-        return cls(spec, model, data, creatures, phenotypes, cube, ticker, brains)
+        cube = model.body(arena.CUBE).id if task.scene.cube else -1
+        world = cls(spec, model, data, creatures, phenotypes, cube, None, brains, task)  # type: ignore[arg-type]
+        world.ticker = Ticker(model, data, creatures, brains, task.target(world), config.guard,
+                              still_distance=config.still_distance, still_seconds=config.still_seconds,
+                              relax_rest=config.relax_rest, relax_settle=config.relax_settle)  # fmt: skip
+        return world
 
     def corners(self, k: int) -> np.ndarray:
         """(n_parts, 8, 3) world corners of creature k's boxes (from the current kinematics)."""
@@ -278,7 +288,7 @@ class Arena:
         return arena.box_corners(self.data.xpos[c.bodies], self.data.xmat[c.bodies], c.half_size)
 
     def park(self) -> None:
-        """Creatures in their developed poses, far from the cube and each other, at rest."""
+        """Creatures in their developed poses, far from the origin and each other, at rest."""
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         mujoco.mj_forward(m, d)
@@ -292,10 +302,11 @@ class Arena:
         """Viability: push every creature's own parts apart, without gravity or ground."""
         m, d = self.model, self.data
         gravity = int(mujoco.mjtDisableBit.mjDSBL_GRAVITY)
-        ground = m.geom("ground").id
-        saved = int(m.geom_contype[ground]), int(m.geom_conaffinity[ground])
+        ground = m.geom("ground").id if self.task.scene.ground else -1
+        saved = (int(m.geom_contype[ground]), int(m.geom_conaffinity[ground])) if ground >= 0 else (0, 0)
         m.opt.disableflags |= gravity
-        m.geom_contype[ground] = m.geom_conaffinity[ground] = 0
+        if ground >= 0:
+            m.geom_contype[ground] = m.geom_conaffinity[ground] = 0
         try:
             mujoco.mj_forward(m, d)
             phase = _run(m, d, self.ticker, REPEL, round(config.repel_seconds / config.timestep), budget)
@@ -309,7 +320,8 @@ class Arena:
             return reasons
         finally:
             m.opt.disableflags &= ~gravity
-            m.geom_contype[ground], m.geom_conaffinity[ground] = saved
+            if ground >= 0:
+                m.geom_contype[ground], m.geom_conaffinity[ground] = saved
 
     def self_penetration(self) -> list[float]:
         """Per creature, the deepest penetration between two of its own geoms now, m."""
@@ -330,39 +342,36 @@ class Arena:
         return out
 
     def relax(self, config: ContestConfig, budget: _Budget) -> list[str | None]:
-        """Each creature, lowered onto the ground at rest with effectors off, settles."""
+        """Each creature, at rest with effectors off (and lowered onto the ground, if any), settles."""
         m, d = self.model, self.data
         d.qvel[:] = 0.0
         d.ctrl[:] = 0.0
         mujoco.mj_forward(m, d)
-        for k, c in enumerate(self.creatures):
-            d.qpos[c.qpos.start + 2] -= self.corners(k)[..., 2].min()
+        if self.task.scene.ground:
+            for k, c in enumerate(self.creatures):
+                d.qpos[c.qpos.start + 2] -= self.corners(k)[..., 2].min()
         mujoco.mj_forward(m, d)
         phase = _run(m, d, self.ticker, PASSIVE, round(config.relax_seconds / config.timestep), budget, stop=REST)
         return _reasons(phase, len(self.creatures))
 
     def place(self, placement_seed: int | None = None) -> None:
-        """Wedge each relaxed creature into its starting zone, at rest; time restarts at 0.
+        """Put each relaxed creature at its start as the task says (`Task.place`; the cube:
+        wedged into its starting zone), at rest; time restarts at 0 and each centre of mass
+        is recorded (`start_com`).
 
         With a seed, each start is turned and shifted sideways a little (arena.jitter)."""
         m, d = self.model, self.data
         mujoco.mj_forward(m, d)
-        for k, c in enumerate(self.creatures):
-            com = d.subtree_com[c.root].copy()
-            turn, shift = (0.0, 0.0) if placement_seed is None else arena.jitter(placement_seed, k)
-            yaw, offset = arena.placement(self.corners(k), com, k, turn, shift)
-            start = c.qpos.start
-            d.qpos[start : start + 7] = arena.transform_free(d.qpos[start : start + 7], yaw, offset)
-        cube = m.jnt_qposadr[m.body_jntadr[self.cube_body]]
-        d.qpos[cube : cube + 7] = m.qpos0[cube : cube + 7]
+        self.task.place(self, placement_seed)
         d.qvel[:] = 0.0
         d.ctrl[:] = 0.0
         d.time = 0.0
         mujoco.mj_forward(m, d)
+        self.start_com = np.array([d.subtree_com[c.root] for c in self.creatures])
         self.spec.add_key(name="start", qpos=d.qpos.copy())
 
 
-PARKING = 5.0  # m between the cube and a parked creature, beyond twice its own reach
+PARKING = 5.0  # m between the origin (the cube) and a parked creature, beyond twice its own reach
 
 
 @dataclass(frozen=True, eq=False)
@@ -455,7 +464,7 @@ def _prepare(creatures: tuple[Genome | Phenotype, ...], config: ContestConfig, b
 def _compile_problem(phenotype: Phenotype, config: ContestConfig) -> str | None:
     """Why MuJoCo cannot build this creature on its own, or None."""
     try:
-        arena.solo_spec(phenotype, config.timestep).compile()
+        arena.solo_spec(phenotype, config.timestep, tasks.get(config.task).scene).compile()
     except Exception as exc:
         return f"cannot simulate: {exc}".replace("\n", " ")
     return None
@@ -471,7 +480,7 @@ def viability(creature: Genome | Phenotype, config: ContestConfig = ContestConfi
 
 def build_arena(a: Genome | Phenotype, b: Genome | Phenotype | None = None,
                 config: ContestConfig = ContestConfig()) -> Arena:  # fmt: skip
-    """The arena at the start of a contest of a and b (or of a alone), relaxed and placed:
+    """The arena at the start of a trial of a and b (or of a alone), relaxed and placed:
     for export (`arena.spec.to_xml()`) or rendering. Raises ValueError with the reasons if a
     creature cannot enter."""
     reasons: list[str | None] = [None, None]
@@ -479,53 +488,6 @@ def build_arena(a: Genome | Phenotype, b: Genome | Phenotype | None = None,
     if ended:
         raise ValueError("; ".join(f"creature {arena.PREFIXES[k]}: {r}" for k, r in enumerate(reasons) if r))
     return world
-
-
-# ---------------------------------------------------------------------------------------------
-# Scoring
-
-
-def fitness(d1: float, d2: float) -> tuple[float, float]:
-    """The paper's relative fitness of two distances: each in [0, 2], summing to 2."""
-    total = d1 + d2
-    if not total > 0:
-        return 1.0, 1.0
-    f1 = min(2.0, max(0.0, 1.0 + (d2 - d1) / total))
-    return f1, 2.0 - f1
-
-
-def solo_fitness(d: float) -> float:
-    """A lone creature's fitness against a phantom opponent at the starting plane's foot."""
-    return fitness(d, arena.PLANE_DISTANCE)[0]
-
-
-def control_credit(contact_points: np.ndarray, centre: np.ndarray, com: np.ndarray) -> float:
-    """Distance credit for touching the cube on the far side from the creature's mass, m."""
-    if len(contact_points) == 0:
-        return 0.0
-    u = np.asarray(contact_points, float) - centre
-    w = np.asarray(com, float) - centre
-    cos = (u @ w) / np.maximum(np.linalg.norm(u, axis=1) * np.linalg.norm(w), 1e-12)
-    return CONTROL_CREDIT * float(max(0.0, -cos.min()))
-
-
-def score(world: Arena) -> tuple[list[float], list[float]]:
-    """(reach, control credit) of each creature in the arena's current state (after mj_forward)."""
-    model, data = world.model, world.data
-    centre = data.xpos[world.cube_body].copy()
-    cube_geom = int(model.body_geomadr[world.cube_body])
-    n = data.ncon
-    geoms = data.contact.geom[:n].copy() if n else np.zeros((0, 2), int)
-    points = data.contact.pos[:n].copy() if n else np.zeros((0, 3))
-    exclude = data.contact.exclude[:n] if n else np.zeros(0, int)
-    reach, credit = [], []
-    for c in world.creatures:
-        b = c.bodies
-        reach.append(arena.box_distance(centre, data.xpos[b], data.xmat[b], c.half_size))
-        mine = np.isin(model.geom_bodyid[geoms], b) if n else np.zeros((0, 2), bool)
-        touching = ((mine[:, 0] & (geoms[:, 1] == cube_geom)) | (mine[:, 1] & (geoms[:, 0] == cube_geom))) & (exclude == 0)
-        credit.append(control_credit(points[touching], centre, data.subtree_com[c.root]))
-    return reach, credit
 
 
 # ---------------------------------------------------------------------------------------------
@@ -549,7 +511,7 @@ def run_contest(
     """Development, viability, relaxation, placement, simulation and scoring.
 
     Each side is a genome (developed here) or an already developed phenotype; b None runs a
-    solo. `record` receives the arena and qpos frames; `on_step(model, data, step)` is called
+    solo (the only kind of trial the walk and swim tasks have: ValueError for two creatures). `record` receives the arena and qpos frames; `on_step(model, data, step)` is called
     after every contest physics step (a viewer, or a test tampering with the state). A bad
     creature is a disqualification, never an exception.
     """
@@ -570,8 +532,11 @@ def run_contest(
             reach=tuple(float(x) for x in reach),
             control=tuple(float(x) for x in control),
             solo=solo,
+            task=config.task,
         )
 
+    if problem := tasks.problem(config.task, 1 if solo else 2):
+        raise ValueError(f"task: {problem}")
     try:
         world, ended = _prepare((a,) if solo else (a, b), config, budget, reasons)
         if ended:
@@ -616,19 +581,21 @@ def _contest(world: Arena, config: ContestConfig, budget: _Budget, reasons: list
         return result("disqualified", steps=phase.steps)
     ended = "still" if phase.result & STILL else "time"
     mujoco.mj_forward(m, d)
-    reach, credit = score(world)
-    dist = [max(r - c, 0.0) for r, c in zip(reach, credit)]
+    measure = world.task.measure(world)
+    fit = world.task.fitness(measure.score)
     if len(world.creatures) == 1:
-        return result(ended, fit=(solo_fitness(dist[0]), 0.0), dist=(dist[0], math.inf),
-                      reach=(reach[0], math.inf), control=(credit[0], 0.0), steps=phase.steps)  # fmt: skip
-    return result(ended, fit=fitness(dist[0], dist[1]), dist=dist, reach=reach, control=credit, steps=phase.steps)
+        return result(ended, fit=fit, dist=(measure.score[0], math.inf), reach=(measure.reach[0], math.inf),
+                      control=(measure.control[0], 0.0), steps=phase.steps)  # fmt: skip
+    return result(ended, fit=fit, dist=measure.score, reach=measure.reach, control=measure.control,
+                  steps=phase.steps)  # fmt: skip
 
 
 def contest(a: Genome | Phenotype, b: Genome | Phenotype, config: ContestConfig = ContestConfig()) -> ContestResult:
-    """Develop two genomes and hold their contest (see the module docstring)."""
+    """Develop two genomes and hold their contest (see the module docstring; the cube task)."""
     return run_contest(a, b, config)
 
 
 def solo(a: Genome | Phenotype, config: ContestConfig = ContestConfig()) -> ContestResult:
-    """One creature alone with the cube, scored against the phantom opponent (module docstring)."""
+    """One creature's trial of the configured task: alone with the cube, scored against the
+    phantom opponent, by default; walking or swimming with `ContestConfig(task="walk")` etc."""
     return run_contest(a, None, config)

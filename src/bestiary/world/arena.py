@@ -1,4 +1,5 @@
-"""The arena of paper §2: ground, cube, and the starting zones behind diagonal planes.
+"""The arena of paper §2: ground, cube, and the starting zones behind diagonal planes; and the
+scene options other tasks use instead (`Scene`: no cube, water without ground or gravity).
 
 Geometry (metres, world frame, z up, cube centre above the origin):
 
@@ -20,6 +21,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -42,6 +44,25 @@ _CORNER_SIGNS = np.array(
 )
 
 
+@dataclass(frozen=True)
+class Scene:
+    """What a task puts in the world besides its creatures (bestiary.tasks).
+
+    ground: the plane z = 0; cube: the cube at the origin; gravity: m/s^2 downwards (0 for none);
+    density (kg/m^3) and viscosity (Pa s) of the medium: both 0 is vacuum (MuJoCo's fluid
+    model off); water is 1000 and about 0.0009, with MuJoCo's inertia-box fluid model.
+    """
+
+    ground: bool = True
+    cube: bool = True
+    gravity: float = build.GRAVITY
+    density: float = 0.0
+    viscosity: float = 0.0
+
+
+CUBE_SCENE = Scene()  # paper §2
+
+
 def add_cube(spec: mujoco.MjSpec) -> None:
     """The cube, resting on the ground at the origin, with a free joint named "cube"; its
     contacts are world contacts (build.Contacts)."""
@@ -59,30 +80,36 @@ def add_cube(spec: mujoco.MjSpec) -> None:
     )
 
 
-def world_spec(timestep: float) -> mujoco.MjSpec:
-    """An empty world: options and the ground."""
+def world_spec(timestep: float, scene: Scene = CUBE_SCENE) -> mujoco.MjSpec:
+    """A world without creatures or cube: options (gravity and medium as `scene` has them) and
+    the ground if the scene has one."""
     spec = mujoco.MjSpec()
     build.configure(spec, timestep)
-    build.add_ground(spec)
+    spec.option.gravity = (0.0, 0.0, -scene.gravity)
+    spec.option.density, spec.option.viscosity = scene.density, scene.viscosity
+    if scene.ground:
+        build.add_ground(spec)
     return spec
 
 
-def solo_spec(phenotype: Phenotype, timestep: float) -> mujoco.MjSpec:
-    """A creature alone on the ground in its developed pose, prefix "a" (for export, and to
-    find out which creature MuJoCo refuses to compile)."""
-    spec = world_spec(timestep)
+def solo_spec(phenotype: Phenotype, timestep: float, scene: Scene = CUBE_SCENE) -> mujoco.MjSpec:
+    """A creature alone in the scene's world (without the cube) in its developed pose, prefix
+    "a" (for export, and to find out which creature MuJoCo refuses to compile)."""
+    spec = world_spec(timestep, scene)
     build.add_creature(spec, phenotype, PREFIXES[0])
     return spec
 
 
-def arena_spec(phenotypes: Sequence[Phenotype], timestep: float) -> mujoco.MjSpec:
-    """Ground, cube and one or two creatures (prefixes "a", "b") in their developed poses.
+def arena_spec(phenotypes: Sequence[Phenotype], timestep: float, scene: Scene = CUBE_SCENE) -> mujoco.MjSpec:
+    """The scene (by default ground and cube) and one or two creatures (prefixes "a", "b") in
+    their developed poses.
 
     The contest uses this one model for every phase (repel, relaxation, contest); poses are
     set through qpos (`placement`, `transform_free`), not in the spec.
     """
-    spec = world_spec(timestep)
-    add_cube(spec)
+    spec = world_spec(timestep, scene)
+    if scene.cube:
+        add_cube(spec)
     for k, phenotype in enumerate(phenotypes):
         build.add_creature(spec, phenotype, PREFIXES[k], rgba=build.CREATURE_RGBA[k], slot=k)
     return spec

@@ -3,8 +3,8 @@
 Sensor layout per part (genome.model): joint angles 0..2 (radians, MuJoCo's hinge qpos: 0 in
 the developed pose; missing DOFs and the root read 0), contacts 3..8 for faces
 +x,-x,+y,-y,+z,-z (+1 touching, -1 not), 9..11 unit direction to the cube centre in the part's
-frame, 12..14 unit direction to the opponent's centre of mass in the part's frame (zeros when
-there is no opponent, in `solo`).
+frame (zeros when the task has no cube: `Ticker(cube_body=-1)`), 12..14 unit direction to the
+opponent's centre of mass in the part's frame (zeros when there is no opponent, in `solo`).
 
 Contacts: every contact of a part counts (ground, cube, opponent, its own parts, and the
 collision proxy against its parent or child). The face is the one whose outward normal is
@@ -241,9 +241,13 @@ def _sense(buf, cf, ci, ncon, I, S, fa, fb):
             f[at + CONTACT_SENSOR_0 + k] = S[touch + 6 * p + k]
         x = xpos + 3 * b
         r = xmat + 9 * b
-        t = xpos + 3 * cube
-        _direction(f, at + PHOTO_SENSOR_0, buf, r, buf[t] - buf[x], buf[t + 1] - buf[x + 1],
-                   buf[t + 2] - buf[x + 2], mirrored)  # fmt: skip
+        if cube >= 0:
+            t = xpos + 3 * cube
+            _direction(f, at + PHOTO_SENSOR_0, buf, r, buf[t] - buf[x], buf[t + 1] - buf[x + 1],
+                       buf[t + 2] - buf[x + 2], mirrored)  # fmt: skip
+        else:  # no first target (a task without the cube)
+            for k in range(3):
+                f[at + PHOTO_SENSOR_0 + k] = 0.0
         o = I[crow + _K_OPP]
         if o >= 0:
             t = subcom + 3 * o
@@ -849,7 +853,7 @@ class Ticker:
                       owner, model.body_rootid.astype(np.int64)]  # fmt: skip
         header = np.zeros(_IHEADER, np.int64)
         header[_NPARTS], header[_NCRE], header[_NBODY] = n_parts, n_cre, model.nbody
-        header[_CUBE] = max(int(cube_body), 0)
+        header[_CUBE] = max(int(cube_body), -1)  # -1: no first photosensor target, it reads zeros
         header[_INTERVAL] = guard.interval
         header[_PROJECT] = int(conserve_momentum)
         header[_STILL_STEPS] = round(still_seconds / dt)

@@ -1,0 +1,48 @@
+"""Tasks: what a trial asks of its creatures (the contract is `base.Task`).
+
+    tasks.get("walk")          # a Task
+    tasks.NAMES                # ("cube", "walk", "swim")
+
+cube: the contest for the cube of paper §2 (and its solo against a phantom); walk: distance
+walked on flat ground, alone; swim: distance swum in water, alone.
+"""
+
+from __future__ import annotations
+
+from bestiary.tasks.base import Measure, ScoreKind, Task, World
+from bestiary.tasks.cube import Cube
+from bestiary.tasks.swim import Swim
+from bestiary.tasks.walk import Walk
+
+_TASKS: dict[str, Task] = {t.name: t for t in (Cube(), Walk(), Swim())}
+NAMES: tuple[str, ...] = tuple(_TASKS)
+DEFAULT = "cube"
+
+
+def get(name: str) -> Task:
+    """The task named `name`; ValueError ("task: ...", naming the allowed names) if there is none."""
+    found = _TASKS.get(name) if isinstance(name, str) else None
+    if found is None:
+        if not isinstance(name, str) or name not in _REGISTRY:
+            raise ValueError(f"task: {_unknown(name)}")
+        module, _, cls = _REGISTRY[name].partition(":")
+        found = _TASKS[name] = getattr(importlib.import_module(module), cls)()
+    return found
+
+
+def problem(name: object, creatures: int | None = None) -> str | None:
+    """What is wrong with `name` as a task (of `creatures` creatures, if given), without the
+    field's name ("'fly' is not one of cube, walk, swim"), or None."""
+    if not isinstance(name, str) or name not in _REGISTRY:
+        return _unknown(name)
+    allowed = get(name).creatures
+    if creatures is not None and creatures not in allowed:
+        return f"{name!r} takes {' or '.join(map(str, allowed))} creature{'s' if max(allowed) > 1 else ''}, not {creatures}"
+    return None
+
+
+def _unknown(name: object) -> str:
+    return f"{name!r} is not one of {', '.join(NAMES)}"
+
+
+__all__ = ["DEFAULT", "NAMES", "Measure", "ScoreKind", "Task", "World", "get", "problem"]

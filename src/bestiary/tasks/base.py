@@ -1,0 +1,111 @@
+"""The task contract: what a trial asks of its creatures, in the spirit of Gymnasium's `Env`.
+
+A trial (bestiary.contest) has generic phases that know no task: development, viability,
+relaxation, the compiled loop with its guards and its early stop after a second without
+movement. A `Task` supplies the rest, in five members:
+
+- `scene`: what the world holds besides the creatures (ground, cube, gravity, the medium's
+  density and viscosity: world.arena.Scene). Preparation (repel, relaxation) runs in it too, so
+  the preparation cache is keyed by the task.
+- `creatures`: how many creatures a trial takes (the cube: 1 or 2; walk and swim: 1).
+- `place(world, placement_seed)`: after preparation, set each creature's free joint (qpos)
+  to its start; the trial then zeroes velocities and controls and records each creature's
+  centre of mass there (`World.start_com`).
+- `target(world)`: the body the photosensors' first colour points at (sensors 9..11), or -1
+  for none (they read zeros); the second colour is always the opponent.
+- `measure(world)` and `fitness(scores)`: the per-creature score at the end of a trial (in
+  `score_kind`'s unit, e.g. "distance to the cube (m)") and its fitness (>= 0, for selection).
+
+Tasks are stateless singletons named by `name`; a trial is asked for one by name
+(`ContestConfig.task`, `bestiary.tasks.get`).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import ClassVar, Protocol
+
+import mujoco
+import numpy as np
+
+from bestiary.world import arena
+from bestiary.world.build import CreatureIndex
+
+
+class World(Protocol):
+    """What a task sees of a trial's world (bestiary.contest.Arena)."""
+
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    creatures: tuple[CreatureIndex, ...]
+    cube_body: int  # -1 without a cube
+    start_com: np.ndarray  # (creatures, 3): each centre of mass at the start, after `place`
+
+    def corners(self, k: int) -> np.ndarray:
+        """(n_parts, 8, 3) world corners of creature k's boxes, from the current kinematics."""
+        ...
+
+
+@dataclass(frozen=True)
+class ScoreKind:
+    """What a task's score is: label and unit (for tables and plots), and which way is better."""
+
+    label: str  # e.g. "distance to the cube"
+    unit: str  # e.g. "m"
+    lower_is_better: bool
+
+    @property
+    def title(self) -> str:
+        """"label (unit)", e.g. "distance walked (m)"."""
+        return f"{self.label} ({self.unit})"
+
+    def best(self, scores: Sequence[float]) -> float | None:
+        """The best of `scores` (None if there are none)."""
+        if not scores:
+            return None
+        return min(scores) if self.lower_is_better else max(scores)
+
+
+@dataclass(frozen=True)
+class Measure:
+    """A trial's end, per creature: score (ContestResult.distance), reach (the cube task's plain
+    shortest distance; the score itself elsewhere) and control (the cube's control credit, m;
+    0 elsewhere)."""
+
+    score: tuple[float, ...]
+    reach: tuple[float, ...]
+    control: tuple[float, ...]
+
+
+class Task(ABC):
+    """A kind of trial (module docstring)."""
+
+    name: ClassVar[str]
+    scene: ClassVar[arena.Scene]
+    creatures: ClassVar[tuple[int, ...]]  # the creature counts a trial may have
+    score_kind: ClassVar[ScoreKind]
+    fitness_label: ClassVar[str]  # what the fitness is, for plots: "relative fitness", ...
+
+    @abstractmethod
+    def place(self, world: World, placement_seed: int | None) -> None:
+        """Set each prepared creature's free joint in `world.data.qpos` to its start (the
+        kinematics are current on entry); a seed perturbs the start (arena.jitter)."""
+
+    def target(self, world: World) -> int:
+        """The photosensors' first target body: the cube if the scene has one, else -1."""
+        return world.cube_body
+
+    @abstractmethod
+    def measure(self, world: World) -> Measure:
+        """The scores at the end of a trial (after mj_forward)."""
+
+    @abstractmethod
+    def fitness(self, scores: Sequence[float]) -> tuple[float, float]:
+        """Fitness of each creature from its score; (f, 0.0) for one creature."""
+
+
+def com_travel(world: World, k: int) -> np.ndarray:
+    """How far creature k's centre of mass moved since the start: its (dx, dy, dz), m."""
+    return np.asarray(world.data.subtree_com[world.creatures[k].root] - world.start_com[k], float)
