@@ -1,13 +1,15 @@
 """Where fitness tests run (paper §7.3): the Evaluator protocol and its local implementations.
 
-Evolution hands an evaluator a list of tasks, plain picklable data, and gets the results back
-in task order. It never learns where or in which order they ran, so a run's results do not
-depend on the evaluator or the number of workers. Two kinds of task exist:
+Evolution hands an evaluator a list of jobs (`Job`; named so apart from bestiary.tasks, the
+kinds of trial), plain picklable data, and gets the results back in job order. It never learns
+where or in which order they ran, so a run's results do not depend on the evaluator or the
+number of workers. Two kinds of job exist:
 
 - `Check`: is this genome viable, and how many parts does it grow (`Checked`)?
-- `Match`: a contest between two genomes, or a solo trial when `b` is None (`ContestResult`).
+- `Match`: a trial of the configured task (`ContestConfig.task`): a contest between two
+  genomes, or a solo trial when `b` is None (`ContestResult`).
 
-An evaluator is built around one *task function* mapping a task to its result; the default,
+An evaluator is built around one *job function* mapping a job to its result; the default,
 `perform`, calls the contest module. Tests and experiments pass their own top-level (so
 picklable) function instead.
 
@@ -43,7 +45,7 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class Check:
-    """Task: the viability of one genome under a contest configuration."""
+    """A job: the viability of one genome under a contest configuration (its task's scene)."""
 
     genome: Genome
     config: ContestConfig
@@ -59,20 +61,21 @@ class Checked:
 
 @dataclass(frozen=True)
 class Match:
-    """Task: a contest of `a` against `b`, or a solo trial of `a` when `b` is None."""
+    """A job: a contest of `a` against `b`, or a solo trial of `a` when `b` is None, of the
+    task `config.task`."""
 
     a: Genome
     b: Genome | None
     config: ContestConfig
 
 
-Task = Check | Match
+Job = Check | Match
 Result = Any  # Checked for a Check, ContestResult for a Match
-TaskFunction = Callable[[Task], Result]
+JobFunction = Callable[[Job], Result]
 ProgressCallback = Callable[[int, int], None]  # (tasks done, tasks in the batch)
 
 
-def perform(task: Task) -> Result:
+def perform(task: Job) -> Result:
     """The default task function: the real viability check and contest."""
     from bestiary import contest
     from bestiary.develop import grow
@@ -91,7 +94,7 @@ def perform(task: Task) -> Result:
 CRASHED = "crashed the simulator (its worker process died)"
 
 
-def crashed(task: Task) -> Result:
+def crashed(task: Job) -> Result:
     """The result of a task whose process died: not viable, or a contest both sides lose."""
     if isinstance(task, Check):
         return Checked(CRASHED, 0)
@@ -99,13 +102,14 @@ def crashed(task: Task) -> Result:
 
     return ContestResult(fitness=(0.0, 0.0), distance=(math.inf, math.inf),
                          disqualified=(CRASHED, None if task.b is None else CRASHED),
-                         sim_time=0.0, steps=0, ended="disqualified", cost=0, solo=task.b is None)
+                         sim_time=0.0, steps=0, ended="disqualified", cost=0, solo=task.b is None,
+                         task=task.config.task)
 
 
 class Evaluator(Protocol):
     """Runs tasks somewhere and returns their results in task order."""
 
-    def evaluate(self, tasks: Sequence[Task], progress: ProgressCallback | None = None) -> list[Result]:
+    def evaluate(self, tasks: Sequence[Job], progress: ProgressCallback | None = None) -> list[Result]:
         """Results of `tasks`, in order; `progress(done, total)` after each finished task."""
         ...
 
@@ -117,10 +121,10 @@ class Evaluator(Protocol):
 class SerialEvaluator:
     """Runs every task in the calling process, one after another."""
 
-    def __init__(self, function: TaskFunction = perform) -> None:
+    def __init__(self, function: JobFunction = perform) -> None:
         self.function = function
 
-    def evaluate(self, tasks: Sequence[Task], progress: ProgressCallback | None = None) -> list[Result]:
+    def evaluate(self, tasks: Sequence[Job], progress: ProgressCallback | None = None) -> list[Result]:
         results = []
         for task in tasks:
             results.append(self.function(task))
@@ -154,7 +158,7 @@ def _init_worker(path: list[str]) -> None:
     sys.path[:] = path
 
 
-def _context(start_method: str, function: TaskFunction) -> multiprocessing.context.BaseContext:
+def _context(start_method: str, function: JobFunction) -> multiprocessing.context.BaseContext:
     """The multiprocessing context of a pool: for "forkserver", one whose workers never run
     the caller's `__main__`.
 
@@ -231,7 +235,7 @@ class ProcessEvaluator:
     workers finish in.
     """
 
-    def __init__(self, workers: int | None = None, function: TaskFunction = perform,
+    def __init__(self, workers: int | None = None, function: JobFunction = perform,
                  start_method: str | None = None) -> None:
         self.function = function
         self.workers = workers if workers else (os.cpu_count() or 1)
@@ -242,7 +246,7 @@ class ProcessEvaluator:
         return ProcessPoolExecutor(max_workers=workers, mp_context=_context(self.start_method, self.function),
                                    initializer=_init_worker, initargs=(list(sys.path),))
 
-    def evaluate(self, tasks: Sequence[Task], progress: ProgressCallback | None = None) -> list[Result]:
+    def evaluate(self, tasks: Sequence[Job], progress: ProgressCallback | None = None) -> list[Result]:
         if self._pool is None:
             raise RuntimeError("ProcessEvaluator is closed")
         futures: dict[Future[Result], int] = {self._pool.submit(self.function, t): i
@@ -276,7 +280,7 @@ class ProcessEvaluator:
                 finish(i, self._isolated(tasks[i]))
         return results
 
-    def _isolated(self, task: Task) -> Result:
+    def _isolated(self, task: Job) -> Result:
         """`task` run alone in a new process: its result, or `crashed(task)` if it dies."""
         with self._new_pool(1) as pool:
             try:
@@ -296,7 +300,7 @@ class ProcessEvaluator:
         self.close()
 
 
-def make_evaluator(workers: int, function: TaskFunction = perform) -> ProcessEvaluator:
+def make_evaluator(workers: int, function: JobFunction = perform) -> ProcessEvaluator:
     """The evaluator of a run: a process pool of `workers` (0 = os.cpu_count()), even for one.
 
     Even one worker runs in its own process, so a task that kills its process (a fatal error
@@ -317,9 +321,9 @@ class CachingEvaluator:
 
     def __init__(self, inner: Evaluator, capacity: int = 50_000) -> None:
         self.inner, self.capacity, self.hits = inner, capacity, 0
-        self._results: OrderedDict[Task, Result] = OrderedDict()
+        self._results: OrderedDict[Job, Result] = OrderedDict()
 
-    def evaluate(self, tasks: Sequence[Task], progress: ProgressCallback | None = None) -> list[Result]:
+    def evaluate(self, tasks: Sequence[Job], progress: ProgressCallback | None = None) -> list[Result]:
         todo = list(dict.fromkeys(t for t in tasks if t not in self._results))
         known = len(tasks) - len(todo)
         self.hits += known
