@@ -99,11 +99,12 @@ def crashed(task: Job) -> Result:
     if isinstance(task, Check):
         return Checked(CRASHED, 0)
     from bestiary.contest import ContestResult
+    from bestiary.tasks import DEFAULT as DEFAULT_TASK
 
     return ContestResult(fitness=(0.0, 0.0), distance=(math.inf, math.inf),
                          disqualified=(CRASHED, None if task.b is None else CRASHED),
                          sim_time=0.0, steps=0, ended="disqualified", cost=0, solo=task.b is None,
-                         task=task.config.task)
+                         task=getattr(task.config, "task", DEFAULT_TASK))
 
 
 class Evaluator(Protocol):

@@ -11,7 +11,7 @@ SQLite's JSON functions read them, e.g.
 Schema (version 2):
 
     meta(key TEXT PRIMARY KEY, value TEXT)
-        schema, created (UTC, ISO 8601), config (the resolved TOML), seed_genomes (a JSON list,
+        schema, created (UTC, ISO 8601), config (the resolved TOML, its `task` included), seed_genomes (a JSON list,
         per species, of the seed genome's JSON text or null);
         physics_version, bestiary_version, mujoco_version, numba_version, numpy_version (the
         environment that wrote the run, see `bestiary.versions`);
@@ -24,8 +24,9 @@ Schema (version 2):
         wall_seconds: elapsed time (the one non-reproducible number)
     species_metrics(generation, species, best_index, best_fitness, best_distance, mean_fitness,
                     mean_parts, viable, disqualified, cut)   PRIMARY KEY (generation, species)
-        best_distance: the smallest final distance to the cube (metres) any member reached in a
-        contest that stood; mean_parts: over the viable members; viable, disqualified, cut: how
+        best_distance: the best final score of the run's task (bestiary.tasks; the column keeps
+        its first name) any member reached in a contest that stood: for the cube the smallest
+        distance to the cube (metres), for walk and swim the longest distance walked or swum; mean_parts: over the viable members; viable, disqualified, cut: how
         many members were so
     individuals(generation, species, idx, genome, operator, parent_a, parent_b, fitness,
                 viable, reason, parts, contests)   PRIMARY KEY (generation, species, idx)
@@ -38,7 +39,10 @@ Schema (version 2):
              counts_b, fitness_a, fitness_b, distance_a, distance_b, disqualified_a,
              disqualified_b, ended, cost, steps, sim_time, cut)   PRIMARY KEY (generation, number)
         counts_a/counts_b: whether the result counted for that side's fitness; cut: 1 if the
-        contest was cut (over budget, or among the slowest of its generation)
+        contest was cut (over budget, or among the slowest of its generation); species_b,
+        index_b: NULL for a solo trial (pattern "solo"; version-2 databases written before
+        tasks existed declare them NOT NULL and hold no solo trials); distance_a/distance_b:
+        the task's score (the cube: distance to the cube, m)
 
 Version 1 (Bestiary 0.1.0 before this change) is version 2 with each genome a zlib-compressed
 BLOB of the same JSON and no environment entries in meta. Both are read; `Store.upgrade`
@@ -83,7 +87,7 @@ CREATE TABLE individuals (
 CREATE TABLE contests (
     generation INTEGER NOT NULL, number INTEGER NOT NULL, batch INTEGER NOT NULL,
     species_a INTEGER NOT NULL, index_a INTEGER NOT NULL,
-    species_b INTEGER NOT NULL, index_b INTEGER NOT NULL,
+    species_b INTEGER, index_b INTEGER,
     counts_a INTEGER NOT NULL, counts_b INTEGER NOT NULL,
     fitness_a REAL NOT NULL, fitness_b REAL NOT NULL, distance_a REAL, distance_b REAL,
     disqualified_a TEXT, disqualified_b TEXT, ended TEXT NOT NULL, cost INTEGER NOT NULL,

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from bestiary.evolution.patterns import (
+    RULES,
     Outcome,
     Pairing,
     Pattern,
@@ -22,7 +23,8 @@ def play(pattern, eligible, seed=0, k=1, strength=None):
     played, outcomes = [], []
     while batch := schedule.next_batch(outcomes):
         played += batch
-        outcomes = [Outcome((1.5, 0.5) if strength(p.a) > strength(p.b) else (0.5, 1.5)) for p in batch]
+        outcomes = [Outcome((1.0, 0.0) if p.b is None else (1.5, 0.5) if strength(p.a) > strength(p.b)
+                            else (0.5, 1.5)) for p in batch]
     return played
 
 
@@ -42,7 +44,7 @@ def test_one_species_contest_counts_are_the_papers(pattern, formula, n):
     assert len(play(pattern, [range(n)], k=k)) == formula(n, k) == expected_contests(pattern, 1, n, k)
 
 
-@pytest.mark.parametrize("pattern", [p for p in Pattern if p is not Pattern.TOURNAMENT])
+@pytest.mark.parametrize("pattern", [p for p in Pattern if RULES[p].max_species is None])
 @pytest.mark.parametrize("species, n", [(2, 5), (2, 20), (3, 7), (4, 6)])
 def test_several_species_counts_and_only_other_species_meet(pattern, species, n):
     k = 2
@@ -101,7 +103,7 @@ def test_all_vs_best_draws_a_champion_when_the_previous_best_is_missing():
 def test_ineligible_individuals_never_play(pattern):
     eligible = [[0, 2, 3, 6, 7]]
     played = play(pattern, eligible, k=2)
-    assert played and {w[1] for p in played for w in (p.a, p.b)} <= set(eligible[0])
+    assert played and {w[1] for p in played for w in (p.a, p.b) if w is not None} <= set(eligible[0])
 
 
 @pytest.mark.parametrize("pattern", [Pattern.RANDOM, Pattern.K_RANDOM, Pattern.TOURNAMENT])
@@ -145,3 +147,46 @@ def test_score_is_the_mean_of_counted_contests_and_zeroes_on_request():
     assert got[(1, 0)] == pytest.approx(0.5)  # the uncounted 1.8 is left out
     assert got[(1, 3)] == 0.0
     assert (1, 4) not in got
+
+
+# --- the table of patterns (issue 9, item 6) and the solo pattern ---------------------------
+
+
+def test_every_pattern_has_exactly_one_rule():
+    assert set(RULES) == set(Pattern)
+    several = {p for p, rule in RULES.items() if rule.max_species is None}
+    assert several == {Pattern.ALL_VS_ALL, Pattern.RANDOM, Pattern.K_RANDOM, Pattern.ALL_VS_BEST}
+    assert [p for p, rule in RULES.items() if rule.creatures == 1] == [Pattern.SOLO]
+
+
+@pytest.mark.parametrize("n", [1, 2, 7])
+def test_solo_gives_each_eligible_individual_one_trial_alone(n):
+    eligible = [[i for i in range(n) if i != 1]]  # index 1 is not viable
+    played = play(Pattern.SOLO, eligible)
+    assert [p.a for p in played] == [(0, i) for i in eligible[0]]
+    assert all(p.b is None and p.counts == (True, False) for p in played)
+    assert expected_contests(Pattern.SOLO, 1, n) == n
+
+
+def test_solo_scores_each_individual_by_its_own_trial():
+    played = play(Pattern.SOLO, [[0, 1, 2]])
+    assert score(played, [(0.5, 0.0), (2.5, 0.0), (1.0, 0.0)], zeroed={(0, 2)}) == {
+        (0, 0): 0.5, (0, 1): 2.5, (0, 2): 0.0}
+
+
+def test_solo_needs_one_species():
+    with pytest.raises(ValueError, match=r"^pattern: 'solo' needs species = 1, not 2"):
+        Schedule(Pattern.SOLO, [[0], [0]], np.random.default_rng(0))
+
+
+def test_a_rule_added_to_the_table_is_all_a_pattern_needs(monkeypatch):
+    """Adding a pattern touches one place: the table (here a stand-in for an existing name)."""
+    from bestiary.evolution import patterns
+
+    rule = patterns.Rule(contests=lambda s, n, k: 1, pair=lambda e, rng, k: [Pairing((0, e[0][0]), (0, e[0][-1]))],
+                         max_species=1, why=" (test)")
+    monkeypatch.setitem(patterns.RULES, Pattern.RANDOM, rule)
+    assert play(Pattern.RANDOM, [[3, 4, 5]]) == [Pairing((0, 3), (0, 5))]
+    assert expected_contests(Pattern.RANDOM, 1, 10) == 1
+    with pytest.raises(ValueError, match=r"'random' needs species = 1, not 2 \(test\)"):
+        Schedule(Pattern.RANDOM, [[0], [0]], np.random.default_rng(0))

@@ -31,12 +31,12 @@ from typing import Any
 
 import tomli_w
 
-from bestiary import checks
+from bestiary import checks, tasks
 from bestiary.checks import bounded
 from bestiary.cluster import ClusterConfig
 from bestiary.contest import ContestConfig
 from bestiary.evolution.mutate import MutationConfig
-from bestiary.evolution.patterns import Pattern
+from bestiary.evolution.patterns import RULES, Pattern
 from bestiary.genome.io import is_example
 from bestiary.genome.random import RandomSize
 
@@ -66,6 +66,8 @@ class RunConfig:
     species, population: how many species and the fixed size of each (individuals compete only
         against other species when there are several).
     generations: generations to evaluate (numbered 0 to generations - 1).
+    task: what a trial asks (bestiary.tasks: "cube", "walk", "swim"); walk and swim take one
+        creature, so they need pattern "solo" (each individual alone) and one species.
     pattern: competition pattern (see `patterns`); opponents: k for "k-random" (at most the
         possible opponents: population - 1 with one species, else the other species' members).
     survival: the fraction that survives each generation (§7; the paper used 1/5).
@@ -87,6 +89,7 @@ class RunConfig:
     species: int = bounded(2, 1, 16, integer=True)
     population: int = bounded(30, 2, 10000, integer=True)
     generations: int = bounded(20, 1, 1_000_000, integer=True)
+    task: str = tasks.DEFAULT
     pattern: str = Pattern.ALL_VS_BEST.value
     opponents: int = bounded(3, 1, 100, integer=True)
     survival: float = bounded(0.2, 0.0, 1.0, open_low=True, open_high=True)
@@ -116,8 +119,8 @@ class RunConfig:
 
     @property
     def contest_config(self) -> ContestConfig:
-        """The ContestConfig every contest of the run uses (with the cost budget)."""
-        return replace(self.contest, max_cost=self.contest_max_cost)
+        """The ContestConfig every contest of the run uses (with the cost budget and the task)."""
+        return replace(self.contest, max_cost=self.contest_max_cost, task=self.task)
 
 
 def _rules(c: RunConfig) -> list[checks.Problem]:
@@ -129,9 +132,11 @@ def _rules(c: RunConfig) -> list[checks.Problem]:
     patterns = [p.value for p in Pattern]
     if c.pattern not in patterns:
         errors.append(("pattern", f"{c.pattern!r} is not one of {', '.join(patterns)}"))
-    elif c.pattern == Pattern.TOURNAMENT.value and c.species != 1:
-        errors.append(("pattern", f"'tournament' needs species = 1, not {c.species} "
-                       "(paper §3: it does not apply easily to several species)"))
+    elif "species" not in bad and (problem := RULES[Pattern(c.pattern)].species_problem(Pattern(c.pattern), c.species)):
+        errors.append(("pattern", problem))
+    elif problem := tasks.problem(c.task, RULES[Pattern(c.pattern)].creatures):
+        hint = f" (pattern {c.pattern!r} pairs two; use pattern = \"solo\")" if c.task in tasks.NAMES else ""
+        errors.append(("task", problem + hint))
     elif c.pattern == Pattern.K_RANDOM.value and not bad & {"species", "population", "opponents"}:
         possible = c.population - 1 if c.species == 1 else (c.species - 1) * c.population
         if c.opponents > possible:
@@ -162,7 +167,7 @@ def _is_real(value: object) -> bool:
 # --- plain data and TOML ---
 
 _TABLES = ("contest", "mutation", "random")
-_NOT_IN_CONTEST = {"max_cost": "contest_max_cost"}  # ContestConfig fields set elsewhere
+_NOT_IN_CONTEST = {"max_cost": "contest_max_cost", "task": "task"}  # ContestConfig fields set elsewhere
 
 
 _DEFAULT = RunConfig()

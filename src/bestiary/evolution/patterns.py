@@ -10,6 +10,14 @@ With S > 1 species of N each: all-vs-all C(S, 2) N^2; k random k ceil(S N / 2); 
 S (S - 1) N - C(S, 2), since the bests of two species meet once. The tournament needs one species:
 as the paper says, it does not apply easily to several.
 
+Solo: no pairing at all; every eligible individual has one trial alone (a `Pairing` whose b is
+None), S N trials: the pattern of the tasks that take one creature (walking, swimming), and of the
+cube against its phantom. It needs one species (with nobody to meet, species would be separate
+runs).
+
+Each pattern is one entry of `RULES` (how it pairs, how many contests it expects, which species
+counts it allows, how many creatures a contest takes): adding a pattern touches that table.
+
 Each pairing says for which side its result counts (`counts`). It counts for both sides
 everywhere except in all-vs-best with several species: there a species' best of the previous
 generation, the one-to-beat, is scored only by its own contest against the other species' best,
@@ -31,7 +39,7 @@ those who go further are measured against stronger opponents.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from enum import Enum
 
@@ -48,14 +56,16 @@ class Pattern(str, Enum):
     K_RANDOM = "k-random"  # k random opponents
     TOURNAMENT = "tournament"
     ALL_VS_BEST = "all-vs-best"
+    SOLO = "solo"  # no opponent: each individual alone (tasks of one creature)
 
 
 @dataclass(frozen=True)
 class Pairing:
-    """One contest to play: side a against side b, and for which sides the result counts."""
+    """One contest to play: side a against side b (None: a alone, a solo trial), and for which
+    sides the result counts."""
 
     a: Who
-    b: Who
+    b: Who | None
     counts: tuple[bool, bool] = (True, True)
 
 
@@ -79,29 +89,27 @@ class Schedule:
     def __init__(self, pattern: Pattern | str, eligible: Sequence[Sequence[int]],
                  rng: np.random.Generator, opponents: int = 1) -> None:
         self.pattern = Pattern(pattern)
+        self.rule = RULES[self.pattern]
         self.eligible = [list(e) for e in eligible]
         self.rng = rng
         self.opponents = opponents
-        if self.pattern is Pattern.TOURNAMENT and len(self.eligible) != 1:
-            raise ValueError("pattern: 'tournament' needs exactly one species")
+        if problem := self.rule.species_problem(self.pattern, len(self.eligible)):
+            raise ValueError(f"pattern: {problem}")
         self._started = False
         self._alive: list[Who] = []
         self._last: list[Pairing] = []
         self._bye: list[Who] = []
 
     def next_batch(self, outcomes: Sequence[Outcome] = ()) -> list[Pairing]:
-        if self.pattern is Pattern.TOURNAMENT:
-            return self._tournament_round(outcomes)
+        """The next batch of pairings given the outcomes of the last (empty: the generation is
+        done)."""
+        if self.rule.rounds is not None:
+            return self.rule.rounds(self, outcomes)
         if self._started:
             return []
         self._started = True
-        if self.pattern is Pattern.ALL_VS_ALL:
-            return all_vs_all(self.eligible)
-        if self.pattern is Pattern.RANDOM:
-            return random_opponents(self.eligible, 1, self.rng)
-        if self.pattern is Pattern.K_RANDOM:
-            return random_opponents(self.eligible, self.opponents, self.rng)
-        return all_vs_best(self.eligible, self.rng)
+        assert self.rule.pair is not None
+        return self.rule.pair(self.eligible, self.rng, self.opponents)
 
     def _tournament_round(self, outcomes: Sequence[Outcome]) -> list[Pairing]:
         if not self._started:
@@ -186,6 +194,11 @@ def all_vs_best(eligible: Sequence[Sequence[int]], rng: np.random.Generator) -> 
     return pairings
 
 
+def solo(eligible: Sequence[Sequence[int]]) -> list[Pairing]:
+    """Every eligible individual alone, species after species, in index order."""
+    return [Pairing((s, i), None, (True, False)) for s, members in enumerate(eligible) for i in members]
+
+
 def champion(members: Sequence[int], rng: np.random.Generator) -> int | None:
     """The one-to-beat among eligible `members`: index 0 (the previous best) if eligible, else
     one drawn at random; None if there is nobody."""
@@ -204,7 +217,7 @@ def score(pairings: Sequence[Pairing], fitness: Sequence[tuple[float, float]],
     count: dict[Who, int] = {}
     for p, f in zip(pairings, fitness, strict=True):
         for who, value, counted in ((p.a, f[0], p.counts[0]), (p.b, f[1], p.counts[1])):
-            if counted:
+            if counted and who is not None:
                 total[who] = total.get(who, 0.0) + value
                 count[who] = count.get(who, 0) + 1
     return {who: 0.0 if who in zeroed else total[who] / count[who] for who in total}
@@ -212,12 +225,53 @@ def score(pairings: Sequence[Pairing], fitness: Sequence[tuple[float, float]],
 
 def expected_contests(pattern: Pattern | str, species: int, population: int, opponents: int = 1) -> int:
     """The number of contests a generation plays when everyone is eligible (see the docstring)."""
-    s, n, pattern = species, population, Pattern(pattern)
-    if pattern is Pattern.ALL_VS_ALL:
-        return n * (n - 1) // 2 if s == 1 else s * (s - 1) // 2 * n * n
-    if pattern in (Pattern.RANDOM, Pattern.K_RANDOM):
-        k = 1 if pattern is Pattern.RANDOM else opponents
-        return k * -(-s * n // 2)
-    if pattern is Pattern.TOURNAMENT:
-        return n - 1
-    return n - 1 if s == 1 else s * (s - 1) * n - s * (s - 1) // 2
+    return RULES[Pattern(pattern)].contests(species, population, opponents)
+
+
+@dataclass(frozen=True)
+class Rule:
+    """One competition pattern: how it pairs, what it expects, what it allows.
+
+    pair(eligible, rng, opponents): the pairings of a one-batch pattern; rounds(schedule,
+    outcomes): the next batch of a pattern played in rounds (instead of pair); contests(species,
+    population, opponents): contests of a generation when everyone is eligible; max_species:
+    the most species it allows (None: any), with `why` for the error; creatures: how many
+    creatures a contest takes (2, or 1 for solo trials: the task must allow that many).
+    """
+
+    contests: Callable[[int, int, int], int]
+    pair: Callable[[Sequence[Sequence[int]], np.random.Generator, int], list[Pairing]] | None = None
+    rounds: Callable[[Schedule, Sequence[Outcome]], list[Pairing]] | None = None
+    max_species: int | None = None
+    why: str = ""
+    creatures: int = 2
+
+    def species_problem(self, pattern: Pattern, species: int) -> str | None:
+        """Why `species` species cannot play this pattern (without the field's name), or None."""
+        if self.max_species is None or species <= self.max_species:
+            return None
+        return f"{pattern.value!r} needs species = {self.max_species}, not {species}{self.why}"
+
+
+RULES: dict[Pattern, Rule] = {
+    Pattern.ALL_VS_ALL: Rule(
+        contests=lambda s, n, k: n * (n - 1) // 2 if s == 1 else s * (s - 1) // 2 * n * n,
+        pair=lambda eligible, rng, k: all_vs_all(eligible)),
+    Pattern.RANDOM: Rule(
+        contests=lambda s, n, k: -(-s * n // 2),
+        pair=lambda eligible, rng, k: random_opponents(eligible, 1, rng)),
+    Pattern.K_RANDOM: Rule(
+        contests=lambda s, n, k: k * -(-s * n // 2),
+        pair=lambda eligible, rng, k: random_opponents(eligible, k, rng)),
+    Pattern.TOURNAMENT: Rule(
+        contests=lambda s, n, k: n - 1,
+        rounds=Schedule._tournament_round, max_species=1,
+        why=" (paper §3: it does not apply easily to several species)"),
+    Pattern.ALL_VS_BEST: Rule(
+        contests=lambda s, n, k: n - 1 if s == 1 else s * (s - 1) * n - s * (s - 1) // 2,
+        pair=lambda eligible, rng, k: all_vs_best(eligible, rng)),
+    Pattern.SOLO: Rule(
+        contests=lambda s, n, k: s * n,
+        pair=lambda eligible, rng, k: solo(eligible), max_species=1,
+        why=" (solo trials meet nobody: separate species would be separate runs)", creatures=1),
+}

@@ -22,6 +22,11 @@ exactly what an uninterrupted run would: every random draw comes from a stream n
 (seed, generation, species, purpose) and every contest is a deterministic function of its two
 genomes and the contest configuration.
 
+The task (`RunConfig.task`, bestiary.tasks) decides what a trial is; with the "solo" pattern
+(the tasks of one creature: walking, swimming) each eligible individual has one trial alone, and
+a species' best score (metrics' best_distance) is the best of its task's score: the smallest
+distance to the cube, the longest distance walked or swum.
+
 Fitness (paper §2, §3): the mean of an individual's counted contest fitnesses (see `patterns`),
 zero when it is not viable, was disqualified in any contest (a physics blow-up or the like),
 played a counted contest that was cut, or had no opponent.
@@ -42,7 +47,7 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-from bestiary import versions
+from bestiary import tasks, versions
 from bestiary.cluster import evaluator_for
 from bestiary.compute import CachingEvaluator, Check, Evaluator, Match, stragglers
 from bestiary.evolution import config as config_io
@@ -116,8 +121,9 @@ class Run:
     @property
     def metrics(self) -> list[dict[str, Any]]:
         """Per complete generation: generation, contests, cut, cost, rounds, wall_seconds, and
-        per species (lists indexed by species) best_index, best_fitness, best_distance
-        (metres), mean_fitness, mean_parts, viable, disqualified, cut_individuals."""
+        per species (lists indexed by species) best_index, best_fitness, best_distance (the best
+        of the task's score: `tasks.get(run.config.task).score_kind`, e.g. distance to the cube,
+        m), mean_fitness, mean_parts, viable, disqualified, cut_individuals."""
         with Store.open(self.path) as store:
             return _metrics(store)
 
@@ -359,7 +365,7 @@ def _continue(path: Path, evaluator: Evaluator | None, progress: Progress | None
                                                mutation=config.mutation)
                                for s in range(config.species)]
                     contests, rounds = _evaluate(g, members, config, evaluator, progress, 0), 1
-                rows = _rows(g, members, contests, rounds, time.perf_counter() - started)
+                rows = _rows(g, members, contests, rounds, time.perf_counter() - started, config.task)
                 store.write_generation(*rows)
                 # Breed from what was stored, so an uninterrupted run and a resumed one read
                 # the same data.
@@ -407,12 +413,13 @@ def _evaluate(generation: int, members: list[list[Individual]], config: RunConfi
     outcomes: list[Outcome] = []
     batch = 0
     while pairings := schedule.next_batch(outcomes):
-        label = "contests" if config.pattern != "tournament" else f"tournament round {batch + 1}"
+        label = {"tournament": f"tournament round {batch + 1}", "solo": "solo trials"}.get(config.pattern, "contests")
         if round_:
             label += f" (redraw {round_})"
         progress.batch(generation, label, len(pairings))
-        tasks = [Match(members[p.a[0]][p.a[1]].genome, members[p.b[0]][p.b[1]].genome, cc) for p in pairings]
-        results = evaluator.evaluate(tasks, progress.advance)
+        jobs = [Match(members[p.a[0]][p.a[1]].genome, None if p.b is None else members[p.b[0]][p.b[1]].genome, cc)
+                for p in pairings]
+        results = evaluator.evaluate(jobs, progress.advance)
         slow = set(stragglers([r.cost for r in results], config.straggler_fraction))
         outcomes = []
         for k, (p, r) in enumerate(zip(pairings, results)):
@@ -427,6 +434,8 @@ def _evaluate(generation: int, members: list[list[Individual]], config: RunConfi
     counted: dict[tuple[int, int], int] = {}
     for p, r, cut, _ in played:
         for side, who in enumerate((p.a, p.b)):
+            if who is None:  # a solo trial's missing side
+                continue
             if r.disqualified[side] is not None:
                 disqualified.setdefault(who, r.disqualified[side])
             elif cut and p.counts[side]:
@@ -457,7 +466,8 @@ def _evaluate(generation: int, members: list[list[Individual]], config: RunConfi
 def _contest_row(generation: int, number: int, p: Pairing, r: Any, cut: bool, batch: int) -> dict[str, Any]:
     return {
         "generation": generation, "number": number, "batch": batch,
-        "species_a": p.a[0], "index_a": p.a[1], "species_b": p.b[0], "index_b": p.b[1],
+        "species_a": p.a[0], "index_a": p.a[1],
+        "species_b": None if p.b is None else p.b[0], "index_b": None if p.b is None else p.b[1],
         "counts_a": int(p.counts[0]), "counts_b": int(p.counts[1]),
         "fitness_a": float(r.fitness[0]), "fitness_b": float(r.fitness[1]),
         "distance_a": _real(r.distance[0]), "distance_b": _real(r.distance[1]),
@@ -472,8 +482,11 @@ def _real(value: Any) -> float | None:
 
 
 def _rows(generation: int, members: list[list[Individual]], contests: list[dict[str, Any]], rounds: int,
-          wall_seconds: float) -> tuple[dict[str, Any], list[dict[str, Any]], list[dict[str, Any]], list[dict[str, Any]]]:
-    """The rows of one evaluated generation for Store.write_generation."""
+          wall_seconds: float, task: str = tasks.DEFAULT,
+          ) -> tuple[dict[str, Any], list[dict[str, Any]], list[dict[str, Any]], list[dict[str, Any]]]:
+    """The rows of one evaluated generation for Store.write_generation (best_distance: the best
+    of the task's scores)."""
+    kind = tasks.get(task).score_kind
     individuals = [
         {"generation": generation, "species": s, "idx": i, "genome": encode_genome(m.genome),
          "operator": m.operator, "parent_a": m.parents[0], "parent_b": m.parents[1],
@@ -490,7 +503,7 @@ def _rows(generation: int, members: list[list[Individual]], contests: list[dict[
         species_rows.append({
             "generation": generation, "species": s, "best_index": best,
             "best_fitness": float(species[best].fitness),
-            "best_distance": min(distances) if distances else None,
+            "best_distance": kind.best(distances),
             "mean_fitness": sum(m.fitness for m in species) / len(species),
             "mean_parts": sum(parts) / len(parts) if parts else None,
             "viable": sum(bool(m.viable) for m in species),
