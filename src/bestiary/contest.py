@@ -64,6 +64,7 @@ from bestiary.genome import bounds
 from bestiary.genome.model import Genome
 from bestiary.world import arena, build, guards
 from bestiary.world.guards import GuardConfig
+from bestiary.tasks.base import Task
 from bestiary.world.sensors import ACTIVE, PASSIVE, REPEL, REST, STILL, WARNED, Ticker
 
 # The cube task's scoring, also here where it always was (the README's API)
@@ -264,7 +265,7 @@ class Arena:
     cube_body: int  # -1 without a cube
     ticker: Ticker
     brains: tuple[Brain, ...]
-    task: tasks.Task
+    task: Task
     start_com: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # set by `place`
 
     @classmethod

@@ -39,7 +39,7 @@ def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     # never wrapped); the banner and the closing note on standard error.
     assert [GENERATION_LINE.fullmatch(line) is not None for line in result.stdout.splitlines()] == [True, True]
     assert [GENERATION_LINE.fullmatch(line)[1] for line in result.stdout.splitlines()] == ["0", "1"]
-    assert result.stderr.splitlines()[0] == (f"Evolving into {out}: 2 species x 4, 2 generations, all-vs-best, "
+    assert result.stderr.splitlines()[0] == (f"Evolving into {out}: task cube, 2 species x 4, 2 generations, all-vs-best, "
                                              "0.5 s contests, seed 2")
     assert result.stderr.splitlines()[-1].startswith(f"Done: 2 generations in {out}.")
     return out

@@ -201,7 +201,8 @@ class _Vacuum(Swim):
 
 
 def test_water_moves_a_flailing_creature_and_vacuum_does_not(monkeypatch):
-    monkeypatch.setitem(tasks._TASKS, "vacuum", _Vacuum())
+    monkeypatch.setitem(tasks._REGISTRY, "vacuum", f"{__name__}:_Vacuum")
+    monkeypatch.setattr(tasks, "_TASKS", dict(tasks._TASKS))
     worm = example("worm")
     water = C.solo(worm, SWIM)
     vacuum = C.solo(worm, C.ContestConfig(seconds=3.0, task="vacuum"))

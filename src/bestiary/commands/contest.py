@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from contextlib import nullcontext
+from enum import Enum
 from pathlib import Path
 from typing import Annotated, Optional
 
@@ -13,8 +14,13 @@ from rich.text import Text
 
 from bestiary.commands import common
 from bestiary.commands.genome import GenomePath, load_or_exit
+from bestiary.tasks import NAMES
 
-_OPTIONS = {"seconds": "--seconds", "placement_seed": "--seed"}  # ContestConfig fields set by options
+_OPTIONS = {"seconds": "--seconds", "placement_seed": "--seed", "task": "--task"}  # ContestConfig fields set by options
+
+
+TaskName = Enum("TaskName", {name: name for name in NAMES}, type=str)  # type: ignore[misc]
+"""The tasks' names as a CLI choice."""
 
 
 def register(app: typer.Typer) -> None:
@@ -26,27 +32,34 @@ def register(app: typer.Typer) -> None:
 def contest_command(
     a: GenomePath,
     b: Annotated[Optional[Path], typer.Argument(help="The opponent's genome file or example:NAME (leave out "
-                                                "with --solo).",
+                                                "with --solo, or for --task walk or swim).",
                                                 show_default=False)] = None,
     solo: Annotated[bool, typer.Option(help="One creature alone with the cube.")] = False,
+    task: Annotated[TaskName, typer.Option(help="What the trial asks: the contest for the cube, or walking or "
+                                           "swimming alone (one genome).")] = TaskName.cube,
     seconds: Annotated[float, typer.Option(help="Simulated contest time, seconds.")] = 8.0,
     seed: Annotated[Optional[int], typer.Option(help="Turn and shift each start a little, seeded, to test "
                                                 "a strategy's robustness.", show_default="the exact start")] = None,
     video: Annotated[Optional[Path], typer.Option(help="Render the contest to this .mp4 (30 frames per "
                                                   "second) or .gif (15), headless.", show_default=False)] = None,
 ) -> None:
-    """Run the contest for the cube between two creatures (or one, with --solo) and print the scores."""
+    """Run the contest for the cube between two creatures (or one, with --solo), or a walking or
+    swimming trial of one (--task), and print the scores."""
+    from bestiary import tasks
     from bestiary.checks import Invalid
     from bestiary.contest import ContestConfig, Recording, run_contest
     from bestiary.viz.render import RenderError, frame_rate
 
+    alone = 2 not in tasks.get(task.value).creatures
+    if alone and b is not None:
+        raise common.usage(f"--task {task.value} takes one genome file, but two were given")
     if solo and b is not None:
         raise common.usage("--solo takes one genome file, but two were given")
-    if not solo and b is None:
+    if not solo and not alone and b is None:
         raise typer.BadParameter("the opponent's genome file is missing (or give --solo for one creature alone)",
                                  param_hint="B")
     try:
-        config = ContestConfig(seconds=seconds, placement_seed=seed)
+        config = ContestConfig(seconds=seconds, placement_seed=seed, task=task.value)
     except Invalid as e:
         raise common.usage("; ".join(f"{_OPTIONS.get(name, name)}: {message}" for name, message in e.problems)) from None
     try:
@@ -63,9 +76,13 @@ def contest_command(
 
 
 def _print_result(result, paths: list[Path]) -> None:
-    table = Table(title="solo" if result.solo else "contest")
-    for column in ("side", "genome", "fitness", "distance (m)", "disqualified"):
-        table.add_column(column, justify="right" if column in ("fitness", "distance (m)") else "left")
+    from bestiary import tasks
+
+    scored = tasks.get(result.task).score_kind.title
+    title = result.task if result.task != tasks.DEFAULT else "solo" if result.solo else "contest"
+    table = Table(title=title)
+    for column in ("side", "genome", "fitness", scored, "disqualified"):
+        table.add_column(column, justify="right" if column in ("fitness", scored) else "left")
     for k, path in enumerate(paths):
         d = result.distance[k]
         table.add_row("ab"[k], Text(str(path)), f"{result.fitness[k]:.3f}",

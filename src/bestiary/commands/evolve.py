@@ -38,6 +38,7 @@ from bestiary.commands.cluster import (
     resumed_evaluator,
 )
 from bestiary.commands.common import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_USAGE, fail, note
+from bestiary.commands.contest import TaskName
 from bestiary.evolution.config import RunConfig
 from bestiary.evolution.patterns import Pattern
 
@@ -69,6 +70,9 @@ def evolve_command(
     species: Annotated[Optional[int], _option("Number of species.", _D.species)] = None,
     population: Annotated[Optional[int], _option("Individuals per species.", _D.population)] = None,
     generations: Annotated[Optional[int], _option("Generations to run.", _D.generations)] = None,
+    task: Annotated[Optional[TaskName], _option("What a trial asks: the contest for the cube, or walking or "
+                                                "swimming alone (then the pattern is solo, one species, "
+                                                "unless given).", _D.task)] = None,
     pattern: Annotated[Optional[Pattern], _option("Competition pattern.", _D.pattern)] = None,
     opponents: Annotated[Optional[int], _option("k, the opponents per individual for k-random.",
                                                 _D.opponents)] = None,
@@ -95,6 +99,7 @@ def evolve_command(
         "is then not reproducible).", "none")] = None,
 ) -> None:
     """Evolve creatures by competition into a new run directory."""
+    from bestiary import tasks
     from bestiary.evolution import config as config_io
     from bestiary.evolution.config import ConfigError
     from bestiary.evolution.run import default_out, evolve
@@ -103,6 +108,7 @@ def evolve_command(
 
     options: dict[str, Any] = {
         "species": species, "population": population, "generations": generations,
+        "task": task.value if task is not None else None,
         "pattern": pattern.value if pattern is not None else None, "opponents": opponents,
         "survival": survival, "asexual": asexual, "crossover": crossover, "graft": graft, "seed": seed,
         "workers": workers, "straggler_fraction": straggler_fraction, "contest_max_cost": max_cost,
@@ -113,6 +119,9 @@ def evolve_command(
         base = config_io.load(config) if config is not None else RunConfig()
         data = config_io.to_dict(base)
         data.update({k: v for k, v in options.items() if v is not None})
+        if task is not None and 2 not in tasks.get(task.value).creatures:  # a task of one creature
+            data["pattern"] = pattern.value if pattern is not None else Pattern.SOLO.value
+            data["species"] = species if species is not None else 1
         if seconds is not None:
             data["contest"]["seconds"] = seconds
         cluster_options(data, evaluator.value if evaluator else None, address, straggler_seconds)
@@ -178,6 +187,7 @@ def resume_command(
 
 def status_command(run: RunDir) -> None:
     """Show a run's configuration and a table of its generations."""
+    from bestiary import tasks
     from bestiary.evolution.run import open_run
     from bestiary.store import StoreError
 
@@ -208,7 +218,8 @@ def status_command(run: RunDir) -> None:
         cells.append(f"{m['wall_seconds']:.0f}")
         table.add_row(*cells)
     out.print(table)
-    out.print(Text("fit: best relative fitness; dist: best distance to the cube (m); "
+    task = tasks.get(config.task)
+    out.print(Text(f"fit: best {task.fitness_label}; dist: best {task.score_kind.title}; "
                    "parts: mean parts of the viable; ok: viable members"), style="dim")
 
 
@@ -243,7 +254,8 @@ def plot_command(
                                                    "the format (.png, .svg, .pdf, ...).",
                                                    show_default="RUN/fitness.png")] = None,
 ) -> None:
-    """Plot each species' best relative fitness (the paper's Figure 8) and best distance to the cube."""
+    """Plot each species' best fitness (for the cube, the paper's Figure 8) and best score (for the
+    cube, distance to the cube; distance walked or swum)."""
     from bestiary.evolution.run import open_run
     from bestiary.store import StoreError
     from bestiary.viz.plot import image_format, plot_fitness
@@ -254,14 +266,15 @@ def plot_command(
     except ValueError as e:
         raise fail(f"--output: {e}") from None
     try:
-        metrics = open_run(run).metrics
+        opened = open_run(run)
+        metrics = opened.metrics
     except (StoreError, ValueError) as e:
         raise fail(str(e)) from None
     if not metrics:
         raise fail(f"{run}: no generation is complete yet")
     with common.OutputFile(output, "--output") as target:
         target.write(lambda path: plot_fitness(metrics, path, title=f"{run.name}: best of each species",
-                                               format=kind))
+                                               format=kind, task=opened.config.task))
     note(f"wrote {output}")
 
 
@@ -279,8 +292,8 @@ def _number(value: float | None, digits: int = 3) -> str:
 
 
 def _summary(config: Any) -> str:
-    return (f"{config.species} species x {config.population}, {config.generations} generations, "
-            f"{config.pattern}, {config.contest.seconds:g} s contests, seed {config.seed}")
+    return (f"task {config.task}, {config.species} species x {config.population}, {config.generations} "
+            f"generations, {config.pattern}, {config.contest.seconds:g} s contests, seed {config.seed}")
 
 
 class _Rate(ProgressColumn):

@@ -5,18 +5,24 @@
 
 cube: the contest for the cube of paper §2 (and its solo against a phantom); walk: distance
 walked on flat ground, alone; swim: distance swum in water, alone.
+
+This registry is the one list of tasks. Importing it is light (the CLI lists the names without
+loading MuJoCo); a task's module is imported when the task is first asked for.
 """
 
 from __future__ import annotations
 
-from bestiary.tasks.base import Measure, ScoreKind, Task, World
-from bestiary.tasks.cube import Cube
-from bestiary.tasks.swim import Swim
-from bestiary.tasks.walk import Walk
+import importlib
+from typing import TYPE_CHECKING
 
-_TASKS: dict[str, Task] = {t.name: t for t in (Cube(), Walk(), Swim())}
-NAMES: tuple[str, ...] = tuple(_TASKS)
+if TYPE_CHECKING:
+    from bestiary.tasks.base import Task
+
+_REGISTRY = {"cube": "bestiary.tasks.cube:Cube", "walk": "bestiary.tasks.walk:Walk",
+             "swim": "bestiary.tasks.swim:Swim"}  # fmt: skip
+NAMES: tuple[str, ...] = tuple(_REGISTRY)
 DEFAULT = "cube"
+_TASKS: dict[str, Task] = {}  # name -> the task, once loaded
 
 
 def get(name: str) -> Task:
@@ -45,4 +51,4 @@ def _unknown(name: object) -> str:
     return f"{name!r} is not one of {', '.join(NAMES)}"
 
 
-__all__ = ["DEFAULT", "NAMES", "Measure", "ScoreKind", "Task", "World", "get", "problem"]
+__all__ = ["DEFAULT", "NAMES", "get", "problem"]

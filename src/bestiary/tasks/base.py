@@ -87,6 +87,7 @@ class Task(ABC):
     creatures: ClassVar[tuple[int, ...]]  # the creature counts a trial may have
     score_kind: ClassVar[ScoreKind]
     fitness_label: ClassVar[str]  # what the fitness is, for plots: "relative fitness", ...
+    relative: ClassVar[bool] = False  # fitness relative to an opponent: in [0, 2], a tie at 1
 
     @abstractmethod
     def place(self, world: World, placement_seed: int | None) -> None:

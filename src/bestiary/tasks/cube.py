@@ -76,6 +76,7 @@ class Cube(Task):
     creatures = (1, 2)
     score_kind = ScoreKind("distance to the cube", "m", lower_is_better=True)
     fitness_label = "relative fitness"
+    relative = True
 
     def place(self, world: World, placement_seed: int | None) -> None:
         m, d = world.model, world.data

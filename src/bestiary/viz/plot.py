@@ -1,5 +1,6 @@
 """Plots of a run: the paper's Figure 8 (relative fitness of each species' best over the
-generations) with a second panel of each species' best distance to the cube.
+generations) with a second panel of each species' best distance to the cube; for another task
+(bestiary.tasks), its fitness and its own score (distance walked, distance swum).
 
 Drawn on an Agg canvas directly (no pyplot), so plotting never touches a notebook's or
 program's global matplotlib state and works without a display.
@@ -18,9 +19,13 @@ from matplotlib.ticker import MaxNLocator
 SPECIES_NAMES = "ABCDEFGHIJKLMNOP"
 
 
-def fitness_figure(metrics: Sequence[Mapping[str, Any]], title: str | None = None) -> Figure:
-    """A two-panel figure from Run.metrics: best relative fitness (0 to 2, ties at 1) and best
-    distance to the cube (metres) of every species, per generation."""
+def fitness_figure(metrics: Sequence[Mapping[str, Any]], title: str | None = None, task: str = "cube") -> Figure:
+    """A two-panel figure from Run.metrics: best fitness (the cube: relative, 0 to 2, ties at
+    1) and best score (the cube: distance to the cube, metres; `task`'s own score otherwise)
+    of every species, per generation."""
+    from bestiary import tasks
+
+    kind = tasks.get(task)
     figure = Figure(figsize=(8, 6.5), layout="constrained")
     FigureCanvasAgg(figure)
     top, bottom = figure.subplots(2, 1, sharex=True)
@@ -31,11 +36,14 @@ def fitness_figure(metrics: Sequence[Mapping[str, Any]], title: str | None = Non
         top.plot(generations, [m["best_fitness"][s] for m in metrics], marker=".", label=name)
         distance = [m["best_distance"][s] for m in metrics]
         bottom.plot(generations, [float("nan") if d is None else d for d in distance], marker=".", label=name)
-    top.axhline(1.0, color="grey", linewidth=0.8, linestyle="--")
-    top.set_ylim(0, 2)
-    top.set_ylabel("relative fitness of the best")
+    if kind.relative:  # 0 to 2, a tie at 1
+        top.axhline(1.0, color="grey", linewidth=0.8, linestyle="--")
+        top.set_ylim(0, 2)
+    else:
+        top.set_ylim(bottom=0)
+    top.set_ylabel(f"{kind.fitness_label} of the best")
     top.set_title(title or "Best individual of each species")
-    bottom.set_ylabel("best distance to the cube (m)")
+    bottom.set_ylabel(f"best {kind.score_kind.title}")
     bottom.set_xlabel("generation")
     bottom.set_ylim(bottom=0)
     bottom.xaxis.set_major_locator(MaxNLocator(integer=True))
@@ -58,9 +66,9 @@ def image_format(path: str | Path) -> str:
 
 
 def plot_fitness(metrics: Sequence[Mapping[str, Any]], out: str | Path, title: str | None = None,
-                 dpi: int = 120, format: str | None = None) -> Path:
-    """Write `fitness_figure` to an image file; the format is `format`, or else the suffix's
-    (e.g. .png, .svg; see `image_format`)."""
+                 dpi: int = 120, format: str | None = None, task: str = "cube") -> Path:
+    """Write `fitness_figure` (of the run's `task`) to an image file; the format is `format`, or
+    else the suffix's (e.g. .png, .svg; see `image_format`)."""
     out = Path(out)
-    fitness_figure(metrics, title).savefig(out, dpi=dpi, format=format or image_format(out))
+    fitness_figure(metrics, title, task).savefig(out, dpi=dpi, format=format or image_format(out))
     return out
