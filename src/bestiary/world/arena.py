@@ -89,6 +89,11 @@ def world_spec(timestep: float, scene: Scene = CUBE_SCENE) -> mujoco.MjSpec:
     spec.option.density, spec.option.viscosity = scene.density, scene.viscosity
     if scene.ground:
         build.add_ground(spec)
+    else:  # nothing physical: a sun and a water-blue sky to see the creature by
+        spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+                         rgb1=(0.25, 0.5, 0.7), rgb2=(0.02, 0.08, 0.2), width=32, height=192)
+        spec.worldbody.add_light(name="sun", pos=(0.0, 0.0, 8.0), dir=(0.3, 0.2, -1.0), castshadow=False,
+                                 type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=(0.7, 0.7, 0.7))
     return spec
 
 
