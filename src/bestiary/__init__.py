@@ -8,6 +8,8 @@ The Python API mirrors the CLI:
     run = bestiary.evolve(bestiary.RunConfig(generations=5), out="runs/demo")
 
 (`compete` is `bestiary.contest.contest`: the module `bestiary.contest` holds the contest.)
+The task of a trial is `ContestConfig(task=...)`: "cube" (the default), "walk" or "swim", alone
+(`bestiary.solo(genome, bestiary.ContestConfig(task="walk"))`); `bestiary.tasks` lists them.
 Names are imported on first use, so `import bestiary` stays light (no MuJoCo, no numba).
 """
 
