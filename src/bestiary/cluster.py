@@ -53,7 +53,7 @@ from typing import Any
 
 from bestiary import checks, versions
 from bestiary.checks import bounded
-from bestiary.compute import Check, Evaluator, ProgressCallback, Result, TaskFunction, crashed, perform
+from bestiary.compute import Check, Evaluator, ProgressCallback, Result, JobFunction, crashed, perform
 
 CHUNK_MOST = 8  # jobs per Ray task at most: a contest is ~0.1-1 s, a Ray task ~1-2 ms of overhead
 LOCAL, AUTO = "local", "auto"
@@ -99,7 +99,7 @@ def _host_port(address: str) -> tuple[str, int]:
     return (m["ip6"] or m["host"], int(m["port"]))
 
 
-def evaluator_for(config: Any, function: TaskFunction = perform) -> Evaluator:
+def evaluator_for(config: Any, function: JobFunction = perform) -> Evaluator:
     """The evaluator a run's configuration (a RunConfig) asks for: Ray when `config.cluster` is set, else the
     local process pool of `config.workers`."""
     from bestiary.compute import make_evaluator
@@ -131,7 +131,7 @@ def node_environment() -> dict[str, str]:
 _BATCH: dict[str, Sequence[Any]] = {}  # the batch this worker is serving: object id -> jobs
 
 
-def _run_chunk(function: TaskFunction, batch: list[Any], indices: Sequence[int]) -> list[Result]:
+def _run_chunk(function: JobFunction, batch: list[Any], indices: Sequence[int]) -> list[Result]:
     """Run jobs `indices` of the batch held in the object store (`batch[0]`, a reference passed
     in a list so that this worker fetches and keeps it, once per batch)."""
     import ray
@@ -175,7 +175,7 @@ class RayEvaluator:
     version check (for experiments only).
     """
 
-    def __init__(self, address: str = LOCAL, function: TaskFunction = perform,
+    def __init__(self, address: str = LOCAL, function: JobFunction = perform,
                  straggler_seconds: float | None = None, *, chunk_most: int = CHUNK_MOST,
                  check_versions: bool = True) -> None:
         try:
