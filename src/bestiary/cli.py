@@ -14,7 +14,7 @@ from typing import Any
 import typer
 from typer.core import TyperGroup
 
-from bestiary.commands import common, contest, evolve, genome
+from bestiary.commands import common, contest, evolve, genome, tournament
 
 
 class _OneLineErrors(TyperGroup):
@@ -49,6 +49,7 @@ app = typer.Typer(
 genome.register(app)
 contest.register(app)
 evolve.register(app)
+tournament.register(app)
 
 if __name__ == "__main__":
     app()

@@ -1,0 +1,232 @@
+"""`bestiary tournament` and `bestiary analyze`: the tournament of champions, and the arms-race
+analyses of a run (CIAO, master, dominance, reference panel). Both play through a results file,
+so a repeated or interrupted command plays only the contests still missing."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import replace
+from pathlib import Path
+from typing import Annotated, Any, Optional
+
+import typer
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+from rich.text import Text
+
+from bestiary.commands import common
+from bestiary.commands.common import EXIT_INTERRUPTED, EXIT_USAGE, fail, note
+
+MAX_EVERY = 100_000
+MAX_WORKERS = 1024
+
+
+def register(app: typer.Typer) -> None:
+    """Add this group's commands to the CLI."""
+    app.command("tournament")(tournament_command)
+    app.command("analyze")(analyze_command)
+
+
+def _in_range(value: int | None, option: str, low: int, high: int) -> None:
+    if value is not None and not low <= value <= high:
+        raise typer.BadParameter(f"{value} is outside [{low}, {high}]", param_hint=option)
+
+
+def _contest_config(base: Any, seconds: float | None) -> Any:
+    """`base` with `--seconds`, checked: a bad value is a usage error naming the option."""
+    config = base if seconds is None else replace(base, seconds=seconds)
+    problems = config.problems()
+    if problems:
+        raise common.usage("; ".join(p.replace("seconds:", "--seconds:", 1) if p.startswith("seconds:") else p
+                                     for p in problems))
+    return config
+
+
+class _Bar:
+    """A progress bar on standard error (terminals only) fed by (done, total) callbacks; a new
+    batch starts at done == 0."""
+
+    def __init__(self, label: str) -> None:
+        console = common.console(stderr=True)
+        self.label = label
+        self.bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                            TimeElapsedColumn(), console=console, transient=True, disable=not console.is_terminal)
+        self.task: Any = None
+
+    def __call__(self, done: int, total: int) -> None:
+        if done == 0 or self.task is None:
+            if self.task is not None:
+                self.bar.remove_task(self.task)
+            self.task = self.bar.add_task(self.label, total=total)
+        self.bar.update(self.task, completed=done)
+
+    def __enter__(self) -> _Bar:
+        self.bar.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.bar.stop()
+
+
+def _entrants(sources: list[Path], every: int | None) -> list[Any]:
+    """The entrants of the sources, or a one-line error naming the bad one."""
+    from bestiary.analysis.tournament import Entrant, is_run, run_champions
+    from bestiary.commands.genome import load_or_exit
+    from bestiary.genome.io import is_example
+    from bestiary.store import StoreError
+
+    field = []
+    for source in sources:
+        if is_run(source):
+            try:
+                field += run_champions(source, every)
+            except (StoreError, ValueError) as e:
+                raise fail(str(e)) from None
+        elif not is_example(source) and source.is_dir():
+            raise fail(f"{source}: a directory without run.db: neither a run nor a genome file")
+        else:
+            field.append(Entrant(os.fspath(source), load_or_exit(source, err=True)))
+    return field
+
+
+def tournament_command(
+    sources: Annotated[list[Path], typer.Argument(help="Genome files, example:NAMEs and run directories (a run "
+                                                  "brings the champion of each species).", show_default=False)],
+    output: Annotated[Path, typer.Option("--output", "-o", help="The fitness matrix as an image; its suffix says "
+                                         "the format.")] = Path("tournament.png"),
+    cache: Annotated[Optional[Path], typer.Option(help="The results file (SQLite): contests already in it are not "
+                                                  "played again.", show_default="tournament.db beside --output")] = None,
+    every: Annotated[Optional[int], typer.Option(help="From runs, the champions of every K-th generation (and the "
+                                                 "last), not only the last's.", show_default=False)] = None,
+    seconds: Annotated[float, typer.Option(help="Simulated seconds per contest.")] = 8.0,
+    jitters: Annotated[int, typer.Option(help="Also play each pair from this many seeded jitters of the start "
+                                         "(placement seeds 0, 1, ...), besides the exact start.")] = 0,
+    workers: Annotated[int, typer.Option(help="Worker processes, 0 for one per CPU; never changes results.")] = 0,
+) -> None:
+    """Round robin between creatures, each pair from both starting sides: a ranking by
+    Bradley–Terry rating (Elo scale, ± standard error) and the fitness matrix as a heatmap."""
+    from bestiary.analysis.referee import MAX_JITTERS
+    from bestiary.analysis.tournament import tournament
+    from bestiary.contest import ContestConfig
+    from bestiary.viz.plot import image_format
+
+    _in_range(every, "--every", 1, MAX_EVERY)
+    _in_range(jitters, "--jitters", 0, MAX_JITTERS)
+    _in_range(workers, "--workers", 0, MAX_WORKERS)
+    config = _contest_config(ContestConfig(), seconds)
+    try:
+        image_format(output)
+    except ValueError as e:
+        raise fail(f"--output: {e}", EXIT_USAGE) from None
+    field = _entrants(sources, every)
+    if len(field) < 2:
+        raise fail(f"SOURCES: a tournament needs at least 2 creatures, got {len(field)}", EXIT_USAGE)
+    cache = cache if cache is not None else output.with_name("tournament.db")
+    with common.OutputFile(output, "--output") as target:
+        try:
+            with _Bar("contests") as bar:
+                result = tournament(field, config, jitters=jitters, cache=cache, workers=workers, progress=bar)
+        except OSError as e:
+            raise fail(f"--cache: {e}") from None
+        except KeyboardInterrupt:
+            raise fail(f"interrupted; the same command continues (results so far are in {cache})",
+                       EXIT_INTERRUPTED) from None
+        _print_standings(result)
+        target.write(lambda path: _heatmap(result, path))
+    note(f"wrote {output}; {result.contests} contests, {result.played} played, the rest from {cache}")
+
+
+def _heatmap(result: Any, path: Path) -> None:
+    from bestiary.analysis.figures import heatmap
+
+    heatmap(result.fitness, result.labels, result.labels, path,
+            title=f"Tournament: {len(result.labels)} creatures, {result.contests} contests", xlabel="opponent")
+
+
+def _print_standings(result: Any) -> None:
+    table = Table(title="tournament")
+    for column in ("rank", "creature", "contests", "wins", "draws", "losses", "mean fitness", "rating"):
+        table.add_column(column, justify="left" if column == "creature" else "right")
+    for rank, s in enumerate(result.standings, 1):
+        table.add_row(str(rank), Text(s.label), str(s.contests), str(s.wins), str(s.draws), str(s.losses),
+                      f"{s.fitness:.3f}", f"{s.rating:+.0f} ± {s.rating_error:.0f}")
+    out = common.console()
+    out.print(table)
+    out.print(Text("rating: Bradley–Terry strength on the Elo scale (400 = 10:1 odds), mean 0, "
+                   "± one standard error; a draw is half a win"), style="dim")
+
+
+RunDir = Annotated[Path, typer.Argument(help="A run directory (holding run.db) of two or more species.",
+                                        show_default=False)]
+
+
+def analyze_command(
+    run: RunDir,
+    every: Annotated[int, typer.Option(help="Champions of every K-th generation (and the last).")] = 1,
+    species: Annotated[tuple[int, int], typer.Option(help="The two species compared (0 = A).")] = (0, 1),
+    seconds: Annotated[Optional[float], typer.Option(help="Simulated seconds per contest.",
+                                                     show_default="the run's")] = None,
+    jitters: Annotated[int, typer.Option(help="Also play each pair from this many seeded jitters of the "
+                                         "start, besides the exact start.")] = 0,
+    workers: Annotated[int, typer.Option(help="Worker processes, 0 for one per CPU; never changes results.")] = 0,
+) -> None:
+    """CIAO matrix, master tournament, dominance tournament and reference panel of a run, drawn
+    into RUN/analysis/ (the contests are kept in RUN/analysis.db: a second call plays nothing)."""
+    from bestiary.analysis.arms import CACHE_NAME, FIGURES_DIR, analyze
+    from bestiary.analysis.referee import MAX_JITTERS
+    from bestiary.evolution.run import open_run
+    from bestiary.store import StoreError
+
+    _in_range(every, "--every", 1, MAX_EVERY)
+    _in_range(jitters, "--jitters", 0, MAX_JITTERS)
+    _in_range(workers, "--workers", 0, MAX_WORKERS)
+    try:
+        opened = open_run(run)
+        count = opened.config.species
+    except (StoreError, ValueError) as e:
+        raise fail(str(e)) from None
+    if count < 2:
+        raise fail(f"RUN: {run} has {count} species; the analyses need two or more", EXIT_USAGE)
+    for s in species:
+        _in_range(s, "--species", 0, count - 1)
+    if species[0] == species[1]:
+        raise fail(f"--species: {species[0]} twice; give two different species", EXIT_USAGE)
+    config = _contest_config(opened.config.contest, seconds)
+    try:
+        with _Bar("contests") as bar:
+            result = analyze(opened, every, species, config, jitters, workers, progress=bar)
+    except (StoreError, ValueError) as e:
+        raise fail(str(e)) from None
+    except OSError as e:
+        raise fail(f"{run}: cannot write the analysis: {e}") from None
+    except KeyboardInterrupt:
+        raise fail(f"interrupted; the same command continues (results so far are in {run / CACHE_NAME})",
+                   EXIT_INTERRUPTED) from None
+    _print_analysis(result)
+    note(f"wrote {run / FIGURES_DIR}/ (ciao, master, dominance, panel .png; analysis.json); "
+         f"{result.played} contests played, the rest from {run / CACHE_NAME}")
+
+
+def _print_analysis(result: Any) -> None:
+    from bestiary.viz.plot import SPECIES_NAMES
+
+    a, b = (SPECIES_NAMES[s] for s in result.ciao.species)
+    out = common.console()
+    table = Table(title="champions by generation")
+    for column in ("gen", f"{a} master", f"{b} master", f"{a} panel", f"{b} panel"):
+        table.add_column(column, justify="right")
+    panel = dict(zip(result.panel.species, result.panel.scores))
+    for k, g in enumerate(result.ciao.generations):
+        table.add_row(str(g), f"{result.master.scores[0][k]:.3f}", f"{result.master.scores[1][k]:.3f}",
+                      f"{panel[result.ciao.species[0]][k]:.3f}", f"{panel[result.ciao.species[1]][k]:.3f}")
+    out.print(table)
+    out.print(Text("master: mean fitness against every champion of the other species; panel: mean fitness "
+                   "against the example creatures (" + ", ".join(result.panel.names) + ")"), style="dim")
+    levels = Table(title="dominance tournament")
+    for column in ("level", "species", "generation"):
+        levels.add_column(column, justify="right")
+    for lv in result.dominance:
+        levels.add_row(str(lv.level), SPECIES_NAMES[lv.species], str(lv.generation))
+    out.print(levels)
+    out.print(Text("a level: a champion that beat (won more contests than it lost against) every earlier "
+                   "level of the other species; levels alternate between the species"), style="dim")
