@@ -91,9 +91,9 @@ def staircase(levels: Sequence[tuple[int, int, str]], last_generation: int, out:
         for name in dict.fromkeys(s for _, _, s in levels):
             points = [(g, lv) for lv, g, s in levels if s == name]
             axes.plot([g for g, _ in points], [lv for _, lv in points], "o", label=f"species {name}")
-        axes.legend(loc="upper left")
+        axes.legend(loc="lower right")
     axes.set_xlim(left=0, right=max(last_generation, 1))
-    axes.set_ylim(bottom=0)
+    axes.set_ylim(0, (levels[-1][0] if levels else 0) + 1)
     axes.set_xlabel("generation")
     axes.set_ylabel("dominance level")
     axes.set_title(title)

@@ -148,7 +148,7 @@ def round_robin(field: Sequence[Entrant], referee: Referee,
                           int(wins[:, i].sum()), float(mean_sum[i] / contests[i]),
                           float(rating[i]), float(rating_error[i]))
                  for i, e in enumerate(field)]
-    standings.sort(key=lambda s: (-s.rating, -s.fitness, s.label))
+    standings.sort(key=lambda s: (-round(s.rating, 6), -s.fitness, s.label))
     return TournamentResult(
         labels=tuple(e.label for e in field),
         fitness=tuple(tuple(r) for r in fitness),

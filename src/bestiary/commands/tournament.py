@@ -172,7 +172,7 @@ def analyze_command(
 ) -> None:
     """CIAO matrix, master tournament, dominance tournament and reference panel of a run, drawn
     into RUN/analysis/ (the contests are kept in RUN/analysis.db: a second call plays nothing)."""
-    from bestiary.analysis.arms import CACHE_NAME, FIGURES_DIR, analyze
+    from bestiary.analysis.arms import CACHE_NAME, FIGURES_DIR, analyze, write
     from bestiary.analysis.referee import MAX_JITTERS
     from bestiary.evolution.run import open_run
     from bestiary.store import StoreError
@@ -194,7 +194,8 @@ def analyze_command(
     config = _contest_config(opened.config.contest, seconds)
     try:
         with _Bar("contests") as bar:
-            result = analyze(opened, every, species, config, jitters, workers, progress=bar)
+            result = analyze(opened, every, species, config, jitters, workers, progress=bar, figures=False)
+        drawn = write(result, run / FIGURES_DIR, name=run.resolve().name)
     except (StoreError, ValueError) as e:
         raise fail(str(e)) from None
     except OSError as e:
@@ -203,7 +204,8 @@ def analyze_command(
         raise fail(f"interrupted; the same command continues (results so far are in {run / CACHE_NAME})",
                    EXIT_INTERRUPTED) from None
     _print_analysis(result)
-    note(f"wrote {run / FIGURES_DIR}/ (ciao, master, dominance, panel .png; analysis.json); "
+    done = "wrote" if drawn else "up to date:"
+    note(f"{done} {run / FIGURES_DIR}/ (ciao, master, dominance, panel .png; analysis.json); "
          f"{result.played} contests played, the rest from {run / CACHE_NAME}")
 
 
