@@ -36,6 +36,8 @@ _API = {
     "evolve": ("bestiary.evolution.run", "evolve"),
     "resume": ("bestiary.evolution.run", "resume"),
     "open_run": ("bestiary.evolution.run", "open_run"),
+    "tournament": ("bestiary.analysis.tournament", "tournament"),
+    "analyze": ("bestiary.analysis.arms", "analyze"),
 }
 __all__ = sorted(_API)
 

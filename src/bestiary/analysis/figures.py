@@ -7,6 +7,7 @@ the path's suffix.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -50,7 +51,7 @@ def heatmap(matrix: Sequence[Sequence[float | None]], rows: Sequence[str], colum
     if size <= _ANNOTATE_UP_TO:
         for i, row in enumerate(values):
             for j, v in enumerate(row):
-                if v == v:  # not NaN
+                if not math.isnan(v):
                     axes.text(j, i, f"{v:.2f}", ha="center", va="center", fontsize=7,
                               color="white" if abs(v - 1.0) > 0.6 else "black")
     axes.set_title(title)

@@ -151,6 +151,7 @@ class ResultStore:
                 self._db.execute("INSERT OR IGNORE INTO configs VALUES (?, ?)",
                                  (c, json.dumps(_config_record(task.config), sort_keys=True)))
                 for key, genome in ((a, task.a), (b, task.b)):
+                    assert genome is not None  # a Referee plays no solo trials
                     self._db.execute("INSERT OR IGNORE INTO genomes VALUES (?, ?)",
                                      (key, json.dumps(to_dict(genome), separators=(",", ":"))))
                 self._db.execute("INSERT OR REPLACE INTO contests VALUES (?, ?, ?, ?, ?, ?)",

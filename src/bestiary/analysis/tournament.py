@@ -87,7 +87,7 @@ def run_champions(path: str | os.PathLike[str], every: int | None = None) -> lis
     `every`-th generation's and the last's. Labels are RUNNAME:<species letter><generation>."""
     from bestiary.evolution.run import open_run
 
-    run = open_run(path)
+    run = open_run(Path(path))
     count = run.generations
     if count == 0:
         raise ValueError(f"{path}: no generation is complete yet")
