@@ -194,10 +194,11 @@ class Referee:
         self.store = ResultStore(cache)
         self._evaluator, self._own_evaluator, self._workers = evaluator, evaluator is None, workers
         self.played = 0
+        self._keys: dict[int, tuple[Genome, str]] = {}  # id -> (the genome, kept alive; its key)
 
     def contests(self, a: Genome, b: Genome) -> list[tuple[Match, str, str, str]]:
         """Every contest of the pair: both sides, each start (task, key of a, key of b, config key)."""
-        ka, kb = genome_key(a), genome_key(b)
+        ka, kb = self._key(a), self._key(b)
         return [task for config, c in zip(self._configs, self._config_keys)
                 for task in ((Match(a, b, config), ka, kb, c), (Match(b, a, config), kb, ka, c))]
 
@@ -239,6 +240,13 @@ class Referee:
         results = [outcome(m, t, self.margin) for m, t in zip(mine, theirs)]
         n = len(results)
         return Record(n, results.count(1), results.count(0), results.count(-1), sum(mine) / n, sum(theirs) / n)
+
+    def _key(self, genome: Genome) -> str:
+        """genome_key, remembered per genome object (a champion meets many opponents)."""
+        known = self._keys.get(id(genome))
+        if known is None or known[0] is not genome:
+            known = self._keys[id(genome)] = (genome, genome_key(genome))
+        return known[1]
 
     @property
     def evaluator(self) -> Evaluates:
