@@ -54,6 +54,7 @@ from bestiary.viz.plot import SPECIES_NAMES
 CACHE_NAME = "analysis.db"
 FIGURES_DIR = "analysis"
 FIGURES = ("ciao", "master", "dominance", "panel")
+FIGURE_STYLE = 1  # bump when the figures' drawing changes, so cached figures are drawn again
 Matrix = tuple[tuple[float, ...], ...]
 
 
@@ -274,7 +275,7 @@ def analyze(run: Any, every: int = 1, species: tuple[int, int] = (0, 1), config:
         played = referee.played
     parameters = {"every": every, "species": list(species), "jitters": jitters, "generations": run.generations,
                   "contest": asdict(contest), "physics": PHYSICS_VERSION, "draw_margin": DRAW_MARGIN,
-                  "panel": list(yardstick.names)}
+                  "panel": list(yardstick.names), "figure_style": FIGURE_STYLE}
     result = Analysis(parameters, matrix, master_from(matrix),
                       dominance_levels(matrix.margin, matrix.generations, species), yardstick, played)
     if figures:
@@ -310,13 +311,13 @@ def write(result: Analysis, directory: Path, name: str = "run") -> bool:
                  colorbar=f"mean fitness of {a}'s champion (1 = even)")
     draw.curves(gens, {f"species {a}": result.master.scores[0], f"species {b}": result.master.scores[1]},
                 paths["master"], title=f"{name}: master tournament",
-                ylabel="mean fitness vs all of the other's champions")
+                ylabel="mean fitness vs the other's champions")
     draw.staircase([(lv.level, lv.generation, SPECIES_NAMES[lv.species]) for lv in result.dominance],
                    gens[-1], paths["dominance"], title=f"{name}: dominance tournament")
     draw.curves(result.panel.generations,
                 {f"species {SPECIES_NAMES[s]}": scores for s, scores in zip(result.panel.species, result.panel.scores)},
-                paths["panel"], title=f"{name}: champions against the reference panel",
-                ylabel="mean fitness vs " + ", ".join(result.panel.names))
+                paths["panel"], title=f"{name}: champions against the reference panel of "
+                f"{len(result.panel.names)} examples", ylabel="mean fitness vs the panel")
     partial = paths["json"].with_suffix(".json.partial")
     partial.write_text(text, encoding="utf-8")
     os.replace(partial, paths["json"])

@@ -176,10 +176,15 @@ def tournament(sources: Sequence[Source], config: ContestConfig = ContestConfig(
     with Referee(config, jitters, cache, evaluator, workers) as referee:
         result = round_robin(field, referee, progress)
     if heatmap is not None:
-        from bestiary.analysis.figures import heatmap as draw
-
-        draw(result.fitness, result.labels, result.labels, heatmap,
-             title=f"Tournament: {len(result.labels)} creatures, {result.contests} contests",
-             xlabel="opponent")
+        draw_matrix(result, heatmap)
     return result
+
+
+def draw_matrix(result: TournamentResult, out: str | Path) -> Path:
+    """The fitness matrix of a tournament as a heatmap image (the format from the suffix)."""
+    from bestiary.analysis.figures import heatmap
+
+    return heatmap(result.fitness, result.labels, result.labels, out,
+                   title=f"Tournament: {len(result.labels)} creatures, {result.contests} contests",
+                   xlabel="opponent")
 

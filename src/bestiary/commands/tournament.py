@@ -106,7 +106,7 @@ def tournament_command(
     """Round robin between creatures, each pair from both starting sides: a ranking by
     Bradley–Terry rating (Elo scale, ± standard error) and the fitness matrix as a heatmap."""
     from bestiary.analysis.referee import MAX_JITTERS
-    from bestiary.analysis.tournament import tournament
+    from bestiary.analysis.tournament import draw_matrix, tournament
     from bestiary.contest import ContestConfig
     from bestiary.viz.plot import image_format
 
@@ -132,15 +132,8 @@ def tournament_command(
             raise fail(f"interrupted; the same command continues (results so far are in {cache})",
                        EXIT_INTERRUPTED) from None
         _print_standings(result)
-        target.write(lambda path: _heatmap(result, path))
+        target.write(lambda path: draw_matrix(result, path))
     note(f"wrote {output}; {result.contests} contests, {result.played} played, the rest from {cache}")
-
-
-def _heatmap(result: Any, path: Path) -> None:
-    from bestiary.analysis.figures import heatmap
-
-    heatmap(result.fitness, result.labels, result.labels, path,
-            title=f"Tournament: {len(result.labels)} creatures, {result.contests} contests", xlabel="opponent")
 
 
 def _print_standings(result: Any) -> None:
