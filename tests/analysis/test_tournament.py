@@ -98,13 +98,16 @@ def test_standings_count_wins_and_rank_by_rating():
     assert result.fitness[i][i] is None and result.contests == 12
 
 
-def test_a_second_tournament_plays_nothing(tmp_path):
+def test_a_second_tournament_plays_nothing(tmp_path, monkeypatch):
     cache = tmp_path / "tournament.db"
     first, second = Recorder(), Recorder()
     a = tournament(FIELD, CONFIG, cache=cache, evaluator=SerialEvaluator(first))
     b = tournament(FIELD, CONFIG, cache=cache, evaluator=SerialEvaluator(second))
     assert len(first.seen) == a.played == 12 and len(second.seen) == b.played == 0
     assert a.standings == b.standings and a.fitness == b.fitness
+    # nothing left to play: no worker pool is even made
+    monkeypatch.setattr(referee, "make_evaluator", lambda *a, **k: pytest.fail("made an evaluator"))
+    assert tournament(FIELD, CONFIG, cache=cache).played == 0
     # another contest length is another configuration: played again
     third = Recorder()
     tournament(FIELD[:2], ContestConfig(seconds=0.4), cache=cache, evaluator=SerialEvaluator(third))
