@@ -33,13 +33,14 @@ def _in_range(value: int | None, option: str, low: int, high: int) -> None:
 
 
 def _contest_config(base: Any, seconds: float | None) -> Any:
-    """`base` with `--seconds`, checked: a bad value is a usage error naming the option."""
-    config = base if seconds is None else replace(base, seconds=seconds)
-    problems = config.problems()
-    if problems:
-        raise common.usage("; ".join(p.replace("seconds:", "--seconds:", 1) if p.startswith("seconds:") else p
-                                     for p in problems))
-    return config
+    """`base` with `--seconds`: a bad value is a usage error naming the option."""
+    from bestiary.checks import Invalid
+
+    try:
+        return base if seconds is None else replace(base, seconds=seconds)
+    except Invalid as e:
+        raise common.usage("; ".join(f"{'--seconds' if name == 'seconds' else name}: {message}"
+                                     for name, message in e.problems)) from None
 
 
 class _Bar:
