@@ -52,8 +52,10 @@ def test_fitnesses_sum_to_two_and_stay_in_range(d1, d2):
     f1, f2 = C.fitness(d1, d2)
     assert 0.0 <= f1 <= 2.0 and 0.0 <= f2 <= 2.0
     assert f1 + f2 == pytest.approx(2.0)
-    if d1 < d2:
-        assert f1 > f2
+    if d1 < d2:  # nearer wins; strictly once the difference is beyond rounding of 1 + (d2 - d1) / (d1 + d2)
+        assert f1 >= f2
+        if d2 - d1 > 1e-12 * (d1 + d2):
+            assert f1 > f2
 
 
 def test_equal_distances_tie_at_one():
