@@ -306,3 +306,15 @@ def test_driver_killed_mid_run_resumes_on_ray_exactly(address, tmp_path):
     with RayEvaluator(address, fake_task) as evaluator:
         resumed = resume(out, evaluator=evaluator)
     assert snapshot(resumed.path) == snapshot(whole.path)
+
+
+def test_a_tournament_on_ray_equals_the_serial_one(address):
+    from bestiary import tournament
+
+    field = [f"example:{name}" for name in ("reacher", "still", "worm")]
+    config = ContestConfig(seconds=0.5)
+    serial = tournament(field, config, evaluator=SerialEvaluator(), heatmap=None)
+    with RayEvaluator(address) as evaluator:
+        on_ray = tournament(field, config, evaluator=evaluator, heatmap=None)
+    assert on_ray.fitness == serial.fitness and on_ray.standings == serial.standings
+    assert on_ray.played == serial.played == 6

@@ -61,6 +61,21 @@ def resumed_evaluator(config: RunConfig, evaluator: str | None, address: str | N
     return evaluator_for(config_io.from_dict(data))
 
 
+def chosen_evaluator(evaluator: str | None, address: str | None) -> Evaluator | None:
+    """The evaluator of `tournament`/`analyze --evaluator/--address` (None: the local process pool);
+    a ClusterError for --address without Ray, Ray missing, or an address that does not answer."""
+    from bestiary.cluster import ClusterError, RayEvaluator
+
+    if evaluator != "ray":
+        if address is not None:
+            raise ClusterError(f"--address: {address!r} needs --evaluator ray")
+        return None
+    import_ray()
+    if address not in (None, LOCAL, AUTO):
+        reachable(address)
+    return RayEvaluator(address or LOCAL)
+
+
 def preflight(config: RunConfig) -> None:
     """Before anything is written: a one-line ClusterError if the run asks for Ray and Ray is not
     installed or its HOST:PORT address does not answer."""

@@ -5,6 +5,8 @@ so a repeated or interrupted command plays only the contests still missing."""
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
 from typing import Annotated, Any, Optional
@@ -14,7 +16,9 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 from rich.text import Text
 
+from bestiary.cluster import ClusterError
 from bestiary.commands import common
+from bestiary.commands.cluster import ADDRESS_HELP, EVALUATOR_HELP, EvaluatorKind, chosen_evaluator
 from bestiary.commands.common import EXIT_INTERRUPTED, EXIT_USAGE, fail, note
 
 MAX_EVERY = 100_000
@@ -90,6 +94,17 @@ def _entrants(sources: list[Path], every: int | None) -> list[Any]:
     return field
 
 
+@contextmanager
+def _evaluator(evaluator: EvaluatorKind | None, address: str | None) -> Iterator[Any]:
+    """The evaluator --evaluator/--address ask for (None: the referee's own process pool), closed after."""
+    pool = chosen_evaluator(evaluator.value if evaluator else None, address)
+    try:
+        yield pool
+    finally:
+        if pool is not None:
+            pool.close()
+
+
 def tournament_command(
     sources: Annotated[list[Path], typer.Argument(help="Genome files, example:NAMEs and run directories (a run "
                                                   "brings the champion of each species).", show_default=False)],
@@ -103,6 +118,8 @@ def tournament_command(
     jitters: Annotated[int, typer.Option(help="Also play each pair from this many seeded jitters of the start "
                                          "(placement seeds 0, 1, ...), besides the exact start.")] = 0,
     workers: Annotated[int, typer.Option(help="Worker processes, 0 for one per CPU; never changes results.")] = 0,
+    evaluator: Annotated[Optional[EvaluatorKind], typer.Option(help=EVALUATOR_HELP, show_default="process")] = None,
+    address: Annotated[Optional[str], typer.Option(help=ADDRESS_HELP, show_default="local")] = None,
 ) -> None:
     """Round robin between creatures, each pair from both starting sides: a ranking by
     Bradley–Terry rating (Elo scale, ± standard error) and the fitness matrix as a heatmap."""
@@ -125,8 +142,11 @@ def tournament_command(
     cache = cache if cache is not None else output.with_name("tournament.db")
     with common.OutputFile(output, "--output") as target:
         try:
-            with _Bar("contests") as bar:
-                result = tournament(field, config, jitters=jitters, cache=cache, workers=workers, progress=bar)
+            with _evaluator(evaluator, address) as pool, _Bar("contests") as bar:
+                result = tournament(field, config, jitters=jitters, cache=cache, workers=workers, evaluator=pool,
+                                    progress=bar)
+        except ClusterError as e:
+            raise fail(str(e)) from None
         except OSError as e:
             raise fail(f"--cache: {e}") from None
         except KeyboardInterrupt:
@@ -163,6 +183,8 @@ def analyze_command(
     jitters: Annotated[int, typer.Option(help="Also play each pair from this many seeded jitters of the "
                                          "start, besides the exact start.")] = 0,
     workers: Annotated[int, typer.Option(help="Worker processes, 0 for one per CPU; never changes results.")] = 0,
+    evaluator: Annotated[Optional[EvaluatorKind], typer.Option(help=EVALUATOR_HELP, show_default="process")] = None,
+    address: Annotated[Optional[str], typer.Option(help=ADDRESS_HELP, show_default="local")] = None,
 ) -> None:
     """CIAO matrix, master tournament, dominance tournament and reference panel of a run, drawn
     into RUN/analysis/ (the contests are kept in RUN/analysis.db: a second call plays nothing)."""
@@ -187,10 +209,11 @@ def analyze_command(
         raise fail(f"--species: {species[0]} twice; give two different species", EXIT_USAGE)
     config = _contest_config(opened.config.contest, seconds)
     try:
-        with _Bar("contests") as bar:
-            result = analyze(opened, every, species, config, jitters, workers, progress=bar, figures=False)
+        with _evaluator(evaluator, address) as pool, _Bar("contests") as bar:
+            result = analyze(opened, every, species, config, jitters, workers, evaluator=pool, progress=bar,
+                             figures=False)
         drawn = write(result, run / FIGURES_DIR, name=run.resolve().name)
-    except (StoreError, ValueError) as e:
+    except (StoreError, ValueError) as e:  # a ClusterError is a ValueError
         raise fail(str(e)) from None
     except OSError as e:
         raise fail(f"{run}: cannot write the analysis: {e}") from None
