@@ -11,7 +11,7 @@ import pytest
 
 from bestiary.genome.io import to_dict
 from bestiary.genome.random import random_genome
-from bestiary.store import SCHEMA_VERSION, Store, StoreError, decode_genome, encode_genome
+from bestiary.store import SCHEMA_VERSION, Store, StoreError, decode_genome, encode_genome, split_reason
 
 # A run directory written by Bestiary 0.1.0 with schema 1 (zlib genome blobs): 2 species of 4,
 # 2 generations, seed 3, on tests/evolution/test_run.py's fake contest.
@@ -25,7 +25,7 @@ def rows(g, cut=0):
     species = [{"generation": g, "species": 0, "best_index": 0, "best_fitness": 1.2, "best_distance": 0.5,
                 "mean_fitness": 1.0, "mean_parts": 2.0, "viable": 2, "disqualified": 0, "cut": 0}]
     individuals = [{"generation": g, "species": 0, "idx": i, "genome": genome, "operator": "random",
-                    "parent_a": None, "parent_b": None, "fitness": 1.2 - i, "viable": 1, "reason": None,
+                    "parent_a": None, "parent_b": None, "fitness": 1.2 - i, "viable": 1, "standing": None, "reason": None,
                     "parts": 2, "contests": 1} for i in range(2)]
     contests = [{"generation": g, "number": 0, "batch": 0, "species_a": 0, "index_a": 0, "species_b": 0,
                  "index_b": 1, "counts_a": 1, "counts_b": 1, "fitness_a": 1.2, "fitness_b": 0.8,
@@ -198,3 +198,29 @@ def test_an_upgrade_that_meets_a_damaged_genome_changes_nothing(schema_1_run):
     db = sqlite3.connect(schema_1_run / "run.db")
     assert db.execute("SELECT value FROM meta WHERE key = 'schema'").fetchone() == ("1",)
     assert {t for (t,) in db.execute("SELECT typeof(genome) FROM individuals")} == {"blob"}
+
+
+@pytest.mark.parametrize(("reason", "split"), [
+    ("not viable: too tall", ("not viable", "too tall")),
+    ("disqualified: energy leak (gained more energy than its motors supplied)",
+     ("disqualified", "energy leak (gained more energy than its motors supplied)")),
+    ("cut", ("cut", None)), ("no opponent", ("no opponent", None)), (None, (None, None)),
+    ("something else", (None, "something else")),
+])
+def test_an_old_reason_splits_into_standing_and_detail(reason, split):
+    assert split_reason(reason) == split
+
+
+def test_an_old_database_reads_and_upgrades_with_the_standing_apart_from_the_reason(schema_1_run):
+    """Schemas 1 and 2 kept "not viable: too tall" in one column; schema 3 keeps the kind apart."""
+    def kinds(store):
+        return sorted((r["standing"], r["reason"]) for r in store.table("individuals") if r["standing"])
+
+    with Store.open(schema_1_run) as store:
+        assert kinds(store) == [("not viable", "too tall")]
+    with Store.open(schema_1_run, write=True) as store:
+        store.upgrade()
+        assert kinds(store) == [("not viable", "too tall")]
+    db = sqlite3.connect(schema_1_run / "run.db")
+    assert db.execute("SELECT standing, reason FROM individuals WHERE standing IS NOT NULL").fetchall() == [
+        ("not viable", "too tall")]

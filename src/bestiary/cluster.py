@@ -59,7 +59,6 @@ CHUNK_MOST = 8  # jobs per Ray task at most: a contest is ~0.1-1 s, a Ray task ~
 LOCAL, AUTO = "local", "auto"
 _ADDRESS = re.compile(r"^(?:\[(?P<ip6>[0-9A-Fa-f:.]+)\]|(?P<host>[A-Za-z0-9.-]+)):(?P<port>[0-9]{1,5})$")
 _CONNECT_SECONDS = 5.0
-CUT_BY_WALL_CLOCK = "cut"  # ContestResult.ended of a contest cancelled by the wall-clock rule
 
 
 class ClusterError(ValueError):
@@ -157,10 +156,12 @@ def chunks(count: int, cpus: int, most: int = CHUNK_MOST) -> list[range]:
 
 def cut(job: Any) -> Result:
     """The result of a contest cancelled by the wall-clock straggler rule: cut, no fitness."""
-    from bestiary.contest import ContestResult
+    from bestiary.contest import ContestResult, Ended
+    from bestiary.tasks import DEFAULT as DEFAULT_TASK
 
     return ContestResult(fitness=(0.0, 0.0), distance=(math.inf, math.inf), disqualified=(None, None),
-                         sim_time=0.0, steps=0, ended=CUT_BY_WALL_CLOCK, cost=0, solo=job.b is None)
+                         sim_time=0.0, steps=0, ended=Ended.CUT, cost=0, solo=job.b is None,
+                         task=getattr(job.config, "task", DEFAULT_TASK))
 
 
 # --- the driver side ---

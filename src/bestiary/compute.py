@@ -98,12 +98,12 @@ def crashed(task: Job) -> Result:
     """The result of a task whose process died: not viable, or a contest both sides lose."""
     if isinstance(task, Check):
         return Checked(CRASHED, 0)
-    from bestiary.contest import ContestResult
+    from bestiary.contest import ContestResult, Ended
     from bestiary.tasks import DEFAULT as DEFAULT_TASK
 
     return ContestResult(fitness=(0.0, 0.0), distance=(math.inf, math.inf),
                          disqualified=(CRASHED, None if task.b is None else CRASHED),
-                         sim_time=0.0, steps=0, ended="disqualified", cost=0, solo=task.b is None,
+                         sim_time=0.0, steps=0, ended=Ended.DISQUALIFIED, cost=0, solo=task.b is None,
                          task=getattr(task.config, "task", DEFAULT_TASK))
 
 

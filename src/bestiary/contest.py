@@ -51,6 +51,7 @@ import math
 from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
+from enum import StrEnum
 
 import mujoco
 import numpy as np
@@ -97,6 +98,27 @@ class ContestConfig:
         checks.enforce(self, checks.nested("guard", self.guard, GuardConfig) + ([("task", task)] if task else []))
 
 
+class Ended(StrEnum):
+    """How a trial ended (str-valued, so run.db and JSON keep the words).
+
+    Scored (`scored`): TIME, the whole trial ran; STILL, it ended early after `still_seconds`
+    without movement. Truncated: CUT, the cost budget ran out (or the straggler rule cut it), so
+    nothing was scored. Invalid: NOT_VIABLE, a creature failed before relaxation (development,
+    part bound, persistent interpenetration); DISQUALIFIED, a guard tripped (or the simulator
+    crashed). The creatures' reasons are `ContestResult.disqualified`."""
+
+    TIME = "time"
+    STILL = "still"
+    CUT = "cut"
+    NOT_VIABLE = "not-viable"
+    DISQUALIFIED = "disqualified"
+
+    @property
+    def scored(self) -> bool:
+        """The trial ran to an end of its own and its creatures were scored."""
+        return self in (Ended.TIME, Ended.STILL)
+
+
 @dataclass(frozen=True)
 class ContestResult:
     """The outcome of a contest (or of `solo`, whose second entries are placeholders).
@@ -105,7 +127,8 @@ class ContestResult:
     distance to the cube, m, after the control credit; inf if never scored); reach: the cube's
     plain shortest distances (the score itself for other tasks); control: the credit
     subtracted; sim_time: simulated contest seconds; steps: contest physics steps; cost: see the
-    module docstring; task: the task's name.
+    module docstring; task: the task's name; ended: an `Ended` (a plain string naming one is
+    converted).
     """
 
     fitness: tuple[float, float]
@@ -113,12 +136,15 @@ class ContestResult:
     disqualified: tuple[str | None, str | None]
     sim_time: float
     steps: int
-    ended: str
+    ended: Ended
     cost: int
     reach: tuple[float, float] = (math.inf, math.inf)
     control: tuple[float, float] = (0.0, 0.0)
     solo: bool = False
     task: str = tasks.DEFAULT
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "ended", Ended(self.ended))
 
     def to_dict(self) -> dict:
         """JSON-ready: tuples become lists, infinite distances None."""
@@ -381,13 +407,13 @@ class Prepared:
     module docstring): a deterministic function of its genome and the configuration, so it is
     computed once per genome and process and kept (`prepare`).
 
-    reason: None if it may enter, else why not; ended: "not-viable" (development, part bound,
-    MuJoCo, the repel run) or "disqualified" (a guard during relaxation); qpos: its own qpos
+    reason: None if it may enter, else why not; ended: NOT_VIABLE (development, part bound,
+    MuJoCo, the repel run) or DISQUALIFIED (a guard during relaxation); qpos: its own qpos
     (free joint first) at rest after relaxation; cost: physics steps x moving bodies spent."""
 
     phenotype: Phenotype | None
     reason: str | None = None
-    ended: str | None = None
+    ended: Ended | None = None
     qpos: np.ndarray | None = None
     cost: int = 0
 
@@ -422,28 +448,28 @@ def _preparation_config(config: ContestConfig) -> ContestConfig:
 def _prepare_alone(creature: Genome | Phenotype, config: ContestConfig) -> Prepared:
     phenotype, reason = _develop(creature)
     if reason:
-        return Prepared(None, reason, "not-viable")
+        return Prepared(None, reason, Ended.NOT_VIABLE)
     reason = _too_many(phenotype, config)
     if reason:
-        return Prepared(phenotype, reason, "not-viable")
+        return Prepared(phenotype, reason, Ended.NOT_VIABLE)
     try:
         world = Arena.of((phenotype,), config)
     except Exception:  # e.g. MuJoCo refusing to compile an absurd body
-        return Prepared(phenotype, _compile_problem(phenotype, config) or "cannot simulate", "not-viable")
+        return Prepared(phenotype, _compile_problem(phenotype, config) or "cannot simulate", Ended.NOT_VIABLE)
     budget = _Budget(None)
     world.park()
     reason = world.repel(config, budget)[0]
     if reason:
-        return Prepared(phenotype, reason, "not-viable", cost=budget.spent)
+        return Prepared(phenotype, reason, Ended.NOT_VIABLE, cost=budget.spent)
     reason = world.relax(config, budget)[0]
     if reason:
-        return Prepared(phenotype, reason, "disqualified", cost=budget.spent)
+        return Prepared(phenotype, reason, Ended.DISQUALIFIED, cost=budget.spent)
     qpos = world.data.qpos[world.creatures[0].qpos].copy()
     return Prepared(phenotype, None, None, qpos, budget.spent)
 
 
 def _prepare(creatures: tuple[Genome | Phenotype, ...], config: ContestConfig, budget: _Budget,
-             reasons: list[str | None]) -> tuple[Arena | None, str | None]:  # fmt: skip
+             reasons: list[str | None]) -> tuple[Arena | None, Ended | None]:  # fmt: skip
     """Preparation of each creature (`prepare`) and placement: (the arena at the start, None),
     or (None, the ending) with `reasons` filled in for the creatures that are out. The
     preparations' cost is booked; raises _Cut if it already exceeds the budget."""
@@ -452,7 +478,7 @@ def _prepare(creatures: tuple[Genome | Phenotype, ...], config: ContestConfig, b
     for k, r in enumerate(ready):
         reasons[k] = r.reason
     if any(reasons):
-        return None, "not-viable" if any(r.ended == "not-viable" for r in ready) else "disqualified"
+        return None, Ended.NOT_VIABLE if any(r.ended is Ended.NOT_VIABLE for r in ready) else Ended.DISQUALIFIED
     if budget.limit is not None and budget.spent > budget.limit:
         raise _Cut
     world = Arena.of(tuple(r.phenotype for r in ready), config)
@@ -476,7 +502,7 @@ def viability(creature: Genome | Phenotype, config: ContestConfig = ContestConfi
     interpenetration (depth)", a development error, or a guard reason from the repel run. (Its
     relaxation is prepared too, and kept for its contests: `prepare`.)"""
     ready = prepare(creature, config)
-    return ready.reason if ready.ended == "not-viable" else None
+    return ready.reason if ready.ended is Ended.NOT_VIABLE else None
 
 
 def build_arena(a: Genome | Phenotype, b: Genome | Phenotype | None = None,
@@ -520,7 +546,7 @@ def run_contest(
     budget = _Budget(config.max_cost)
     reasons: list[str | None] = [None, None]
 
-    def result(ended: str, fit=None, dist=(math.inf, math.inf), reach=(math.inf, math.inf),
+    def result(ended: Ended, fit=None, dist=(math.inf, math.inf), reach=(math.inf, math.inf),
                control=(0.0, 0.0), steps: int = 0) -> ContestResult:  # fmt: skip
         return ContestResult(
             fitness=tuple(float(x) for x in (fit if fit is not None else _outcome(reasons, solo))),
@@ -544,7 +570,7 @@ def run_contest(
             return result(ended)
         return _contest(world, config, budget, reasons, result, record, on_step)
     except _Cut:
-        return result("cut", fit=(0.0, 0.0))
+        return result(Ended.CUT, fit=(0.0, 0.0))
 
 
 def _contest(world: Arena, config: ContestConfig, budget: _Budget, reasons: list[str | None], result,
@@ -579,8 +605,8 @@ def _contest(world: Arena, config: ContestConfig, budget: _Budget, reasons: list
     found = _reasons(phase, len(world.creatures))
     if any(found):
         reasons[: len(found)] = found
-        return result("disqualified", steps=phase.steps)
-    ended = "still" if phase.result & STILL else "time"
+        return result(Ended.DISQUALIFIED, steps=phase.steps)
+    ended = Ended.STILL if phase.result & STILL else Ended.TIME
     mujoco.mj_forward(m, d)
     measure = world.task.measure(world)
     fit = world.task.fitness(measure.score)

@@ -8,7 +8,7 @@ SQLite's JSON functions read them, e.g.
 
     sqlite3 run.db "SELECT json_extract(genome, '$.nodes[0].dimensions') FROM individuals LIMIT 3"
 
-Schema (version 2):
+Schema (version 3):
 
     meta(key TEXT PRIMARY KEY, value TEXT)
         schema, created (UTC, ISO 8601), config (the resolved TOML, its `task` included), seed_genomes (a JSON list,
@@ -29,11 +29,12 @@ Schema (version 2):
         distance to the cube (metres), for walk and swim the longest distance walked or swum; mean_parts: over the viable members; viable, disqualified, cut: how
         many members were so
     individuals(generation, species, idx, genome, operator, parent_a, parent_b, fitness,
-                viable, reason, parts, contests)   PRIMARY KEY (generation, species, idx)
+                viable, standing, reason, parts, contests)   PRIMARY KEY (generation, species, idx)
         genome: the genome as compact JSON text; operator: random | seed | survivor | asexual |
         crossover | graft; parent_a/parent_b: indices in the species' previous generation;
-        viable: 1 or 0 (the viability check before contests); reason: why the fitness is zero
-        ("not viable: ...", "disqualified: ...", "cut", "no opponent"), else NULL;
+        viable: 1 or 0 (the viability check before contests); standing: why the fitness is zero
+        (not viable | disqualified | cut | no opponent), NULL if it was scored; reason: the
+        standing's detail (why not viable, which guard), else NULL;
         parts: parts grown; contests: how many contests counted for its fitness
     contests(generation, number, batch, species_a, index_a, species_b, index_b, counts_a,
              counts_b, fitness_a, fitness_b, distance_a, distance_b, disqualified_a,
@@ -44,9 +45,11 @@ Schema (version 2):
         tasks existed declare them NOT NULL and hold no solo trials); distance_a/distance_b:
         the task's score (the cube: distance to the cube, m)
 
-Version 1 (Bestiary 0.1.0 before this change) is version 2 with each genome a zlib-compressed
-BLOB of the same JSON and no environment entries in meta. Both are read; `Store.upgrade`
-rewrites a version-1 database as version 2 (in one transaction) before a resumed run writes to it.
+Version 2 is version 3 without `standing`: its `reason` held both, as "not viable: why",
+"disqualified: why", "cut" or "no opponent". Version 1 (Bestiary 0.1.0) is version 2 with each
+genome a zlib-compressed BLOB of the same JSON and no environment entries in meta. All are read
+(an older database's rows come back in version 3's form); `Store.upgrade` rewrites one as
+version 3 (in one transaction) before a resumed run writes to it.
 """
 
 from __future__ import annotations
@@ -63,8 +66,8 @@ from typing import Any
 from bestiary.genome.io import from_dict, to_dict
 from bestiary.genome.model import Genome
 
-SCHEMA_VERSION = 2
-READABLE_SCHEMAS = (1, 2)
+SCHEMA_VERSION = 3
+READABLE_SCHEMAS = (1, 2, 3)
 DB_NAME = "run.db"
 
 _SCHEMA = """
@@ -81,7 +84,7 @@ CREATE TABLE species_metrics (
 CREATE TABLE individuals (
     generation INTEGER NOT NULL, species INTEGER NOT NULL, idx INTEGER NOT NULL,
     genome TEXT NOT NULL, operator TEXT NOT NULL, parent_a INTEGER, parent_b INTEGER,
-    fitness REAL NOT NULL, viable INTEGER NOT NULL, reason TEXT, parts INTEGER,
+    fitness REAL NOT NULL, viable INTEGER NOT NULL, standing TEXT, reason TEXT, parts INTEGER,
     contests INTEGER NOT NULL,
     PRIMARY KEY (generation, species, idx));
 CREATE TABLE contests (
@@ -100,7 +103,7 @@ _COLUMNS = {
     "species_metrics": ("generation", "species", "best_index", "best_fitness", "best_distance",
                         "mean_fitness", "mean_parts", "viable", "disqualified", "cut"),
     "individuals": ("generation", "species", "idx", "genome", "operator", "parent_a", "parent_b",
-                    "fitness", "viable", "reason", "parts", "contests"),
+                    "fitness", "viable", "standing", "reason", "parts", "contests"),
     "contests": ("generation", "number", "batch", "species_a", "index_a", "species_b", "index_b",
                  "counts_a", "counts_b", "fitness_a", "fitness_b", "distance_a", "distance_b",
                  "disqualified_a", "disqualified_b", "ended", "cost", "steps", "sim_time", "cut"),
@@ -124,6 +127,22 @@ def decode_genome(stored: str | bytes, where: str = "a stored genome") -> Genome
     # GenomeError and JSON errors are ValueErrors; absurd nesting is a RecursionError.
     except (zlib.error, ValueError, TypeError, RecursionError) as e:
         raise StoreError(f"{where} is damaged ({e})") from None
+
+
+_LEGACY_REASONS = ("not viable", "disqualified", "cut", "no opponent")  # the standings of schema 3
+
+
+def split_reason(reason: str | None) -> tuple[str | None, str | None]:
+    """(standing, detail) of a schema-1/2 reason: "not viable: too tall" -> ("not viable",
+    "too tall"), "cut" -> ("cut", None), None -> (None, None)."""
+    if reason is None:
+        return None, None
+    for standing in _LEGACY_REASONS:
+        if reason == standing:
+            return standing, None
+        if reason.startswith(standing + ": "):
+            return standing, reason[len(standing) + 2:]
+    return None, reason
 
 
 def _genome_text(stored: str | bytes) -> str:
@@ -237,18 +256,26 @@ class Store:
         key = {"generations": "generation", "species_metrics": "generation, species",
                "individuals": "generation, species, idx", "contests": "generation, number"}[name]
         where = "" if generation is None else " WHERE generation = ?"
-        return self.query(f"SELECT * FROM {name}{where} ORDER BY {key}",
-                          () if generation is None else (generation,))
+        rows = self.query(f"SELECT * FROM {name}{where} ORDER BY {key}", () if generation is None else (generation,))
+        if name == "individuals" and self.schema < 3:
+            for row in rows:
+                row["standing"], row["reason"] = split_reason(row["reason"])
+        return rows
 
     # --- writing ---
 
     def upgrade(self) -> None:
-        """Rewrite a schema-1 database as the current schema (genomes as JSON text), in one
-        transaction; nothing to do for a current one."""
+        """Rewrite an older database as the current schema (genomes as JSON text, standing apart
+        from reason), in one transaction; nothing to do for a current one."""
         if self.schema == SCHEMA_VERSION:
             return
         with _transaction(self._db):
-            generations = [r[0] for r in self._db.execute("SELECT DISTINCT generation FROM individuals")]
+            self._db.execute("ALTER TABLE individuals ADD COLUMN standing TEXT")
+            rows = self._db.execute("SELECT DISTINCT reason FROM individuals WHERE reason IS NOT NULL").fetchall()
+            self._db.executemany("UPDATE individuals SET standing = ?, reason = ? WHERE reason = ? AND standing IS NULL",
+                                 [(*split_reason(r), r) for (r,) in rows])
+            old = self.schema == 1  # genomes as zlib-compressed JSON
+            generations = [r[0] for r in self._db.execute("SELECT DISTINCT generation FROM individuals")] if old else []
             for g in generations:  # a generation at a time, to bound memory
                 rows = self._db.execute("SELECT species, idx, genome FROM individuals WHERE generation = ?",
                                         (g,)).fetchall()

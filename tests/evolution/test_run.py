@@ -21,7 +21,7 @@ from bestiary.evolution.patterns import expected_contests
 from bestiary.evolution.run import Progress, evolve, open_run, resume
 from bestiary.genome.io import save
 from bestiary.genome.model import Genome
-from bestiary.store import StoreError, decode_genome
+from bestiary.store import SCHEMA_VERSION, StoreError, decode_genome
 from bestiary.world.guards import GuardConfig
 
 ROOT = str(Path(__file__).resolve().parents[2])
@@ -78,7 +78,8 @@ def run_serial(tmp_path, config=SMALL, name="run", task=fake_task, **kw):
 def snapshot(path):
     """Everything a run produced, without the one non-reproducible column (wall time)."""
     db = sqlite3.connect(Path(path) / "run.db")
-    out = {name: db.execute(f"SELECT * FROM {name} ORDER BY 1, 2, 3").fetchall()
+    db.row_factory = sqlite3.Row  # rows by column name: an upgraded database adds columns at the end
+    out = {name: [tuple(sorted(dict(r).items())) for r in db.execute(f"SELECT * FROM {name} ORDER BY 1, 2, 3")]
            for name in ("individuals", "contests", "species_metrics")}
     out["generations"] = db.execute(
         "SELECT generation, complete, contests, cut, cost, rounds FROM generations ORDER BY 1").fetchall()
@@ -185,7 +186,7 @@ def test_fitness_is_the_mean_of_counted_contests_and_the_not_viable_play_none(tm
         for row in run.individuals(g):
             who = (row["species"], row["idx"])
             if not row["viable"]:
-                assert row["fitness"] == 0 and row["reason"] == "not viable: too tall"
+                assert row["fitness"] == 0 and (row["standing"], row["reason"]) == ("not viable", "too tall")
                 assert who not in played
             else:
                 assert row["reason"] is None and row["contests"] == len(scores[who]) >= 2
@@ -204,8 +205,8 @@ def test_stragglers_are_cut_with_zero_fitness_and_recorded(tmp_path):
         for c in cut:
             for side in "ab":
                 row = rows[(c[f"species_{side}"], c[f"index_{side}"])]
-                assert row["fitness"] == 0 and row["reason"] == "cut"
-        assert sum(m["cut_individuals"]) == sum(r["reason"] == "cut" for r in rows.values())
+                assert row["fitness"] == 0 and (row["standing"], row["reason"]) == ("cut", None)
+        assert sum(m["cut_individuals"]) == sum(r["standing"] == "cut" for r in rows.values())
 
 
 def test_contests_over_the_cost_budget_are_cut(tmp_path):
@@ -218,7 +219,7 @@ def test_contests_over_the_cost_budget_are_cut(tmp_path):
         if c["counts_a"]:
             (row,) = [r for r in run.individuals(c["generation"])
                       if (r["species"], r["idx"]) == (c["species_a"], c["index_a"])]
-            assert row["fitness"] == 0 and row["reason"] == "cut"
+            assert row["fitness"] == 0 and (row["standing"], row["reason"]) == ("cut", None)
 
 
 def test_generation_zero_is_redrawn_until_enough_can_survive(tmp_path):
@@ -512,7 +513,7 @@ def test_an_old_run_without_the_record_counts_as_another_environment(tmp_path):
                                          rf"mujoco unknown -> {environment()['mujoco']}, "):
         resume(old, evaluator=SerialEvaluator(fake_task), generations=3)
     resume(old, evaluator=SerialEvaluator(fake_task), generations=3, force=True)
-    assert meta(old, "schema") == "2" and not open_run(old).reproducible
+    assert meta(old, "schema") == str(SCHEMA_VERSION) and not open_run(old).reproducible
     new = run_serial(tmp_path, replace(config, generations=3), name="new")
     assert snapshot(old) == snapshot(new.path)
 

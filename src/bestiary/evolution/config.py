@@ -90,7 +90,7 @@ class RunConfig:
     population: int = bounded(30, 2, 10000, integer=True)
     generations: int = bounded(20, 1, 1_000_000, integer=True)
     task: str = tasks.DEFAULT
-    pattern: str = Pattern.ALL_VS_BEST.value
+    pattern: Pattern = Pattern.ALL_VS_BEST  # a string naming one is converted
     opponents: int = bounded(3, 1, 100, integer=True)
     survival: float = bounded(0.2, 0.0, 1.0, open_low=True, open_high=True)
     asexual: float = bounded(0.4, 0.0, 1.0)
@@ -108,6 +108,8 @@ class RunConfig:
     cluster: ClusterConfig | None = None
 
     def __post_init__(self) -> None:
+        if isinstance(self.pattern, str) and self.pattern in _PATTERNS:
+            object.__setattr__(self, "pattern", Pattern(self.pattern))
         found = checks.problems(self) + _rules(self)
         if found:
             raise ConfigError(found)
@@ -123,21 +125,23 @@ class RunConfig:
         return replace(self.contest, max_cost=self.contest_max_cost, task=self.task)
 
 
+_PATTERNS = tuple(p.value for p in Pattern)
+
+
 def _rules(c: RunConfig) -> list[checks.Problem]:
     """The checks that relate fields, beyond each field's declared bound."""
     errors: list[checks.Problem] = []
     bad = {name for name, _ in checks.problems(c)}
     if not bad & {"asexual", "crossover", "graft"} and abs(sum(c.ratios) - 1) > 1e-9:
         errors.append(("asexual + crossover + graft", f"{sum(c.ratios):g}, must be 1"))
-    patterns = [p.value for p in Pattern]
-    if c.pattern not in patterns:
-        errors.append(("pattern", f"{c.pattern!r} is not one of {', '.join(patterns)}"))
-    elif "species" not in bad and (problem := RULES[Pattern(c.pattern)].species_problem(Pattern(c.pattern), c.species)):
+    if not isinstance(c.pattern, Pattern):
+        errors.append(("pattern", f"{c.pattern!r} is not one of {', '.join(_PATTERNS)}"))
+    elif "species" not in bad and (problem := RULES[c.pattern].species_problem(c.pattern, c.species)):
         errors.append(("pattern", problem))
-    elif problem := tasks.problem(c.task, RULES[Pattern(c.pattern)].creatures):
-        hint = f" (pattern {c.pattern!r} pairs two; use pattern = \"solo\")" if c.task in tasks.NAMES else ""
+    elif problem := tasks.problem(c.task, RULES[c.pattern].creatures):
+        hint = f" (pattern '{c.pattern}' pairs two; use pattern = \"solo\")" if c.task in tasks.NAMES else ""
         errors.append(("task", problem + hint))
-    elif c.pattern == Pattern.K_RANDOM.value and not bad & {"species", "population", "opponents"}:
+    elif c.pattern is Pattern.K_RANDOM and not bad & {"species", "population", "opponents"}:
         possible = c.population - 1 if c.species == 1 else (c.species - 1) * c.population
         if c.opponents > possible:
             among = "population - 1, with one species" if c.species == 1 else "the members of the other species"

@@ -41,14 +41,14 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from enum import Enum
+from enum import StrEnum
 
 import numpy as np
 
 Who = tuple[int, int]  # (species, index)
 
 
-class Pattern(str, Enum):
+class Pattern(StrEnum):
     """The competition patterns of §3."""
 
     ALL_VS_ALL = "all-vs-all"

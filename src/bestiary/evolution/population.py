@@ -15,7 +15,7 @@ most `RunConfig.initial_rounds` rounds; after that the run goes on with what it 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from enum import Enum, IntEnum
+from enum import IntEnum, StrEnum
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -41,7 +41,7 @@ def stream(seed: int, generation: int, species: int, purpose: Purpose, *more: in
     return np.random.default_rng([seed, generation, species, int(purpose), *more])
 
 
-class Operator(str, Enum):
+class Operator(StrEnum):
     """How an individual came to be (str-valued: run.db stores the value)."""
 
     RANDOM = "random"  # a random initial genome
@@ -55,15 +55,25 @@ class Operator(str, Enum):
 OPERATORS = tuple(Operator)
 
 
+class Standing(StrEnum):
+    """Why an individual's fitness is zero (an individual that was scored has none); the
+    detail, where there is one, is `Individual.reason`."""
+
+    NOT_VIABLE = "not viable"  # reason: why (the viability check's words)
+    DISQUALIFIED = "disqualified"  # reason: the guard or error of its first disqualification
+    CUT = "cut"  # a counted contest of its was cut (over budget, or among the slowest)
+    NO_OPPONENT = "no opponent"  # viable, but the pattern gave it no counted contest
+
+
 @dataclass
 class Individual:
     """One member of a species in one generation.
 
     `parents` are indices into the same species' previous generation (a survivor's is its own
-    former index). The viability check fills `viable`,
-    `viability` (the reason it is not viable) and `parts`; evaluation fills `fitness`,
-    `reason` (why the fitness is zero: not viable, disqualified, cut, no opponent) and
-    `contests` (how many counted).
+    former index). The viability check fills `viable`, `viability` (the reason it is not
+    viable) and `parts`; evaluation fills `fitness`, `standing` (why the fitness is zero, None
+    if it was scored), `reason` (the standing's detail, if any) and `contests` (how many
+    counted).
     """
 
     genome: Genome
@@ -73,6 +83,7 @@ class Individual:
     viability: str | None = None
     parts: int | None = None
     fitness: float = 0.0
+    standing: Standing | None = None
     reason: str | None = None
     contests: int = 0
 

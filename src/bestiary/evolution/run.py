@@ -50,10 +50,12 @@ from typing import Any
 from bestiary import tasks, versions
 from bestiary.cluster import evaluator_for
 from bestiary.compute import CachingEvaluator, Check, Evaluator, Match, stragglers
+from bestiary.contest import Ended
 from bestiary.evolution import config as config_io
 from bestiary.evolution.config import ConfigError, RunConfig
-from bestiary.evolution.patterns import Outcome, Pairing, Schedule, score
-from bestiary.evolution.population import Individual, Operator, Purpose, initial_population, redraw, stream
+from bestiary.evolution.patterns import Outcome, Pairing, Pattern, Schedule, score
+from bestiary.evolution.population import (Individual, Operator, Purpose, Standing, initial_population, redraw,
+                                           stream)
 from bestiary.evolution.reproduce import next_generation, rank, survivor_count
 from bestiary.genome.io import dumps as genome_dumps
 from bestiary.genome.io import load as genome_load
@@ -63,7 +65,6 @@ from bestiary.genome.validate import GenomeError
 from bestiary.store import Store, StoreError, encode_genome
 
 CONFIG_NAME = "config.toml"
-NOT_VIABLE = "not viable: "
 
 
 class Progress:
@@ -413,7 +414,8 @@ def _evaluate(generation: int, members: list[list[Individual]], config: RunConfi
     outcomes: list[Outcome] = []
     batch = 0
     while pairings := schedule.next_batch(outcomes):
-        label = {"tournament": f"tournament round {batch + 1}", "solo": "solo trials"}.get(config.pattern, "contests")
+        label = {Pattern.TOURNAMENT: f"tournament round {batch + 1}", Pattern.SOLO: "solo trials"}.get(
+            config.pattern, "contests")
         if round_:
             label += f" (redraw {round_})"
         progress.batch(generation, label, len(pairings))
@@ -423,7 +425,7 @@ def _evaluate(generation: int, members: list[list[Individual]], config: RunConfi
         slow = set(stragglers([r.cost for r in results], config.straggler_fraction))
         outcomes = []
         for k, (p, r) in enumerate(zip(pairings, results)):
-            cut = k in slow or r.ended == "cut"
+            cut = k in slow or r.ended is Ended.CUT
             played.append((p, r, cut, batch))
             fitness = tuple(0.0 if r.disqualified[side] is not None else r.fitness[side] for side in (0, 1))
             outcomes.append(Outcome(fitness, valid=not cut))
@@ -450,15 +452,15 @@ def _evaluate(generation: int, members: list[list[Individual]], config: RunConfi
             m.contests = counted.get(who, 0)
             m.fitness = fitness.get(who, 0.0)
             if not m.viable:
-                m.reason = NOT_VIABLE + str(m.viability)
+                m.standing, m.reason = Standing.NOT_VIABLE, m.viability
             elif who in disqualified:
-                m.reason = f"disqualified: {disqualified[who]}"
+                m.standing, m.reason = Standing.DISQUALIFIED, disqualified[who]
             elif who in cut_sides:
-                m.reason = "cut"
+                m.standing, m.reason = Standing.CUT, None
             elif who not in fitness:
-                m.reason = "no opponent"
+                m.standing, m.reason = Standing.NO_OPPONENT, None
             else:
-                m.reason = None
+                m.standing, m.reason = None, None
 
     return [_contest_row(generation, n, p, r, cut, b) for n, (p, r, cut, b) in enumerate(played)]
 
@@ -490,7 +492,7 @@ def _rows(generation: int, members: list[list[Individual]], contests: list[dict[
     individuals = [
         {"generation": generation, "species": s, "idx": i, "genome": encode_genome(m.genome),
          "operator": m.operator, "parent_a": m.parents[0], "parent_b": m.parents[1],
-         "fitness": float(m.fitness), "viable": int(bool(m.viable)), "reason": m.reason,
+         "fitness": float(m.fitness), "viable": int(bool(m.viable)), "standing": m.standing, "reason": m.reason,
          "parts": m.parts, "contests": m.contests}
         for s, species in enumerate(members) for i, m in enumerate(species)]
     species_rows = []
@@ -507,8 +509,8 @@ def _rows(generation: int, members: list[list[Individual]], contests: list[dict[
             "mean_fitness": sum(m.fitness for m in species) / len(species),
             "mean_parts": sum(parts) / len(parts) if parts else None,
             "viable": sum(bool(m.viable) for m in species),
-            "disqualified": sum((m.reason or "").startswith("disqualified") for m in species),
-            "cut": sum(m.reason == "cut" for m in species),
+            "disqualified": sum(m.standing is Standing.DISQUALIFIED for m in species),
+            "cut": sum(m.standing is Standing.CUT for m in species),
         })
     generation_row = {"generation": generation, "complete": 1, "contests": len(contests),
                       "cut": sum(c["cut"] for c in contests), "cost": sum(c["cost"] for c in contests),
@@ -520,12 +522,12 @@ def _load_population(store: Store, generation: int, config: RunConfig) -> list[l
     """The evaluated members of a stored generation, as the loop left them."""
     members: list[list[Individual]] = [[] for _ in range(config.species)]
     for row in store.table("individuals", generation):
-        reason = row["reason"]
         viable = bool(row["viable"])
+        standing = None if row["standing"] is None else Standing(row["standing"])
         members[row["species"]].append(Individual(
             store.decode(row), Operator(row["operator"]), (row["parent_a"], row["parent_b"]),
-            viable=viable, viability=None if viable else (reason or "")[len(NOT_VIABLE):],
-            parts=row["parts"], fitness=row["fitness"], reason=reason, contests=row["contests"]))
+            viable=viable, viability=None if viable else row["reason"], parts=row["parts"],
+            fitness=row["fitness"], standing=standing, reason=row["reason"], contests=row["contests"]))
     if any(len(m) != config.population for m in members):
         raise StoreError(f"{store.path}: generation {generation} does not hold "
                          f"{config.species} species of {config.population}")
