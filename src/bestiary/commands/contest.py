@@ -42,6 +42,11 @@ def contest_command(
                                                 "a strategy's robustness.", show_default="the exact start")] = None,
     video: Annotated[Optional[Path], typer.Option(help="Render the contest to this .mp4 (30 frames per "
                                                   "second) or .gif (15), headless.", show_default=False)] = None,
+    size: Annotated[str, typer.Option(help="With --video: its WIDTHxHEIGHT in pixels (even numbers).")] = "640x480",
+    overlay: Annotated[bool, typer.Option(help="With --video: the time and each creature's distance to the "
+                                          "cube on screen (the colour legend is always there).")] = True,
+    camera: Annotated[str, typer.Option(help="With --video: 'still' (frames the cube and the nearer "
+                                        "creature for the whole contest) or 'follow'.")] = "still",
 ) -> None:
     """Run the contest for the cube between two creatures (or one, with --solo), or a walking or
     swimming trial of one (--task), and print the scores."""
@@ -66,13 +71,32 @@ def contest_command(
         fps = frame_rate(video) if video else None
     except RenderError as e:
         raise common.fail(f"--video: {e}") from None
+    try:
+        options = _video_options(size, overlay, camera, [a] if b is None else [a, b])
+    except ValueError as e:  # "--size: ..." or "--camera: ..."
+        raise common.usage(str(e)) from None
     genomes = [load_or_exit(a, err=True)] + ([] if b is None else [load_or_exit(b, err=True)])
     with common.OutputFile(video, "--video") if video else nullcontext() as target:
         record = Recording(fps=fps) if fps else None
         result = run_contest(genomes[0], genomes[1] if b is not None else None, config, record=record)
         _print_result(result, [a] if b is None else [a, b])
         if target is not None:
-            _write_video(record, target)
+            _write_video(record, target, options)
+
+
+def _video_options(size: str, overlay: bool, camera: str, paths: list[Path]):  # -> VideoOptions
+    """The --video options checked (ValueError "--size: ..." / "--camera: ..."), the legend
+    labelled with the genomes' names."""
+    from bestiary.viz.render import CAMERAS, VideoOptions, label, parse_size
+
+    try:
+        width, height = parse_size(size)
+    except ValueError as e:
+        raise ValueError(f"--size: {e}") from None
+    if camera not in CAMERAS:
+        raise ValueError(f"--camera: {camera!r} is not one of {', '.join(CAMERAS)}")
+    return VideoOptions(width=width, height=height, labels=tuple(label(p) for p in paths), overlay=overlay,
+                        camera=camera)
 
 
 def _print_result(result, paths: list[Path]) -> None:
@@ -93,13 +117,13 @@ def _print_result(result, paths: list[Path]) -> None:
                    f"after {result.sim_time:.2f} s simulated ({result.steps} steps)"))
 
 
-def _write_video(record, target: common.OutputFile) -> None:
-    from bestiary.viz.render import RenderError, render_video
+def _write_video(record, target: common.OutputFile, options) -> None:
+    from bestiary.viz.render import RenderError, render_recording
 
     if record.model is None or not record.frames:
         raise common.fail("--video: nothing to render (the contest never started)")
     try:
-        target.write(lambda path: render_video(record.model, record.qpos, path, fps=record.fps))
+        target.write(lambda path: render_recording(record, path, options))
     except RenderError as e:
         raise common.fail(f"--video: {e}") from None
     common.note(f"wrote {target.path} ({len(record.frames)} frames, {record.fps:g} per second)")
