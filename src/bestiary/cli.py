@@ -14,7 +14,7 @@ from typing import Any
 import typer
 from typer.core import TyperGroup
 
-from bestiary.commands import common, contest, evolve, genome, tournament
+from bestiary.commands import common, contest, evolve, genome, tournament, watch
 
 
 class _OneLineErrors(TyperGroup):
@@ -50,6 +50,7 @@ genome.register(app)
 contest.register(app)
 evolve.register(app)
 tournament.register(app)
+watch.register(app)
 
 if __name__ == "__main__":
     app()
