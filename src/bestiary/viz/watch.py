@@ -24,6 +24,7 @@ import math
 import os
 import threading
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -104,10 +105,19 @@ def watch(a: Genome, b: Genome | None, config: ContestConfig = ContestConfig(), 
     model, data = world.model, world.data
     controls = _Controls()
     try:
+        import glfw
         import mujoco.viewer
+
+        with warnings.catch_warnings():  # GLFW warns, then returns False: one line is enough
+            warnings.simplefilter("ignore")
+            ready = glfw.init()
+        if not ready:  # tried here, where a failure is seen (the viewer's thread would hang on it)
+            raise NoDisplay(f"cannot open the viewer window (no X server answers on {os.environ.get('DISPLAY')})")
 
         handle = mujoco.viewer.launch_passive(model, data, key_callback=controls.key, show_left_ui=False,
                                               show_right_ui=False)  # fmt: skip
+    except NoDisplay:
+        raise
     except Exception as exc:  # GLFW cannot open a window: a display that is not there
         raise NoDisplay(f"cannot open the viewer window ({str(exc).strip() or type(exc).__name__})") from None
     scene = Scene.of(model)
@@ -177,10 +187,9 @@ class _View:
         t = float(data.time)
         frame_time = 1.0 / FPS
         if self.step_until is not None:  # stepping one frame forward while paused
-            if t >= self.step_until:
-                self.step_until = None
-                self.show(data, paused=True)
-            return
+            if t < self.step_until:
+                return
+            self.step_until = None  # there: paused again, at this step
         if c.paused:
             while c.paused and c.steps == 0:
                 self.show(data, paused=True)
