@@ -312,3 +312,28 @@ def _part_label(i: int, phenotype: Phenotype) -> str:
     joint = "root" if part.parent < 0 else f"{part.joint.value} via connection {part.connection}"
     mirrored = ", mirrored" if part.mirrored else ""
     return escape(f"part {i}: node {part.node}, {size} m, {joint}{mirrored}")
+
+
+@group.command("draw")
+def draw_command(
+    path: GenomePath,
+    output: Annotated[Path, typer.Option("--output", "-o", help="The picture to write: .svg or .png.")],
+    panels: Annotated[str, typer.Option(help="Which panels, comma-separated: morphology, body, brain.")]
+    = "morphology,body,brain",
+) -> None:
+    """Draw a genome as the paper's Figures 3, 5 and 6 do: its morphology graph, the body it
+    develops into and its brain (neurons by part, sensors, effectors, weights)."""
+    from bestiary.viz.diagram import PANELS, DiagramError, check_format, draw_genome
+
+    chosen = tuple(p.strip() for p in panels.split(",") if p.strip())
+    if not chosen or any(p not in PANELS for p in chosen):
+        raise typer.BadParameter(f"{panels!r} is not a comma-separated choice of {', '.join(PANELS)}",
+                                 param_hint="--panels")
+    try:
+        check_format(output)
+    except DiagramError as e:
+        raise typer.BadParameter(str(e), param_hint="--output") from None
+    genome = load_or_exit(path, err=True)
+    with common.OutputFile(output, "--output") as target:
+        target.write(lambda partial: draw_genome(genome, partial, chosen))
+    common.note(f"wrote {output}")

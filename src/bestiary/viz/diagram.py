@@ -8,7 +8,7 @@
 - body: the developed tree of parts (what development grows from the graph): each part with
   its node, size and joint; mirrored parts purple.
 - brain: per node a box holding the sensors it reads (its own, or its parent's or a child's,
-  marked P and C), its neurons (by function) and effectors (one per DOF); the global neurons
+  marked P and C, or a global neuron, G), its neurons (by function) and effectors (one per DOF); the global neurons
   in a box of their own; each input an arrow coloured by the sign of its weight (blue
   positive, red negative), as thick as its size, with the weight written on it; constants are
   small grey labels.
@@ -17,7 +17,7 @@ Layout is a tidy tree (the graph's breadth-first spanning tree for the morpholog
 system package needed; when Graphviz's `dot` is on the PATH the morphology graph and body tree
 are placed by it instead. In an SVG, text stays text (searchable), and every element is a
 group whose id names it: node-N, connection-N-K, part-P, neuron-N-K, global-K, effector-N-D,
-sensor-N-NAME (readers and tests find them by id).
+sensor-..., input-I (an arrow's label: its id and -label), so readers and tests find them by id.
 """
 
 from __future__ import annotations
@@ -153,13 +153,15 @@ class _Chart:
             text.set_gid(item.gid)
             texts[item.gid] = text
         for group in self.groups:
-            xs = [self.items[m].x for m in group.members]
-            ys = [self.items[m].y for m in group.members]
-            frame = Rectangle((min(xs) - 0.45, min(ys) - 0.4), max(xs) - min(xs) + 0.9, max(ys) - min(ys) + 1.0,
+            members = [self.items[m] for m in group.members]
+            left = min(m.x - _half_width(m) for m in members) - 0.15
+            right = max(m.x + _half_width(m) for m in members) + 0.15
+            xs, ys = [left], [m.y for m in members]
+            frame = Rectangle((left, min(ys) - 0.4), right - left, max(ys) - min(ys) + 1.0,
                               fill=False, linestyle="-", edgecolor="#999999", linewidth=1.0, zorder=1)
             frame.set_gid(group.gid)
             ax.add_patch(frame)
-            ax.text(min(xs) - 0.4, max(ys) + 0.5, group.title, ha="left", va="bottom", fontsize=8,
+            ax.text(left + 0.05, max(ys) + 0.5, group.title, ha="left", va="bottom", fontsize=8,
                     color="#555555", fontweight="bold")
         loops: dict[str, int] = {}
         for arrow in self.arrows:
@@ -186,13 +188,17 @@ class _Chart:
             patch.set_gid(arrow.gid)
             ax.add_patch(patch)
             if arrow.label:
-                ax.text(*middle, arrow.label, fontsize=7, ha="left" if arrow.start == arrow.end else "center",
-                        va="center", color=arrow.colour, zorder=4,
-                        bbox={"boxstyle": "square,pad=0.1", "facecolor": "white", "edgecolor": "none", "alpha": 0.8})
+                text = ax.text(*middle, arrow.label, fontsize=7, ha="left" if arrow.start == arrow.end else "center",
+                               va="center", color=arrow.colour, zorder=4,
+                               bbox={"boxstyle": "square,pad=0.1", "facecolor": "white", "edgecolor": "none",
+                                     "alpha": 0.8})
+                text.set_gid(f"{arrow.gid}-label")
         xs = [i.x for i in self.items.values()] or [0.0]
         ys = [i.y for i in self.items.values()] or [0.0]
         right = max(loops.values(), default=-1) + 1  # room for self-loops
-        ax.set_xlim(min(xs) - 0.8, max(xs) + 0.8 + (0.25 * right + 1.4 if right else 0.0))
+        left = min((i.x - _half_width(i) for i in self.items.values()), default=0.0) - 0.4
+        extent = max((i.x + _half_width(i) for i in self.items.values()), default=0.0) + 0.4
+        ax.set_xlim(min(left, min(xs) - 0.8), max(extent, max(xs) + 0.8) + (0.25 * right + 1.4 if right else 0.0))
         ax.set_ylim(min(ys) - 0.8, max(ys) + 1.1)
         ax.set_aspect("equal", adjustable="box")  # arcs and their labels agree
 
@@ -294,7 +300,7 @@ def _morphology(genome: Genome) -> _Chart:
             style = "dotted" if c.terminal_only else "dashed" if c.reflection else "solid"
             n = seen_pair[c.child] = seen_pair.get(c.child, -1) + 1  # parallel arrows fan out
             bend = 0.0 if c.child == i else 0.4 * (n - (count[c.child] - 1) / 2)
-            at = 0.5 if count[c.child] < 2 else 0.25 + 0.5 * n / (count[c.child] - 1)  # labels staggered
+            at = 0.5 if count[c.child] < 2 else 0.35 + 0.3 * n / (count[c.child] - 1)  # labels staggered
             chart.arrows.append(_Arrow(f"connection-{i}-{k}", gids[i], gids[c.child], label, style, bend=bend,
                                        at=at))
             edges.append((gids[i], gids[c.child]))
@@ -323,7 +329,7 @@ def _body(genome: Genome) -> _Chart:
 def _brain(genome: Genome) -> _Chart:
     """Per node (then the globals) a column: its inputs (sensors, ports) left, neurons in the
     middle, effectors right, stacked."""
-    chart = _Chart("brain: sensors, neurons and effectors per node (P: parent's, C: a child's)")
+    chart = _Chart("brain: sensors, neurons and effectors per node (P: the parent's, C: a child's, G: global)")
     column = 0.0
 
     def neuron_gid(node: int | None, k: int) -> str:
@@ -378,10 +384,11 @@ def _wire(chart: _Chart, inp: Input, reader: str, node: int | None, inputs_in: d
         gid = source_item(f"constant-{reader}-{len(chart.arrows)}", f"{w:.3g}", "#eeeeee")
         chart.arrows.append(_Arrow(f"input-{len(chart.arrows)}", gid, reader, colour="#888888", width=0.8))
         return
-    if inp.source is Source.GLOBAL:
-        start = f"global-{inp.index}"
-        if start not in chart.items:
-            start = source_item(f"missing-global-{inp.index}", f"G{inp.index} (none)", "#eeeeee")
+    if inp.source is Source.GLOBAL:  # a port in the reader's box: long arrows across boxes mislead
+        place = "global" if node is None else node
+        exists = inp.index < sum(1 for g in chart.items if g.startswith("global-"))
+        start = source_item(f"sensor-{place}-global-{inp.index}", f"G{inp.index}" + ("" if exists else " (none)"),
+                            "#fdf3d0")
     else:
         what = (SENSOR_NAMES[inp.index] if inp.source is Source.SENSOR and 0 <= inp.index < len(SENSOR_NAMES)
                 else f"n{inp.index}" if inp.source is Source.NEURON else f"sensor {inp.index}")
