@@ -28,7 +28,8 @@ def watch_command(
                                                      show_default="8, or the run's")] = None,
     seed: Annotated[Optional[int], typer.Option(help="Turn and shift each start a little, seeded.",
                                                 show_default="the exact start")] = None,
-    frames: Annotated[Optional[int], typer.Option(help="Close after this many viewer frames.", hidden=True,
+    frames: Annotated[Optional[int], typer.Option(help="Close the viewer after this many frames (30 a second; "
+                                                  "for demos and scripts).",
                                                   show_default=False)] = None,
 ) -> None:
     """Watch a contest in MuJoCo's interactive viewer, in real time, the brains driving.
