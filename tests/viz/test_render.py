@@ -178,3 +178,22 @@ def test_contest_command_video_size_and_flags(tmp_path):
     assert bad.exit_code == 2
     assert bad.output.strip().splitlines()[-1].startswith("error: --size: '320x241': height 241")
     assert len(bad.output.strip().splitlines()) == 1
+
+
+def test_a_task_without_a_cube_frames_the_creature_and_shows_no_distance():
+    swim = Recording(fps=15)
+    run_contest(load("example:worm"), None, ContestConfig(seconds=0.3, task="swim"), record=swim)
+    model = swim.model
+    scene = Scene.of(model)
+    assert scene.cube_geom < 0
+    data = mujoco.MjData(model)
+    data.qpos[:] = swim.qpos[-1]
+    mujoco.mj_kinematics(model, data)
+    assert scene.distances(model, data) == []
+    lookat, _ = Framing(scene).target(model, data)
+    assert np.linalg.norm(lookat - data.geom_xpos[scene.creatures[0]].mean(axis=0)) < 0.5
+    with_overlay = _first(swim, VideoOptions(labels=("worm",)))
+    legend_only = _first(swim, VideoOptions(labels=("worm",), overlay=False))
+    rows = (slice(0, 30), slice(0, 200))  # the legend is the same: no distance to write
+    assert np.array_equal(with_overlay[rows], legend_only[rows])
+    assert _has(with_overlay[:60, :40], SWATCH[0])

@@ -150,7 +150,9 @@ def test_watch_command_errors_are_one_line():
     for args, words in ((["example:reacher"], "error: B: the opponent's genome file is missing"),
                         (["example:reacher", "example:worm", "--solo"], "error: --solo takes one genome"),
                         (["example:reacher", "--solo", "--gen", "2"], "error: --gen: is for a run directory"),
-                        (["example:reacher", "--solo", "--seconds", "-1"], "error: --seconds: -1.0 is outside")):
+                        (["example:reacher", "--solo", "--seconds", "-1"], "error: --seconds: -1.0 is outside"),
+                        (["example:worm", "example:reacher", "--task", "swim"], "error: --task swim takes one genome"),
+                        (["example:worm", "--task", "fly"], "error: --task: 'fly' is not one of")):
         result = runner.invoke(app, ["watch", *args])
         assert result.exit_code == 2, (args, result.output)
         lines = result.output.strip().splitlines()

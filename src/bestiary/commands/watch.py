@@ -8,7 +8,10 @@ from typing import Annotated, Optional
 import typer
 
 from bestiary.commands import common
+from bestiary.commands.contest import TaskName
 from bestiary.commands.genome import load_or_exit
+
+_OPTIONS = {"seconds": "--seconds", "placement_seed": "--seed", "task": "--task"}  # ContestConfig fields set here
 
 
 def register(app: typer.Typer) -> None:
@@ -22,6 +25,9 @@ def watch_command(
     b: Annotated[Optional[Path], typer.Argument(help="The opponent's genome file or example:NAME (leave out "
                                                 "with --solo).", show_default=False)] = None,
     solo: Annotated[bool, typer.Option(help="One creature alone with the cube.")] = False,
+    task: Annotated[Optional[TaskName], typer.Option(help="What the trial asks: the contest for the cube, or "
+                                                     "walking or swimming alone (one genome).",
+                                                     show_default="cube, or the run's")] = None,
     gen: Annotated[Optional[int], typer.Option("--gen", "-g", help="With a run directory: the generation "
                                                "whose champions meet.", show_default="the last complete")] = None,
     seconds: Annotated[Optional[float], typer.Option(help="Simulated contest time, seconds.",
@@ -41,6 +47,8 @@ def watch_command(
     """
     from dataclasses import replace
 
+    from bestiary import tasks
+    from bestiary.checks import Invalid
     from bestiary.contest import ContestConfig
     from bestiary.viz.render import label
     from bestiary.viz.watch import NoDisplay, display_problem, watch
@@ -49,24 +57,27 @@ def watch_command(
         raise typer.BadParameter(f"{frames} is outside [1, inf)", param_hint="--frames")
     if solo and b is not None:
         raise common.usage("--solo takes one genome file, but two were given")
+    overrides = {name: value for name, value in (("seconds", seconds), ("placement_seed", seed),
+                                                 ("task", task.value if task else None)) if value is not None}
     if a.is_dir():
         if b is not None:
             raise common.usage("a run directory brings its own champions: give no second genome")
-        genomes, labels, config = _champions(a, gen, solo)
+        genomes, labels, config = _champions(a, gen, solo, overrides.get("task"))
     else:
         if gen is not None:
             raise typer.BadParameter("is for a run directory, but A is a genome", param_hint="--gen")
-        if not solo and b is None:
+        alone = 2 not in tasks.get(overrides.get("task", tasks.DEFAULT)).creatures
+        if alone and b is not None:
+            raise common.usage(f"--task {overrides['task']} takes one genome file, but two were given")
+        if not solo and not alone and b is None:
             raise typer.BadParameter("the opponent's genome file is missing (or give --solo for one creature "
                                      "alone)", param_hint="B")
         paths = [a] if b is None else [a, b]
         genomes, labels, config = [load_or_exit(p, err=True) for p in paths], [label(p) for p in paths], ContestConfig()
-    config = replace(config, **({"seconds": seconds} if seconds is not None else {}),
-                     **({"placement_seed": seed} if seed is not None else {}))
-    if problems := config.problems():
-        names = {"seconds": "--seconds", "placement_seed": "--seed"}
-        raise common.usage("; ".join(names.get(p.split(":")[0], p.split(":")[0]) + ":" + p.partition(":")[2]
-                                     for p in problems))
+    try:
+        config = replace(config, **overrides)
+    except Invalid as e:
+        raise common.usage("; ".join(f"{_OPTIONS.get(name, name)}: {message}" for name, message in e.problems)) from None
     if problem := display_problem():
         raise common.fail(problem)
     try:
@@ -80,22 +91,25 @@ def watch_command(
                     + ", ".join(f"{n} {f:.3f}" for n, f in zip(labels, result.fitness)))
 
 
-def _champions(run: Path, gen: int | None, solo: bool):  # -> (genomes, labels, ContestConfig)
+def _champions(run: Path, gen: int | None, solo: bool, task: str | None):  # -> (genomes, labels, ContestConfig)
     """The fittest of each species in generation `gen` of a run (the first two species; one
-    species, or --solo: its champion alone), their labels and the run's contest configuration."""
+    species, --solo or a task of one creature: the first species' champion alone), their
+    labels and the run's contest configuration."""
+    from bestiary import tasks
     from bestiary.evolution.run import open_run
     from bestiary.store import StoreError
 
     try:
         opened = open_run(run)
-        species = 1 if solo else min(2, opened.config.species)
+        config = opened.config.contest_config
+        alone = solo or 2 not in tasks.get(task or config.task).creatures
+        species = 1 if alone else min(2, opened.config.species)
         generation = gen if gen is not None else opened.generations - 1
         genomes = [opened.best(gen, s) for s in range(species)]
-        config = opened.config.contest_config
     except (StoreError, ValueError) as e:
         text = str(e)
         raise common.fail("--gen:" + text.removeprefix("generation:") if text.startswith("generation:") else text) from None
-    if len(genomes) == 1 and not solo:
+    if len(genomes) == 1 and not alone:
         common.note(f"{run} has one species: its champion alone with the cube")
     labels = [f"{'ABCDEFGH'[s]} gen {generation}" for s in range(species)]
     return genomes, labels, config

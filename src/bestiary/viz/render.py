@@ -161,17 +161,22 @@ class Scene:
 
     def distances(self, model: mujoco.MjModel, data: mujoco.MjData) -> list[float]:
         """Per creature, the shortest distance from its boxes to the cube centre now, m
-        (after mj_kinematics; the plain reach, before any control credit)."""
+        (after mj_kinematics; the plain reach, before any control credit); empty without a cube."""
         from bestiary.world.arena import box_distance
 
+        if self.cube_geom < 0:  # a task without a cube (walking, swimming)
+            return []
         centre = self.cube_centre(data)
         return [box_distance(centre, data.geom_xpos[g], data.geom_xmat[g], model.geom_size[g]) for g in self.creatures]
 
     def focus(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
         """(n, 3) points the camera must keep in view now: the cube's corners, the nearer
-        creature's box centres, and those of any creature within FOCUS_REACH of the cube."""
+        creature's box centres, and those of any creature within FOCUS_REACH of the cube (in a
+        task without a cube, walking or swimming: every creature's box centres)."""
+        if self.cube_geom < 0:  # no cube: every creature
+            return np.concatenate([np.array(data.geom_xpos[g]) for g in self.creatures])
         centre = self.cube_centre(data)
-        half = float(model.geom_size[self.cube_geom, 0]) if self.cube_geom >= 0 else 0.25
+        half = float(model.geom_size[self.cube_geom, 0])
         points = [centre + half * np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])]
         if self.creatures:
             dist = self.distances(model, data)

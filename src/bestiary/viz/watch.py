@@ -266,7 +266,7 @@ class _View:
         distances = self.scene.distances(self.model, self.data)
         colours = [_colour_name(c) for c in self.scene.colours]
         legend = "\n".join(f"{colours[k]} {PREFIXES[k]}: {name}" for k, name in enumerate(self.names))
-        reach = "\n".join(f"{d:.2f} m to cube" for d in distances)
+        reach = "\n".join(f"{d:.2f} m to cube" for d in distances) if distances else ""
         state = "ended" if ended else "paused" if paused else "behind" if self.behind else "running"
         clock = f"{self.data.time:.2f} / {self.config.seconds:g} s\n{self.controls.factor:g} x  {state}"
         out = [(font.mjFONTSCALE_150, grid.mjGRID_TOPLEFT, legend, reach),
