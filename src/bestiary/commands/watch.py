@@ -86,6 +86,8 @@ def watch_command(
         raise common.fail(str(e)) from None
     except ValueError as e:  # a creature that cannot enter the contest
         raise common.fail(f"cannot hold the contest: {e}") from None
+    except KeyboardInterrupt:
+        raise common.fail("interrupted", common.EXIT_INTERRUPTED) from None
     if result is not None:
         common.note(f"ended: {common.describe_end(result.ended, result.solo)} after {result.sim_time:.2f} s; "
                     + ", ".join(f"{n} {f:.3f}" for n, f in zip(labels, result.fitness)))
