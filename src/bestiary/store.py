@@ -70,44 +70,34 @@ SCHEMA_VERSION = 3
 READABLE_SCHEMAS = (1, 2, 3)
 DB_NAME = "run.db"
 
-_SCHEMA = """
-CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
-CREATE TABLE generations (
-    generation INTEGER PRIMARY KEY, complete INTEGER NOT NULL, contests INTEGER NOT NULL,
-    cut INTEGER NOT NULL, cost INTEGER NOT NULL, rounds INTEGER NOT NULL,
-    wall_seconds REAL NOT NULL);
-CREATE TABLE species_metrics (
-    generation INTEGER NOT NULL, species INTEGER NOT NULL, best_index INTEGER NOT NULL,
-    best_fitness REAL NOT NULL, best_distance REAL, mean_fitness REAL NOT NULL,
-    mean_parts REAL, viable INTEGER NOT NULL, disqualified INTEGER NOT NULL, cut INTEGER NOT NULL,
-    PRIMARY KEY (generation, species));
-CREATE TABLE individuals (
-    generation INTEGER NOT NULL, species INTEGER NOT NULL, idx INTEGER NOT NULL,
-    genome TEXT NOT NULL, operator TEXT NOT NULL, parent_a INTEGER, parent_b INTEGER,
-    fitness REAL NOT NULL, viable INTEGER NOT NULL, standing TEXT, reason TEXT, parts INTEGER,
-    contests INTEGER NOT NULL,
-    PRIMARY KEY (generation, species, idx));
-CREATE TABLE contests (
-    generation INTEGER NOT NULL, number INTEGER NOT NULL, batch INTEGER NOT NULL,
-    species_a INTEGER NOT NULL, index_a INTEGER NOT NULL,
-    species_b INTEGER, index_b INTEGER,
-    counts_a INTEGER NOT NULL, counts_b INTEGER NOT NULL,
-    fitness_a REAL NOT NULL, fitness_b REAL NOT NULL, distance_a REAL, distance_b REAL,
-    disqualified_a TEXT, disqualified_b TEXT, ended TEXT NOT NULL, cost INTEGER NOT NULL,
-    steps INTEGER NOT NULL, sim_time REAL NOT NULL, cut INTEGER NOT NULL,
-    PRIMARY KEY (generation, number));
-"""
-_TABLES = ("meta", "generations", "species_metrics", "individuals", "contests")
-_COLUMNS = {
-    "generations": ("generation", "complete", "contests", "cut", "cost", "rounds", "wall_seconds"),
-    "species_metrics": ("generation", "species", "best_index", "best_fitness", "best_distance",
-                        "mean_fitness", "mean_parts", "viable", "disqualified", "cut"),
-    "individuals": ("generation", "species", "idx", "genome", "operator", "parent_a", "parent_b",
-                    "fitness", "viable", "standing", "reason", "parts", "contests"),
-    "contests": ("generation", "number", "batch", "species_a", "index_a", "species_b", "index_b",
-                 "counts_a", "counts_b", "fitness_a", "fitness_b", "distance_a", "distance_b",
-                 "disqualified_a", "disqualified_b", "ended", "cost", "steps", "sim_time", "cut"),
+# The schema, in one place: each per-generation table's columns (name, SQLite type) in order, and
+# its key. The DDL, the column lists of writes and the order of reads all come from it.
+_I, _IN, _R, _RN, _T, _TN = "INTEGER", "INTEGER NOT NULL", "REAL", "REAL NOT NULL", "TEXT", "TEXT NOT NULL"
+_SPECS: dict[str, tuple[tuple[tuple[str, str], ...], tuple[str, ...]]] = {
+    "generations": ((("generation", _IN), ("complete", _IN), ("contests", _IN), ("cut", _IN), ("cost", _IN),
+                     ("rounds", _IN), ("wall_seconds", _RN)),
+                    ("generation",)),
+    "species_metrics": ((("generation", _IN), ("species", _IN), ("best_index", _IN), ("best_fitness", _RN),
+                         ("best_distance", _R), ("mean_fitness", _RN), ("mean_parts", _R), ("viable", _IN),
+                         ("disqualified", _IN), ("cut", _IN)),
+                        ("generation", "species")),
+    "individuals": ((("generation", _IN), ("species", _IN), ("idx", _IN), ("genome", _TN), ("operator", _TN),
+                     ("parent_a", _I), ("parent_b", _I), ("fitness", _RN), ("viable", _IN), ("standing", _T),
+                     ("reason", _T), ("parts", _I), ("contests", _IN)),
+                    ("generation", "species", "idx")),
+    "contests": ((("generation", _IN), ("number", _IN), ("batch", _IN), ("species_a", _IN), ("index_a", _IN),
+                  ("species_b", _I), ("index_b", _I), ("counts_a", _IN), ("counts_b", _IN), ("fitness_a", _RN),
+                  ("fitness_b", _RN), ("distance_a", _R), ("distance_b", _R), ("disqualified_a", _T),
+                  ("disqualified_b", _T), ("ended", _TN), ("cost", _IN), ("steps", _IN), ("sim_time", _RN),
+                  ("cut", _IN)),
+                 ("generation", "number")),
 }
+_COLUMNS = {name: tuple(c for c, _ in columns) for name, (columns, _) in _SPECS.items()}
+_KEYS = {name: key for name, (_, key) in _SPECS.items()}
+_TABLES = ("meta", *_SPECS)
+_SCHEMA = ["CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)"] + [
+    f"CREATE TABLE {name} ({', '.join(f'{c} {t}' for c, t in columns)}, PRIMARY KEY ({', '.join(key)}))"
+    for name, (columns, key) in _SPECS.items()]
 
 
 class StoreError(Exception):
@@ -167,9 +157,8 @@ class Store:
         db.execute("PRAGMA journal_mode=WAL")
         db.execute("PRAGMA synchronous=NORMAL")
         with _transaction(db):
-            for statement in _SCHEMA.split(";"):
-                if statement.strip():
-                    db.execute(statement)
+            for statement in _SCHEMA:
+                db.execute(statement)
             entries = {"schema": str(SCHEMA_VERSION),
                        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"), **meta}
             db.executemany("INSERT INTO meta VALUES (?, ?)", entries.items())
@@ -253,8 +242,7 @@ class Store:
         """All rows of one of the per-generation tables (optionally of one generation), in key order."""
         if name not in _COLUMNS:
             raise ValueError(f"no table {name!r}")
-        key = {"generations": "generation", "species_metrics": "generation, species",
-               "individuals": "generation, species, idx", "contests": "generation, number"}[name]
+        key = ", ".join(_KEYS[name])
         where = "" if generation is None else " WHERE generation = ?"
         rows = self.query(f"SELECT * FROM {name}{where} ORDER BY {key}", () if generation is None else (generation,))
         if name == "individuals" and self.schema < 3:
