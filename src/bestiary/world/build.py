@@ -69,7 +69,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from bestiary.develop.phenotype import Body, Phenotype
+from bestiary.develop.phenotype import Body, PartInstance, Phenotype
 from bestiary.genome.model import JointType
 
 DENSITY = 1000.0  # kg/m^3, every part
@@ -229,62 +229,66 @@ def add_creature(
     """Add one creature to `spec` in its developed pose (its root where development put it);
     `slot` (0 or 1) picks its collision bit."""
     body = phenotype.body if isinstance(phenotype, Phenotype) else phenotype
-    parts = body.parts
-    own = CREATURE_BITS[slot]
     bodies: list[mujoco.MjsBody] = []
-    for i, part in enumerate(parts):
-        name = part_name(prefix, i)
-        if part.parent < 0:
-            b = spec.worldbody.add_body(
-                name=name,
-                pos=np.asarray(part.position, float),
-                quat=_quat(part.rotation),
-            )
-            b.add_freejoint(name=f"{prefix}/root")
-        else:
-            parent = parts[part.parent]
-            rel_rot = parent.rotation.T @ part.rotation
-            rel_pos = parent.rotation.T @ (part.position - parent.position)
-            b = bodies[part.parent].add_body(name=name, pos=rel_pos, quat=_quat(rel_rot))
-            if part.joint is not JointType.RIGID:
-                s = strength(parent.size, part.size)
-                for k, (axis, limit) in enumerate(zip(part.joint_axes, part.limits)):
-                    jname = dof_name(prefix, i, k)
-                    b.add_joint(
-                        name=jname,
-                        type=mujoco.mjtJoint.mjJNT_HINGE,
-                        axis=np.asarray(axis, float),
-                        pos=part.anchor,
-                        range=(-float(limit), float(limit)),
-                        limited=mujoco.mjtLimited.mjLIMITED_TRUE,
-                        solref_limit=(LIMIT_TIMECONST, 1.0),
-                        solimp_limit=(*LIMIT_SOLIMP, 0.5, 2.0),
-                        damping=s / MAX_JOINT_SPEED,
-                        armature=s / MAX_JOINT_ACCEL,
-                    )
-                    spec.add_actuator(
-                        name=jname,
-                        target=jname,
-                        trntype=mujoco.mjtTrn.mjTRN_JOINT,
-                        gear=(s, 0.0, 0.0, 0.0, 0.0, 0.0),
-                        ctrlrange=(-1.0, 1.0),
-                        ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE,
-                    )
-        b.add_geom(
-            name=name,
-            type=mujoco.mjtGeom.mjGEOM_BOX,
-            size=0.5 * np.asarray(part.size, float),
-            density=DENSITY,
-            friction=_FRICTION3,
-            contype=own,
-            conaffinity=_ALL & ~own,
-            rgba=rgba,
-        )
-        bodies.append(b)
+    for i in range(len(body.parts)):
+        bodies.append(_add_part(spec, body, i, bodies, prefix, rgba, CREATURE_BITS[slot]))
+    _add_own_pairs(spec, body, prefix)
+    for i, part in enumerate(body.parts):
+        if part.parent >= 0 and part.joint is not JointType.RIGID:
+            _add_clipped_proxy(spec, body, i, bodies, prefix)
 
-    # own parts that are neither joined nor welded together collide through explicit pairs,
-    # frictionless: they may not pass through each other, but a creature's friction against
-    # itself would only cost (three constraint rows a contact instead of one; PHYSICS.md)
+
+def _add_part(spec: mujoco.MjSpec, body: Body, i: int, bodies: list[mujoco.MjsBody], prefix: str,
+              rgba: tuple[float, float, float, float], own: int) -> mujoco.MjsBody:
+    """Part i as a body (the root with a free joint) with its box, its joint's hinges and their motors."""
+    parts = body.parts
+    part, name = parts[i], part_name(prefix, i)
+    if part.parent < 0:
+        b = spec.worldbody.add_body(name=name, pos=np.asarray(part.position, float), quat=_quat(part.rotation))
+        b.add_freejoint(name=f"{prefix}/root")
+    else:
+        parent = parts[part.parent]
+        rel_rot = parent.rotation.T @ part.rotation
+        rel_pos = parent.rotation.T @ (part.position - parent.position)
+        b = bodies[part.parent].add_body(name=name, pos=rel_pos, quat=_quat(rel_rot))
+        if part.joint is not JointType.RIGID:
+            _add_joint(spec, b, part, strength(parent.size, part.size), prefix, i)
+    b.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=0.5 * np.asarray(part.size, float),
+               density=DENSITY, friction=_FRICTION3, contype=own, conaffinity=_ALL & ~own, rgba=rgba)
+    return b
+
+
+def _add_joint(spec: mujoco.MjSpec, b: mujoco.MjsBody, part: PartInstance, s: float, prefix: str, i: int) -> None:
+    """One hinge per DOF of part i's joint, soft-limited, with its motor of strength s (N m)."""
+    for k, (axis, limit) in enumerate(zip(part.joint_axes, part.limits)):
+        jname = dof_name(prefix, i, k)
+        b.add_joint(
+            name=jname,
+            type=mujoco.mjtJoint.mjJNT_HINGE,
+            axis=np.asarray(axis, float),
+            pos=part.anchor,
+            range=(-float(limit), float(limit)),
+            limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+            solref_limit=(LIMIT_TIMECONST, 1.0),
+            solimp_limit=(*LIMIT_SOLIMP, 0.5, 2.0),
+            damping=s / MAX_JOINT_SPEED,
+            armature=s / MAX_JOINT_ACCEL,
+        )
+        spec.add_actuator(
+            name=jname,
+            target=jname,
+            trntype=mujoco.mjtTrn.mjTRN_JOINT,
+            gear=(s, 0.0, 0.0, 0.0, 0.0, 0.0),
+            ctrlrange=(-1.0, 1.0),
+            ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE,
+        )
+
+
+def _add_own_pairs(spec: mujoco.MjSpec, body: Body, prefix: str) -> None:
+    """Own parts that are neither joined nor welded together collide through explicit pairs,
+    frictionless: they may not pass through each other, but a creature's friction against
+    itself would only cost (three constraint rows a contact instead of one; PHYSICS.md)."""
+    parts = body.parts
     weld = [_weld_root(body, i) for i in range(len(parts))]
     for i in range(len(parts)):
         for j in range(i + 1, len(parts)):
@@ -292,38 +296,42 @@ def add_creature(
                 continue
             spec.add_pair(geomname1=part_name(prefix, i), geomname2=part_name(prefix, j), condim=1)
 
-    for i, part in enumerate(parts):
-        if part.parent < 0 or part.joint is JointType.RIGID:
-            continue
-        parent = parts[part.parent]
-        spec.add_exclude(bodyname1=part_name(prefix, part.parent), bodyname2=part_name(prefix, i))
-        half = 0.5 * np.asarray(part.size, float)
-        if np.prod(part.size) <= np.prod(parent.size):
-            owner, other = i, part.parent
-            centre = np.array([0.5 * half[0], 0.0, 0.0])
-            extent = half * np.array([0.5, 1.0, 1.0])
-        else:
-            owner, other = part.parent, i
-            parent_half = 0.5 * np.asarray(parent.size, float)
-            anchor = parent.rotation.T @ (part.position + part.rotation @ part.anchor - parent.position)
-            axis, sign = _attachment_axis(parent.size, anchor)
-            centre = np.zeros(3)
-            centre[axis] = -0.5 * sign * parent_half[axis]
-            extent = parent_half.copy()
-            extent[axis] *= 0.5
-        clip = f"{part_name(prefix, owner)}/clip{other}"
-        bodies[owner].add_geom(
-            name=clip,
-            type=mujoco.mjtGeom.mjGEOM_BOX,
-            pos=centre,
-            size=extent,
-            density=0.0,
-            contype=0,
-            conaffinity=0,
-            group=3,  # hidden by default in viewers: it is not a part of its own
-            rgba=(1.0, 1.0, 1.0, 0.2),
-        )
-        spec.add_pair(geomname1=clip, geomname2=part_name(prefix, other), condim=1)
+
+def _add_clipped_proxy(spec: mujoco.MjSpec, body: Body, i: int, bodies: list[mujoco.MjsBody], prefix: str) -> None:
+    """Jointed part i and its parent do not collide; instead the smaller of the two, clipped
+    halfway back from the attachment (a hidden proxy box), collides with the other: they may
+    interpenetrate but not rotate through each other (paper §2)."""
+    parts = body.parts
+    part = parts[i]
+    parent = parts[part.parent]
+    spec.add_exclude(bodyname1=part_name(prefix, part.parent), bodyname2=part_name(prefix, i))
+    half = 0.5 * np.asarray(part.size, float)
+    if np.prod(part.size) <= np.prod(parent.size):
+        owner, other = i, part.parent
+        centre = np.array([0.5 * half[0], 0.0, 0.0])
+        extent = half * np.array([0.5, 1.0, 1.0])
+    else:
+        owner, other = part.parent, i
+        parent_half = 0.5 * np.asarray(parent.size, float)
+        anchor = parent.rotation.T @ (part.position + part.rotation @ part.anchor - parent.position)
+        axis, sign = _attachment_axis(parent.size, anchor)
+        centre = np.zeros(3)
+        centre[axis] = -0.5 * sign * parent_half[axis]
+        extent = parent_half.copy()
+        extent[axis] *= 0.5
+    clip = f"{part_name(prefix, owner)}/clip{other}"
+    bodies[owner].add_geom(
+        name=clip,
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        pos=centre,
+        size=extent,
+        density=0.0,
+        contype=0,
+        conaffinity=0,
+        group=3,  # hidden by default in viewers: it is not a part of its own
+        rgba=(1.0, 1.0, 1.0, 0.2),
+    )
+    spec.add_pair(geomname1=clip, geomname2=part_name(prefix, other), condim=1)
 
 
 @dataclass(frozen=True, eq=False)
