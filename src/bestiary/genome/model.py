@@ -110,7 +110,7 @@ _CODES = {fn: i for i, fn in enumerate(NeuronFn)}
 # Sensors of every part, in this order (§5.1). Joint-angle slots beyond the part's DOFs read 0.
 JOINT_ANGLE_SENSORS = 3  # radians, one per DOF of the joint to the parent
 FACES = ("+x", "-x", "+y", "-y", "+z", "-z")  # contact sensors: +1 touching, -1 not
-PHOTO_SENSORS = 6  # (cube x, y, z), (opponent x, y, z): unit direction in the part's frame
+PHOTO_SENSORS = 6  # (target x, y, z), (opponent x, y, z): unit directions in the part's frame; the target is the task's (the cube; none, reading 0, for walk and swim)
 SENSORS_PER_PART = JOINT_ANGLE_SENSORS + len(FACES) + PHOTO_SENSORS
 CONTACT_SENSOR_0 = JOINT_ANGLE_SENSORS
 PHOTO_SENSOR_0 = JOINT_ANGLE_SENSORS + len(FACES)
