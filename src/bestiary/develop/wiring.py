@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from bestiary.genome.model import SENSORS_PER_PART, Genome, Input, Source, Where
+from bestiary.genome.model import SENSORS_PER_PART, Genome, Input, Neuron, Source, Where
 from bestiary.develop.phenotype import ONE_SLOT, ZERO_SLOT, Body, Wiring, neuron_slot0, sensor_slot
 
 _INPUTS = 3  # input slots per neuron: the largest arity
@@ -88,7 +88,8 @@ class _Resolver:
 def wire(genome: Genome, body: Body) -> Wiring:
     """Build the flat brain of `body`, which was grown from `genome` (rules in the module doc)."""
     resolver = _Resolver(genome, body)
-    owners = [(p, genome.nodes[part.node].neurons) for p, part in enumerate(body.parts)]
+    owners: list[tuple[int | None, tuple[Neuron, ...]]] = [
+        (p, genome.nodes[part.node].neurons) for p, part in enumerate(body.parts)]
     owners.append((None, genome.global_neurons))
     n = int(resolver.neuron_first[-1]) + resolver.n_global
 
@@ -97,16 +98,16 @@ def wire(genome: Genome, body: Body) -> Wiring:
     weights = np.zeros((n, _INPUTS), dtype=np.float64)
     neuron_part = np.full(n, -1, dtype=np.int32)
     i = 0
-    for part, neurons in owners:
+    for owner, neurons in owners:
         for neuron in neurons:
             functions[i] = neuron.function.code
-            if part is not None:
-                neuron_part[i] = part
+            if owner is not None:
+                neuron_part[i] = owner
             for k, source in enumerate(neuron.inputs[:_INPUTS]):
-                sources[i, k], weights[i, k] = resolver.resolve(source, part)
+                sources[i, k], weights[i, k] = resolver.resolve(source, owner)
             i += 1
 
-    effectors = []
+    effectors: list[tuple[int, float]] = []
     for p, part in enumerate(body.parts):
         if part.dofs == 0:
             continue

@@ -280,7 +280,7 @@ class _Mutator:
         return new
 
     def scalars(self, values: _V, frequency: float, allowed: Range, negatable: bool) -> _V:
-        return tuple(self.scalar(v, frequency, allowed, negatable) for v in values)
+        return tuple(self.scalar(v, frequency, allowed, negatable) for v in values)  # type: ignore[return-value]
 
     def flip(self, value: bool, frequency: float) -> bool:
         if not self.happens(frequency):

@@ -95,6 +95,8 @@ def make_child(child: ChildPlan, genomes: Sequence[Genome], rng: np.random.Gener
     a = genomes[child.parent_a]
     if child.operator is Operator.ASEXUAL:
         return mutate(a, rng, mutation)
+    if child.parent_b is None:
+        raise ValueError(f"a {child.operator} child needs a second parent")
     b = genomes[child.parent_b]
     mated = crossover(a, b, rng) if child.operator is Operator.CROSSOVER else graft(a, b, rng)
     return mutate(mated, rng, mutation, rate=mutation.mating_scale) if mutation.mating_scale > 0 else mated

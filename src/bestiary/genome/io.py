@@ -288,7 +288,10 @@ class _JsonObject(dict):  # type: ignore[type-arg]
         obj = cls(pairs)
         if len(obj) != len(pairs):
             seen: set[str] = set()
-            obj.duplicates = tuple(dict.fromkeys(k for k, _ in pairs if k in seen or seen.add(k)))
+            repeated = []
+            for k, _ in pairs:
+                (repeated.append if k in seen else seen.add)(k)
+            obj.duplicates = tuple(dict.fromkeys(repeated))
         return obj
 
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, fields, replace
-from typing import TypeVar
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -236,6 +236,7 @@ def _draw_input(rng: np.random.Generator, scope: _Scope, effector: bool = False)
     favour neurons and rarely read constants. Unavailable sources drop out of the draw.
     """
     weight = random_weight(rng)
+    neuron_targets: list[Any]  # (node, count) for a global neuron, else (where, connection, count)
     if scope.own_neurons is None:
         neuron_targets = [(n, k) for n, k in enumerate(scope.node_neurons) if k > 0]
     else:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from enum import Enum
 from typing import Any
 
 from bestiary.genome import bounds
@@ -169,7 +170,7 @@ class _Checker:
         if not isinstance(value, bool):
             self.error(path, f"{_show(value)} is not a boolean ({_type_name(value)})")
 
-    def member(self, path: str, value: object, enum: type) -> bool:
+    def member(self, path: str, value: object, enum: type[Enum]) -> bool:
         if not isinstance(value, enum):
             allowed = ", ".join(m.value for m in enum)
             self.error(path, f"{_show(value)} is not a {enum.__name__} member; allowed: {allowed}")
