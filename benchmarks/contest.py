@@ -31,7 +31,7 @@ import numpy as np
 from bestiary import contest as C
 from bestiary.develop import develop
 from bestiary.genome.random import random_genome
-from bestiary.world import sensors
+from bestiary.world import loop
 
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 
@@ -51,7 +51,7 @@ class Spy:
 
     def __init__(self) -> None:
         self.phases: list[dict] = []
-        self._advance = sensors.Ticker.advance
+        self._advance = loop.Ticker.advance
 
     def __enter__(self) -> Spy:
         spy = self
@@ -65,11 +65,11 @@ class Spy:
             spy.phases[-1]["steps"] += done
             return result, done
 
-        sensors.Ticker.advance = advance
+        loop.Ticker.advance = advance
         return self
 
     def __exit__(self, *exc) -> None:
-        sensors.Ticker.advance = self._advance
+        loop.Ticker.advance = self._advance
 
 
 def replay(phase: dict) -> float:
@@ -127,7 +127,7 @@ def breakdown(a, b, config: C.ContestConfig, bare_phases: list[float]) -> dict[s
         "develop": (C, "develop"),
         "build": (C.Arena, "of"),
         "score": (C, "score"),
-        "phases": (sensors.Ticker, "advance"),
+        "phases": (loop.Ticker, "advance"),
     }
     saved = {k: getattr(owner, attr) for k, (owner, attr) in originals.items()}
     try:
@@ -391,7 +391,7 @@ def limit_study() -> None:
         world.ticker.start()
         worst = 0.0
         for i in range(50):
-            world.ticker.advance(sensors.ACTIVE, 10 * i, 10)
+            world.ticker.advance(loop.ACTIVE, 10 * i, 10)
             worst = max(worst, abs(d.qpos[q]) - 0.5)
         print(f"  {name:<28} {worst:6.3f}  {abs(d.qpos[q]) - 0.5:6.3f}")
 

@@ -29,7 +29,7 @@ from bestiary.develop import develop
 from bestiary.genome.drive import oscillating
 from bestiary.genome.random import random_genome
 from bestiary.world import guards
-from bestiary.world.sensors import ACTIVE, Ticker
+from bestiary.world.loop import ACTIVE, Ticker
 
 sys.path.insert(0, str(Path(__file__).parent))
 
@@ -65,7 +65,7 @@ def drift(genome, conserve: bool, seconds: float = 8.0) -> tuple[float, float, f
     steps = round(seconds / m.opt.timestep)
     for k in range(0, steps, 25):
         result, _ = ticker.advance(ACTIVE, k, 25, final=True)
-        if result & 0xFFFF:
+        if result & guards.ALL_BITS:
             return np.inf, np.inf, np.inf  # a guard stopped it
         mujoco.mj_forward(m, d)
         mujoco.mj_subtreeVel(m, d)

@@ -214,7 +214,7 @@ def _neuron(op: int, a: float, b: float, c: float, f: np.ndarray, s: int, h: flo
 def step_kernel(f: np.ndarray, ints: np.ndarray, dt: float) -> None:
     """Two synchronous substeps of dt/2, then the effectors, all in the packed buffers.
 
-    `Brain.step` is this on `Brain.floats` and `Brain.ints`; compiled loops (world.sensors)
+    `Brain.step` is this on `Brain.floats` and `Brain.ints`; compiled loops (world.loop)
     call it directly to step brains without returning to Python."""
     if not (dt > 0.0 and dt < math.inf):
         raise ValueError("dt must be a positive, finite number of seconds")

@@ -66,7 +66,7 @@ from bestiary.genome.model import Genome
 from bestiary.world import arena, build, guards
 from bestiary.world.guards import GuardConfig
 from bestiary.tasks.base import Task
-from bestiary.world.sensors import ACTIVE, PASSIVE, REPEL, REST, STILL, WARNED, Ticker
+from bestiary.world.loop import ACTIVE, PASSIVE, REPEL, REST, STILL, WARNED, Ticker
 
 # The cube task's scoring, also here where it always was (the README's API)
 from bestiary.tasks.cube import CONTROL_CREDIT, control_credit, fitness, score, solo_fitness  # noqa: E402, F401
@@ -236,7 +236,7 @@ def _run(model: mujoco.MjModel, data: mujoco.MjData, ticker: Ticker, mode: int, 
         if kind not in guards.DOF_WARNINGS or not culprits:
             culprits = tuple(range(len(creatures)))
         return _Phase(result, done, culprits, text)
-    if done == allowed < steps and not result & (0xFFFF | stop):
+    if done == allowed < steps and not result & (guards.ALL_BITS | stop):
         raise _Cut
     return _Phase(result, done)
 

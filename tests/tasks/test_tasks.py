@@ -12,11 +12,11 @@ import pytest
 from bestiary import contest as C
 from bestiary import tasks
 from bestiary.genome import io
-from bestiary.genome.model import Genome, Node
+from bestiary.genome.model import PHOTO_SENSOR_0, Genome, Node
 from bestiary.tasks.base import Measure, ScoreKind
 from bestiary.tasks.swim import SWIM_DEPTH, WATER_DENSITY, WATER_VISCOSITY, Swim
 from bestiary.world import arena, build
-from bestiary.world.sensors import ACTIVE, PHOTO_SENSOR_0
+from bestiary.world.loop import ACTIVE
 
 WALK = C.ContestConfig(seconds=3.0, task="walk")
 SWIM = C.ContestConfig(seconds=3.0, task="swim")

@@ -10,7 +10,8 @@ from bestiary.contest import ContestConfig
 from bestiary.develop import develop
 from bestiary.genome.model import Connection, Genome, Input, JointType, Node, Source
 from bestiary.world import build
-from bestiary.world.sensors import ACTIVE, PASSIVE
+from bestiary.world.guards import ALL_BITS
+from bestiary.world.loop import ACTIVE, PASSIVE
 
 
 @pytest.mark.parametrize("joint", list(JointType))
@@ -127,7 +128,7 @@ def test_a_limb_at_full_strength_shoves_the_cube(kit):
     cube0 = d.xpos[world.cube_body].copy()
     world.ticker.start()
     result, _ = world.ticker.advance(ACTIVE, 0, 500)
-    assert result & 0xFFFF == 0
+    assert result & ALL_BITS == 0
     assert np.linalg.norm(d.xpos[world.cube_body][:2] - cube0[:2]) > 0.1
 
 
@@ -158,7 +159,7 @@ def test_a_passive_box_does_not_move_on_flat_ground(kit):
     start = d.xpos[world.creatures[0].root].copy()
     world.ticker.start()
     result, done = world.ticker.advance(PASSIVE, 0, 1000)
-    assert result & 0xFFFF == 0 and done == 1000
+    assert result & ALL_BITS == 0 and done == 1000
     assert np.abs(d.xpos[world.creatures[0].root] - start).max() < 1e-3
 
 

@@ -15,7 +15,7 @@ from bestiary.develop.phenotype import Body, Phenotype
 from bestiary.genome.model import JointType
 from bestiary.world import guards
 from bestiary.world.guards import GuardConfig
-from bestiary.world.sensors import PASSIVE, REST, Ticker
+from bestiary.world.loop import PASSIVE, REST, Ticker
 
 SHORT = ContestConfig(seconds=1.0, relax_seconds=1.0)
 
@@ -34,7 +34,7 @@ def test_a_dropped_passive_creature_comes_to_rest_without_gaining_energy(kit):
     gains, kinetic = [], []
     for chunk in range(150):  # 3 s
         result, _ = ticker.advance(PASSIVE, 5 * chunk, 5)
-        assert result & 0xFFFF == 0
+        assert result & guards.ALL_BITS == 0
         mujoco.mj_forward(m, d)
         _, kin, pot = ticker.energies()
         gains.append((kin[0] + pot[0] - own0) / mass)

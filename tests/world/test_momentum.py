@@ -2,8 +2,8 @@
 
 MuJoCo's first-order integrator does not conserve momentum: a free-floating creature whose motors
 reverse at full strength drifts, its centre of mass moving by centimetres per second. The compiled
-loop projects every creature's momenta back onto what the external forces allow (world.sensors,
-`_conserve`), so no drive can propel a creature through space. These tests drive creatures with
+loop projects every creature's momenta back onto what the external forces allow (world.momentum,
+`conserve`), so no drive can propel a creature through space. These tests drive creatures with
 saturated square-wave motors in space (no gravity, no ground) and in the air.
 """
 
@@ -18,7 +18,7 @@ from bestiary.develop import develop
 from bestiary.genome.drive import oscillating
 from bestiary.genome.model import JointType
 from bestiary.world import guards
-from bestiary.world.sensors import ACTIVE, Ticker
+from bestiary.world.loop import ACTIVE, Ticker
 
 
 def _in_space(world: Arena) -> None:
@@ -47,7 +47,7 @@ def _flail(world: Arena, seconds: float, conserve: bool = True) -> tuple[float, 
     steps, chunk = round(seconds / m.opt.timestep), 25
     for k in range(0, steps, chunk):
         result, _ = ticker.advance(ACTIVE, k, chunk, final=True)
-        assert result & 0xFFFF == 0
+        assert result & guards.ALL_BITS == 0
         mujoco.mj_forward(m, d)
         mujoco.mj_subtreeVel(m, d)
         worst_v = max(worst_v, float(np.linalg.norm(d.subtree_linvel[c.root] - v0)))
@@ -100,7 +100,7 @@ def test_a_creature_in_free_fall_keeps_the_momentum_gravity_gives_it(kit):
     ticker.start()
     steps = 500  # 1 s
     result, _ = ticker.advance(ACTIVE, 0, steps, final=True)
-    assert result & 0xFFFF == 0
+    assert result & guards.ALL_BITS == 0
     mujoco.mj_forward(m, d)
     mujoco.mj_subtreeVel(m, d)
     dt = m.opt.timestep

@@ -9,7 +9,7 @@ import pytest
 from bestiary.contest import ContestConfig
 from bestiary.genome.model import (CONTACT_SENSOR_0, FACES, PHOTO_SENSOR_0, Connection, Genome, Input,
                                    JointType, Node, Source)  # fmt: skip
-from bestiary.world.sensors import REPEL, ACTIVE
+from bestiary.world.loop import ACTIVE, REPEL
 
 SIZE = np.array([0.4, 0.3, 0.2])
 

@@ -1,8 +1,9 @@
 """Guards against numerical blow-ups and energy leaks (paper §6: evolution exploits every leak).
 
-The checks run inside the compiled per-step call of world.sensors (which holds their compiled
-code, so that numba's cache never goes stale across modules); an offending creature is
-disqualified with the reason and nothing is reset or raised.
+This module holds what the guards are: their thresholds (`GuardConfig`), their bits and
+reasons. Their compiled code is world.guard_checks (energies in world.energy), run inside the
+loop of world.loop every step; an offending creature is disqualified with the reason and
+nothing is reset or raised.
 
 Every step, per creature: qpos and qvel finite; the root's linear speed, and the speed of every
 part's fastest corner, below `max_speed` (a part faster than that could pass through the cube);
@@ -14,7 +15,7 @@ Every `interval` steps:
   exceeds its value at the start by more than `passive_tolerance` per unit mass;
 - contest: the energy balance, per creature. Its mechanical energy may not rise above its
   start plus the work of every honest force on it (motors, passive forces, joint damping as the
-  implicit integrator applies it, constraints: contacts and joint limits; world.sensors `_work`)
+  implicit integrator applies it, constraints: contacts and joint limits; world.energy `work`)
   by more than `balance_tolerance` J per kg of its own mass (plus `balance_fraction` of its
   motors' work per kg, 0 by default), measured from the balance's lowest value so far: the
   integrator on its own only dissipates, and that must not hide a later gain. Applied forces
@@ -45,6 +46,10 @@ TOO_SPINNING = 4
 TOO_ENERGETIC = 8
 ENERGY_LEAK = 16
 PASSIVE_LEAK = 32
+
+# A loop result holds creature c's guard bits at bits 8c..8c+7 (world.loop.Ticker.bits)
+BITS_PER_CREATURE = 8
+ALL_BITS = (1 << 2 * BITS_PER_CREATURE) - 1  # every guard bit of both creatures: `result & ALL_BITS`
 
 _REASONS = {
     NON_FINITE: "non-finite state",

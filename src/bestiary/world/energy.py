@@ -1,0 +1,98 @@
+"""Energies and the work of honest forces: the two sides of the guards' energy balance.
+
+`energy` is the world's mechanical energy, and each creature's kinetic and potential energy, as
+MuJoCo counts them (world.guards: bodies from cvel, motor rotors from armature, gravity); `work`
+books, after each step, the work every honest force did on each creature over it (motors,
+passive forces, joint damping, constraints). world.guard_checks compares the two.
+
+Compiled code of the loop (world.loop: how it is compiled and cached).
+"""
+
+from __future__ import annotations
+
+import numba
+
+from bestiary.world.mjdata import point_velocity
+from bestiary.world.tables import (
+    _DT, _GRAVITY_NOW, _NCRE, _NBODY, _B_QVEL, _B_SUBCOM, _B_QFRC, _B_XIPOS, _B_XIMAT, _B_CVEL,
+    _B_QCON, _B_QPAS, _B_QDMP, _O_CRE, _O_OWNER, _O_ROOTID, _F_BMASS, _F_BINERTIA, _F_ARMATURE,
+    _F_DAMPING, _S_WORK, _S_MOTOR, _S_KIN, _S_POT, _K_V0, _K_V1, _KCOLS
+)  # fmt: skip
+
+
+@numba.njit(nogil=True, inline="always")
+def _body_energy(buf, v, x, r, c, mass, inertia, i0):
+    """(kinetic, height * mass) of one body from mjData arrays in the flat view `buf`.
+
+    v: offset of its cvel (angular, then linear velocity at the tree's centre of mass c);
+    x: its centre of mass (xipos); r: its inertia frame (ximat, row-major); inertia[i0:i0+3]:
+    its principal moments.
+    """
+    wx, wy, wz = buf[v], buf[v + 1], buf[v + 2]
+    dx, dy, dz = buf[x] - buf[c], buf[x + 1] - buf[c + 1], buf[x + 2] - buf[c + 2]
+    vx, vy, vz = point_velocity(buf, v, dx, dy, dz)
+    # angular velocity in the inertia frame: R^T w
+    lx = buf[r] * wx + buf[r + 3] * wy + buf[r + 6] * wz
+    ly = buf[r + 1] * wx + buf[r + 4] * wy + buf[r + 7] * wz
+    lz = buf[r + 2] * wx + buf[r + 5] * wy + buf[r + 8] * wz
+    kinetic = 0.5 * mass * (vx * vx + vy * vy + vz * vz) + 0.5 * (
+        inertia[i0] * lx * lx + inertia[i0 + 1] * ly * ly + inertia[i0 + 2] * lz * lz
+    )
+    return kinetic, mass * buf[x + 2]
+
+
+@numba.njit(nogil=True)
+def energy(buf, I, F, S):
+    """The world's mechanical energy, J; each creature's kinetic and potential into S.
+
+    Kinetic: bodies (cvel) and motor rotors (armature, qvel); potential: gravity."""
+    n_cre = I[_NCRE]
+    cvel, xipos, ximat, subcom = I[_B_CVEL], I[_B_XIPOS], I[_B_XIMAT], I[_B_SUBCOM]
+    owner, rootid, bmass, binertia = I[_O_OWNER], I[_O_ROOTID], I[_F_BMASS], I[_F_BINERTIA]
+    kin, pot = I[_S_KIN], I[_S_POT]
+    g = F[_GRAVITY_NOW]
+    for c in range(n_cre):
+        S[kin + c] = 0.0
+        S[pot + c] = 0.0
+    total = 0.0
+    # motor rotors (armature): 1/2 a qdot^2 per hinge
+    cre, qvel, armature = I[_O_CRE], I[_B_QVEL], I[_F_ARMATURE]
+    for c in range(n_cre):
+        row = cre + _KCOLS * c
+        for i in range(I[row + _K_V0] + 6, I[row + _K_V1]):
+            k = 0.5 * F[armature + i] * buf[qvel + i] * buf[qvel + i]
+            S[kin + c] += k
+            total += k
+    for b in range(1, I[_NBODY]):
+        k, mz = _body_energy(buf, cvel + 6 * b, xipos + 3 * b, ximat + 9 * b,
+                                   subcom + 3 * I[rootid + b], F[bmass + b], F, binertia + 3 * b)  # fmt: skip
+        total += k + g * mz
+        c = I[owner + b]
+        if c >= 0:
+            S[kin + c] += k
+            S[pot + c] += g * mz
+    return total
+
+
+@numba.njit(nogil=True)
+def work(buf, I, F, S):
+    """After mj_step2: the work of every honest force over the step just taken, each force
+    times the velocity it produced (the energy balance's budget, module docstring of guards).
+
+    Per creature: motors, passive forces, joint damping as the implicit integrator applies it
+    (-b v at the new velocity) and constraints (contacts, joint limits). Applied forces (qfrc_applied, xfrc_applied) are not
+    honest sources and are left out: an energy leak through them is what the guard finds."""
+    cre, qvel, act, qpas, qdmp, qcon = I[_O_CRE], I[_B_QVEL], I[_B_QFRC], I[_B_QPAS], I[_B_QDMP], I[_B_QCON]
+    work, motor, damping, dt = I[_S_WORK], I[_S_MOTOR], I[_F_DAMPING], F[_DT]
+    for c in range(I[_NCRE]):
+        row = cre + _KCOLS * c
+        v0, v1 = I[row + _K_V0], I[row + _K_V1]
+        total, motors = 0.0, 0.0
+        for i in range(v0, v1):
+            v = buf[qvel + i]
+            m = buf[act + i] * v
+            motors += m
+            total += m + (buf[qpas + i] - buf[qdmp + i] + buf[qcon + i]) * v - F[damping + i] * v * v
+        S[work + c] += total * dt
+        S[motor + c] += motors * dt
+

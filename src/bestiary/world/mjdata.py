@@ -1,0 +1,165 @@
+"""Raw access to MuJoCo from compiled code: mjData's memory as numpy views, and mj_step1/mj_step2.
+
+The compiled loop (world.loop) runs without Python between steps, so it reads and writes mjData
+through views of its memory and calls MuJoCo's C step functions itself:
+
+- `buffer_view`: one flat float64 view of mjData's buffer (qpos, xpos, cvel, ...; mjData keeps
+  its fixed-size arrays in one allocation), and each array's offset in it;
+- `contact_views`: the contacts, through a view of mjData's arena, where MuJoCo always keeps
+  them (d->contact = d->arena);
+- `struct_views`: ncon and the warning counters, through views of the mjData struct, located
+  from the bindings' own arrays and verified by test writes;
+- `STEPS`: ctypes handles of mj_step1 and mj_step2, from the library the bindings loaded.
+
+This is why `mujoco` is pinned below 4.1 (pyproject.toml): the struct layout is checked at
+start-up (a `Ticker` refuses a layout it cannot verify), and moving the pin needs the tests of
+tests/world to pass. `point_velocity` and `warned` are the compiled readers of mjData's cvel
+and warning counters. `quiet_mujoco` routes MuJoCo's warning printer to nowhere: warnings are
+read from the counters and become disqualification reasons.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import glob
+import os
+from collections.abc import Sequence
+
+import mujoco
+import numba
+import numpy as np
+
+
+@numba.njit(nogil=True, inline="always")
+def point_velocity(buf, v, rx, ry, rz):
+    """World velocity of the point at (rx, ry, rz) from its tree's centre of mass, moving with
+    the body whose cvel (angular, then linear velocity at that centre) is buf[v:v+6]."""
+    wx, wy, wz = buf[v], buf[v + 1], buf[v + 2]
+    return buf[v + 3] + wy * rz - wz * ry, buf[v + 4] + wz * rx - wx * rz, buf[v + 5] + wx * ry - wy * rx
+
+
+@numba.njit(nogil=True, inline="always")
+def warned(warn):
+    """Whether any of MuJoCo's warning counters (the view of `struct_views`) is non-zero."""
+    for k in range(1, warn.shape[0], 2):  # (lastinfo, number) pairs
+        if warn[k] != 0:
+            return True
+    return False
+
+
+def _load_steps():
+    """ctypes handles of mj_step1 and mj_step2 from the MuJoCo library the bindings use, or None."""
+    folder = os.path.dirname(mujoco.__file__)
+    for pattern in ("libmujoco.so*", "libmujoco*.dylib", "mujoco.dll"):
+        for path in sorted(glob.glob(os.path.join(folder, pattern))):
+            try:
+                lib = ctypes.CDLL(path)
+            except OSError:
+                continue
+            steps = []
+            for name in ("mj_step1", "mj_step2"):
+                fn = getattr(lib, name)
+                fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+                fn.restype = None
+                steps.append(fn)
+            return tuple(steps)
+    return None
+
+
+STEPS = _load_steps()
+
+
+def quiet_mujoco() -> None:
+    """Route MuJoCo's warning printer (stdout and MUJOCO_LOG.TXT in the working directory) to
+    nowhere, unless the user installed one: warnings are read from mjData's counters and
+    become disqualification reasons."""
+    if mujoco.get_mju_user_warning() is None:
+        mujoco.set_mju_user_warning(_ignore)
+
+
+def _ignore(message: str) -> None:
+    return None
+
+
+def address(array: np.ndarray) -> int:
+    """The memory address of an array's first element."""
+    return array.__array_interface__["data"][0]
+
+
+def _flat_view(at: int, nbytes: int, dtype: type) -> np.ndarray:
+    raw = (ctypes.c_char * nbytes).from_address(at)
+    return np.frombuffer(raw, dtype=dtype)
+
+
+def buffer_view(data: mujoco.MjData, names: Sequence[str]) -> tuple[np.ndarray, dict[str, int]]:
+    """One float64 array over mjData's buffer spanning `names`, and each array's offset in it.
+
+    mjData keeps all its fixed-size arrays in one allocation for its lifetime; keep `data`
+    alive as long as the view.
+    """
+    arrays = {n: getattr(data, n) for n in names}
+    base = min(address(a) for a in arrays.values())
+    end = max(address(a) + a.nbytes for a in arrays.values())
+    view = _flat_view(base, end - base, np.float64)
+    offsets = {}
+    for n, a in arrays.items():
+        delta = address(a) - base
+        if delta % 8 or a.dtype != np.float64:
+            raise RuntimeError(f"mjData.{n} is not an aligned float64 array")
+        offsets[n] = delta // 8
+    return view, offsets
+
+
+def contact_views(data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, dict[str, int]]:
+    """float64 and int32 views of mjData's contact array at full arena capacity.
+
+    MuJoCo places the contacts at the start of the arena (d->contact = d->arena after every
+    mj_clearEfc), so the address is fixed for the data's lifetime; only the first `data.ncon`
+    rows are meaningful. Returns (floats (cap, stride/8), ints (cap, stride/4), columns).
+    """
+    restore = data.ncon == 0
+    if restore:
+        data.ncon = 1  # to see the arena's address through the bindings; nothing is read
+    try:
+        c = data.contact
+        base = address(c.dist)
+        stride = c.dist.strides[0]
+        columns = {
+            "frame": (address(c.frame) - base) // 8,
+            "geom": (address(c.geom) - base) // 4,
+            "exclude": (address(c.exclude) - base) // 4,
+        }
+    finally:
+        if restore:
+            data.ncon = 0
+    capacity = max(1, data.narena // stride)
+    raw_f = _flat_view(base, capacity * stride, np.float64).reshape(capacity, stride // 8)
+    raw_i = _flat_view(base, capacity * stride, np.int32).reshape(capacity, stride // 4)
+    return raw_f, raw_i, columns
+
+
+def struct_views(data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray] | None:
+    """int32 views of mjData.ncon (1,) and of the warning counters ((lastinfo, number) pairs).
+
+    mjData declares `int ncon` right after its timer statistics; the address is derived from
+    the bindings' view of those and verified by writing through the bindings and reading
+    back. None if the check fails.
+    """
+    warn = data.warning
+    warn_view = _flat_view(address(warn.lastinfo), 8 * len(warn.number), np.int32)
+    timer = data.timer
+    after_timer = address(timer.duration) + timer.duration.strides[0] * len(timer.duration)
+    ncon_view = _flat_view(after_timer, 4, np.int32)
+    saved = data.ncon
+    try:
+        for probe in (123457, 7654321, saved):
+            data.ncon = probe
+            if int(ncon_view[0]) != probe:
+                return None
+    finally:
+        data.ncon = saved
+    probe_warn = warn_view.copy()
+    if not np.array_equal(probe_warn[1::2], warn.number) or not np.array_equal(probe_warn[0::2], warn.lastinfo):
+        return None
+    return ncon_view, warn_view
+

@@ -1,0 +1,151 @@
+"""The words Python and the compiled loop exchange: phase modes, result flags, and the tables.
+
+The compiled code (world.sensors, world.energy, world.momentum, world.guard_checks, driven by
+world.loop) reads everything it needs about a model from three flat arrays that `pack` builds
+once per `Ticker`: an int table I, a float table F and a state array S. I starts with a header
+(`_NPARTS` .. `_PROJECT`): sizes, offsets into the flat view of mjData's buffer (`_B_`, in the
+order of `BUFFER_FIELDS`), contact columns (`_C_`), and where each sub-table starts in I
+(`_O_`), in F (`_F_`) and in S (`_S_`). F starts with its own header (`_DT` .. `_GRAVITY_NOW`),
+S with `_ANCHOR_STEP` and `_PEAK`. The slot names keep their leading underscore: they are the
+compiled code's own vocabulary, not the package's API.
+
+A loop result holds creature c's guard bits at bits 8c..8c+7 (world.guards.ALL_BITS) and the
+flags REST, STILL and WARNED above them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import mujoco
+import numpy as np
+
+from bestiary.world.build import CreatureIndex
+from bestiary.world.guards import ALL_BITS, GuardConfig
+
+# Modes of a phase
+REPEL = 0  # passive, motion guards only (viability: parts pushing apart release energy)
+PASSIVE = 1  # passive, plus the passive energy guard and rest detection (relaxation)
+ACTIVE = 2  # sensors, brains and motors, plus the energy balance and stillness (contest)
+
+# Flags of a result beyond the per-creature guard bits
+REST = ALL_BITS + 1  # every creature at rest (PASSIVE)
+STILL = REST << 1  # no box corner moved `still_distance` in `still_seconds` (ACTIVE)
+WARNED = REST << 2  # MuJoCo raised a warning (see guards.warning_reason)
+
+# int table header: sizes, then offsets into mjData's buffer view, contact columns, and where
+# each sub-table starts in the int table (_O_), float table (_F_) and state array (_S_)
+(_NPARTS, _NCRE, _NBODY, _CUBE, _INTERVAL, _STILL_STEPS, _SETTLE,
+ _B_QPOS, _B_QVEL, _B_XPOS, _B_XMAT, _B_SUBCOM, _B_QFRC, _B_CTRL, _B_XIPOS, _B_XIMAT, _B_CVEL,
+ _B_QCON, _B_QAPP, _B_XFRC, _B_QPAS, _B_QDMP,
+ _C_GEOM, _C_EXCLUDE, _C_FRAME,
+ _O_PARTS, _O_GEOMPART, _O_CRE, _O_OWNER, _O_ROOTID,
+ _F_BMASS, _F_BINERTIA, _F_HALF, _F_CMASS, _F_ARMATURE, _F_DAMPING, _F_REACH,
+ _S_WORK, _S_MOTOR, _S_OWN0, _S_KIN, _S_POT, _S_QUIET, _S_ANCHOR, _S_TOUCH, _S_MOM, _S_LOW, _PROJECT,
+ _IHEADER) = range(49)  # fmt: skip
+# part table columns
+_P_BODY, _P_CRE, _P_ROW, _P_MIRROR, _P_Q, _PCOLS = 0, 1, 2, 3, 4, 7
+# creature table columns
+_K_Q0, _K_Q1, _K_V0, _K_V1, _K_A0, _K_A1, _K_OPP, _K_SENS, _K_EFF, _K_ROOT, _KCOLS = range(11)
+# float table header
+(_DT, _MAXSPEED, _MAXSPIN, _MAXKIN, _PASSIVE, _BALANCE, _FRACTION, _STILL, _REST, _GRAVITY,
+ _GRAVITY_NOW, _FHEADER) = range(12)  # fmt: skip
+# state header
+_ANCHOR_STEP, _PEAK, _SHEADER = 0, 1, 2
+
+# the mjData arrays of the flat buffer view, in the order of the _B_ slots
+BUFFER_FIELDS = ("qpos", "qvel", "xpos", "xmat", "subtree_com", "qfrc_actuator", "ctrl", "xipos",
+                 "ximat", "cvel", "qfrc_constraint", "qfrc_applied", "xfrc_applied", "qfrc_passive", "qfrc_damper")  # fmt: skip
+
+
+def pack(
+    model: mujoco.MjModel,
+    creatures: Sequence[CreatureIndex],
+    brain_slots: Sequence[tuple[int, int]],
+    cube_body: int,
+    guard: GuardConfig,
+    offsets: dict[str, int],
+    columns: dict[str, int],
+    still_distance: float,
+    still_seconds: float,
+    relax_rest: float,
+    relax_settle: float,
+    conserve_momentum: bool,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The tables (I, F, S) of one model's creatures (one or two, checked by the caller).
+
+    brain_slots[c]: where creature c's sensors and effectors start in its brain's float buffer;
+    offsets: each BUFFER_FIELDS array's offset in the flat view of mjData's buffer; columns:
+    the contact view's "geom", "exclude" and "frame" columns (world.mjdata).
+    """
+    dt = float(model.opt.timestep)
+    n_cre = len(creatures)
+    n_parts = sum(c.n_parts for c in creatures)
+    parts, table = [], []
+    owner = np.full(model.nbody, -1, dtype=np.int64)
+    geom_part = np.full(model.ngeom, -1, dtype=np.int64)
+    for k, c in enumerate(creatures):
+        sens0, eff0 = brain_slots[k]
+        other = creatures[1 - k].root if n_cre == 2 else -1
+        table.append([c.qpos.start, c.qpos.stop, c.dofs.start, c.dofs.stop, c.actuators.start,
+                      c.actuators.stop, other, sens0, eff0, c.root])  # fmt: skip
+        first = len(parts)
+        for i in range(c.n_parts):
+            b = int(c.bodies[i])
+            parts.append([b, k, i, int(c.mirrored[i]), *c.angle_qpos[i]])
+            owner[b] = k
+            # every geom of a part's body (its box and any proxy) senses for that part
+            geom_part[model.body_geomadr[b] : model.body_geomadr[b] + model.body_geomnum[b]] = first + i
+
+    sections_i = [np.array(parts, np.int64).ravel(), geom_part, np.array(table, np.int64).ravel(),
+                  owner, model.body_rootid.astype(np.int64)]  # fmt: skip
+    header = np.zeros(_IHEADER, np.int64)
+    header[_NPARTS], header[_NCRE], header[_NBODY] = n_parts, n_cre, model.nbody
+    header[_CUBE] = max(int(cube_body), -1)  # -1: no first photosensor target, it reads zeros
+    header[_INTERVAL] = guard.interval
+    header[_PROJECT] = int(conserve_momentum)
+    header[_STILL_STEPS] = round(still_seconds / dt)
+    header[_SETTLE] = max(1, int(np.ceil(relax_settle / (guard.interval * dt))))
+    for slot, name in zip(range(_B_QPOS, _B_QDMP + 1), BUFFER_FIELDS):
+        header[slot] = offsets[name]
+    header[_C_GEOM], header[_C_EXCLUDE], header[_C_FRAME] = columns["geom"], columns["exclude"], columns["frame"]
+    at = _IHEADER
+    for slot, section in zip(range(_O_PARTS, _O_ROOTID + 1), sections_i):
+        header[slot] = at
+        at += len(section)
+
+    half = np.concatenate([c.half_size.ravel() for c in creatures])
+    sections_f = [model.body_mass.astype(float), model.body_inertia.astype(float).ravel(), half,
+                  np.array([c.mass for c in creatures]), model.dof_armature.astype(float),
+                  model.dof_damping.astype(float), np.linalg.norm(half.reshape(-1, 3), axis=1)]  # fmt: skip
+    f_head = np.zeros(_FHEADER)
+    f_head[_DT], f_head[_MAXSPEED], f_head[_MAXSPIN] = dt, guard.max_speed, guard.max_spin
+    f_head[_MAXKIN], f_head[_PASSIVE] = guard.max_kinetic, guard.passive_tolerance
+    f_head[_BALANCE], f_head[_FRACTION] = guard.balance_tolerance, guard.balance_fraction
+    f_head[_STILL], f_head[_REST] = still_distance, relax_rest
+    f_head[_GRAVITY] = f_head[_GRAVITY_NOW] = -float(model.opt.gravity[2])
+    at_f = _FHEADER
+    for slot, section in zip(range(_F_BMASS, _F_REACH + 1), sections_f):
+        header[slot] = at_f
+        at_f += len(section)
+
+    sizes = [n_cre, n_cre, n_cre, n_cre, n_cre, n_cre, 24 * n_parts, 6 * n_parts, 9 * n_cre, n_cre]
+    at_s = _SHEADER
+    for slot, size in zip(range(_S_WORK, _S_LOW + 1), sizes):
+        header[slot] = at_s
+        at_s += size
+    return np.concatenate([header, *sections_i]), np.concatenate([f_head, *sections_f]), np.zeros(at_s)
+
+
+def restart(model: mujoco.MjModel, creatures: Sequence[CreatureIndex], I: np.ndarray, F: np.ndarray,
+            S: np.ndarray) -> None:  # fmt: skip
+    """Begin a phase in the tables: zero the state (motor work, energies, anchors, momentum
+    references; the next step is step 0); gravity as the model's flags have it now, and masses
+    as the model has them now (a caller may have changed them since `pack`)."""
+    S[:] = 0.0
+    off = model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_GRAVITY
+    F[_GRAVITY_NOW] = 0.0 if off else F[_GRAVITY]
+    n_cre = len(creatures)
+    F[I[_F_BMASS] : I[_F_BMASS] + model.nbody] = model.body_mass
+    F[I[_F_BINERTIA] : I[_F_BINERTIA] + 3 * model.nbody] = model.body_inertia.ravel()
+    F[I[_F_CMASS] : I[_F_CMASS] + n_cre] = [model.body_subtreemass[c.root] for c in creatures]
