@@ -182,9 +182,10 @@ class Ticker:
         self.cf, self.ci, columns = mjdata.contact_views(data)
         if mjdata.STEPS is None:
             raise RuntimeError(f"cannot load MuJoCo's library from {os.path.dirname(mujoco.__file__)}")
-        self._struct = mjdata.struct_views(data)
-        if self._struct is None:
+        struct = mjdata.struct_views(data)
+        if struct is None:
             raise RuntimeError(f"mujoco {mujoco.__version__}: cannot locate mjData.ncon; the struct layout changed")
+        self._struct = struct
         arrays = [_brain_arrays(b) for b in brains] + [_brain_arrays(None)] * (2 - len(creatures))
         (self.fa, self.ia, _, _), (self.fb, self.ib, _, _) = arrays[0], arrays[1]
         self.I, self.F, self.S = tables.pack(

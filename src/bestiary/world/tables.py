@@ -81,7 +81,8 @@ def pack(
     dt = float(model.opt.timestep)
     n_cre = len(creatures)
     n_parts = sum(c.n_parts for c in creatures)
-    parts, table = [], []
+    parts: list[list[int]] = []
+    table: list[list[int]] = []
     owner = np.full(model.nbody, -1, dtype=np.int64)
     geom_part = np.full(model.ngeom, -1, dtype=np.int64)
     for k, c in enumerate(creatures):
