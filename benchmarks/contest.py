@@ -29,6 +29,7 @@ import mujoco
 import numpy as np
 
 from bestiary import contest as C
+from bestiary import tasks
 from bestiary.develop import develop
 from bestiary.genome.random import random_genome
 from bestiary.world import loop
@@ -126,7 +127,7 @@ def breakdown(a, b, config: C.ContestConfig, bare_phases: list[float]) -> dict[s
     originals = {
         "develop": (C, "develop"),
         "build": (C.Arena, "of"),
-        "score": (C, "score"),
+        "score": (type(tasks.get(config.task)), "measure"),  # the task's scoring at the end
         "phases": (loop.Ticker, "advance"),
     }
     saved = {k: getattr(owner, attr) for k, (owner, attr) in originals.items()}
