@@ -471,7 +471,7 @@ def main() -> None:
     for dt in args.timestep:
         print(f"\n=== timestep {dt * 1e3:g} ms ===")
         if "friction" in only:
-            print(f"\n(a) creep of a 27 kg box pushed at k x its Coulomb limit, mm/s (target <= 1 at 0.9); "
+            print("\n(a) creep of a 27 kg box pushed at k x its Coulomb limit, mm/s (target <= 1 at 0.9); "
                   "a flat box skidding from v: hop mm, distance / Coulomb's")
             print(f"  {'':<{width}}  " + "  ".join(f"{'k=' + format(k, 'g'):>6}" for k in PUSHES) + "  ratchet"
                   + "".join(f"{'skid ' + format(v, 'g'):>16}" for v in SKIDS))

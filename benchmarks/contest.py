@@ -170,7 +170,7 @@ def main() -> None:
     worst = None
     for i, (a, b) in enumerate(pairs):
         bare, steps, result = bare_time(a, b, config, args.repeat)
-        best = min(_timed(lambda: C.contest(a, b, config)) for _ in range(args.repeat))  # cold: see _timed
+        best = min(_timed(lambda a=a, b=b: C.contest(a, b, config)) for _ in range(args.repeat))  # cold: see _timed
         whole_sum += best
         bare_sum += bare
         parts = f"{len(develop(a).body.parts)}+{len(develop(b).body.parts)}"

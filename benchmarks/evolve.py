@@ -32,6 +32,7 @@ import time
 from pathlib import Path
 
 from _common import add_run_options, run_config
+
 from bestiary.compute import Check, ProcessEvaluator, crashed
 from bestiary.evolution.patterns import expected_contests
 from bestiary.evolution.run import Progress, evolve

@@ -24,6 +24,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from _common import add_run_options, run_config
+
 from bestiary.evolution.run import Progress, evolve
 from bestiary.viz.plot import SPECIES_NAMES
 

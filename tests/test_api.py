@@ -16,7 +16,7 @@ def test_every_api_name_resolves():
 
 def test_unknown_names_are_attribute_errors():
     with pytest.raises(AttributeError, match="no_such_thing"):
-        bestiary.no_such_thing
+        bestiary.no_such_thing  # noqa: B018 (the attribute access is what is tested)
 
 
 def test_dir_lists_the_api_and_the_module_globals():

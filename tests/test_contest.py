@@ -14,9 +14,9 @@ from hypothesis import strategies as st
 
 from bestiary import checks
 from bestiary import contest as C
-from bestiary.world.guards import GuardConfig
 from bestiary.develop import develop
 from bestiary.genome.model import FACES, Connection, Genome, Input, JointType, Node, Source
+from bestiary.world.guards import GuardConfig
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "genomes"
 SHORT = C.ContestConfig(seconds=2.0, relax_seconds=1.0)

@@ -113,9 +113,8 @@ def test_a_truncated_database_is_reported(tmp_path):
         store._db.execute("PRAGMA wal_checkpoint(TRUNCATE)")
     path = tmp_path / "run.db"
     path.write_bytes(path.read_bytes()[: 4096 + 100])
-    with pytest.raises(StoreError, match="damaged"):
-        with Store.open(tmp_path) as store:
-            store.table("individuals")
+    with pytest.raises(StoreError, match="damaged"), Store.open(tmp_path) as store:
+        store.table("individuals")
 
 
 def test_a_newer_schema_is_refused(tmp_path):

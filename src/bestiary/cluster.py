@@ -53,7 +53,7 @@ from typing import Any
 
 from bestiary import checks, versions
 from bestiary.checks import bounded
-from bestiary.compute import Check, Evaluator, ProgressCallback, Result, JobFunction, crashed, perform
+from bestiary.compute import Check, Evaluator, JobFunction, ProgressCallback, Result, crashed, perform
 
 CHUNK_MOST = 8  # jobs per Ray task at most: a contest is ~0.1-1 s, a Ray task ~1-2 ms of overhead
 LOCAL, AUTO = "local", "auto"

@@ -40,7 +40,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 from bestiary.genome.model import Genome
 
 if TYPE_CHECKING:
-    from bestiary.contest import ContestConfig, ContestResult
+    from bestiary.contest import ContestConfig
 
 
 @dataclass(frozen=True)

@@ -63,13 +63,13 @@ from bestiary.develop import develop
 from bestiary.develop.phenotype import Phenotype
 from bestiary.genome import bounds
 from bestiary.genome.model import Genome
-from bestiary.world import arena, build, guards
-from bestiary.world.guards import GuardConfig
 from bestiary.tasks.base import Task
-from bestiary.world.loop import ACTIVE, PASSIVE, REPEL, REST, STILL, WARNED, Ticker
 
 # The cube task's scoring, also here where it always was (the README's API)
 from bestiary.tasks.cube import CONTROL_CREDIT, control_credit, fitness, score, solo_fitness  # noqa: E402, F401
+from bestiary.world import arena, build, guards
+from bestiary.world.guards import GuardConfig
+from bestiary.world.loop import ACTIVE, PASSIVE, REPEL, REST, STILL, WARNED, Ticker
 
 
 @dataclass(frozen=True)

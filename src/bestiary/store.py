@@ -59,7 +59,7 @@ import sqlite3
 import zlib
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -160,7 +160,7 @@ class Store:
             for statement in _SCHEMA:
                 db.execute(statement)
             entries = {"schema": str(SCHEMA_VERSION),
-                       "created": datetime.now(timezone.utc).isoformat(timespec="seconds"), **meta}
+                       "created": datetime.now(UTC).isoformat(timespec="seconds"), **meta}
             db.executemany("INSERT INTO meta VALUES (?, ?)", entries.items())
         return cls(path, db)
 

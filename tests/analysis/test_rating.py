@@ -45,4 +45,4 @@ def test_inconsistent_points_are_refused():
 
 
 def test_elo_scale():
-    assert elo([math.log(10.0)])[0] == pytest.approx(400.0) and ELO_PER_LOGIT == pytest.approx(173.7178, rel=1e-6)
+    assert elo([math.log(10.0)])[0] == pytest.approx(400.0) and pytest.approx(173.7178, rel=1e-6) == ELO_PER_LOGIT

@@ -56,7 +56,7 @@ def test_status_shows_a_table_per_generation(tiny_run: Path) -> None:
     assert result.exit_code == 0, output(result)
     assert "2 of 2 generations complete" in result.stdout
     lines = [line.split() for line in result.stdout.splitlines()]
-    header = "gen contests cut A fit A dist A parts A ok B fit B dist B parts B ok time s".split()
+    header = ["gen", "contests", "cut", "A", "fit", "A", "dist", "A", "parts", "A", "ok", "B", "fit", "B", "dist", "B", "parts", "B", "ok", "time", "s"]
     assert header in lines  # one line, not wrapped at COLUMNS=40: a pipe
     rows = [cells for cells in lines if cells and cells[0] in ("0", "1")]
     assert [cells[0] for cells in rows] == ["0", "1"] and all(len(cells) == 12 for cells in rows)

@@ -155,7 +155,7 @@ def random_connection(rng: np.random.Generator, child: int, **kw) -> Connection:
 def random_tree_genome(seed: int) -> Genome:
     rng = np.random.default_rng(seed)
     nodes = []
-    for i in range(4):
+    for _ in range(4):
         connections = tuple(random_connection(rng, int(rng.integers(4)),
                                               reflection=bool(rng.integers(2)))
                             for _ in range(2))

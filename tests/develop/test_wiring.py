@@ -12,7 +12,6 @@ from bestiary.develop.body import grow
 from bestiary.develop.phenotype import FIRST_SENSOR_SLOT, ONE_SLOT, ZERO_SLOT
 from bestiary.develop.wiring import wire
 from bestiary.genome import bounds
-from bestiary.genome.random import random_genome
 from bestiary.genome.model import (
     FACES,
     SENSORS_PER_PART,
@@ -26,6 +25,7 @@ from bestiary.genome.model import (
     Source,
     Where,
 )
+from bestiary.genome.random import random_genome
 
 BOX = (0.3, 0.2, 0.1)
 
@@ -319,8 +319,8 @@ def check_development(genome: Genome) -> None:
                 counts.get(c.child, 0) < genome.nodes[c.child].recursive_limit
             assert ((i, c_index) in grown) == allowed
     assert w.sources.shape == (w.n_neurons, 3) == w.weights.shape
-    assert np.all((0 <= w.sources) & (w.sources < w.n_signals))
-    assert np.all((0 <= w.effector_sources) & (w.effector_sources < w.n_signals))
+    assert np.all((w.sources >= 0) & (w.sources < w.n_signals))
+    assert np.all((w.effector_sources >= 0) & (w.effector_sources < w.n_signals))
     assert len(w.effector_sources) == body.dofs
     assert np.all(w.weights[w.sources == ZERO_SLOT] == 0)
     for part in body.parts:

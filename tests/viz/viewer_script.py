@@ -9,7 +9,6 @@ Records the viewer's simulated time after each frame and takes a screenshot of t
 import json
 import sys
 
-import numpy as np
 from PIL import ImageGrab
 
 from bestiary.contest import ContestConfig

@@ -7,8 +7,17 @@ import numpy as np
 import pytest
 
 from bestiary.contest import ContestConfig
-from bestiary.genome.model import (CONTACT_SENSOR_0, FACES, PHOTO_SENSOR_0, Connection, Genome, Input,
-                                   JointType, Node, Source)  # fmt: skip
+from bestiary.genome.model import (
+    CONTACT_SENSOR_0,
+    FACES,
+    PHOTO_SENSOR_0,
+    Connection,
+    Genome,
+    Input,
+    JointType,  # fmt: skip
+    Node,
+    Source,
+)
 from bestiary.world.loop import ACTIVE, REPEL
 
 SIZE = np.array([0.4, 0.3, 0.2])

@@ -3,14 +3,14 @@
 
 from __future__ import annotations
 
-from enum import Enum
+from enum import StrEnum
 from typing import Any
 
-from bestiary.cluster import AUTO, LOCAL, Evaluator, reachable, evaluator_for, import_ray
+from bestiary.cluster import AUTO, LOCAL, Evaluator, evaluator_for, import_ray, reachable
 from bestiary.evolution.config import RunConfig
 
 
-class EvaluatorKind(str, Enum):
+class EvaluatorKind(StrEnum):
     """Where a run's contests are played (the CLI's --evaluator)."""
 
     PROCESS = "process"

@@ -78,8 +78,8 @@ def random_command(
     The genome is data (standard output, or --output); the seed and the verdict are a note on
     standard error.
     """
-    from bestiary.genome.io import dumps, save
     from bestiary.checks import Invalid
+    from bestiary.genome.io import dumps, save
     from bestiary.genome.random import RandomSize
 
     try:
@@ -114,7 +114,7 @@ def _draw(seed: int, size: RandomSize, tries: int | None) -> tuple[Genome, str]:
     from bestiary.genome.random import random_genome
 
     rng = np.random.default_rng(seed)
-    for draw in range(1, (tries or 1) + 1):
+    for draw in range(1, (tries or 1) + 1):  # noqa: B007 (the last draw is reported after the loop)
         genome = random_genome(rng, size)
         parts, reason = _viability(genome)
         if reason is None or tries is None:

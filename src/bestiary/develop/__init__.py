@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from bestiary.genome.model import Genome
 from bestiary.develop.body import grow
 from bestiary.develop.phenotype import Phenotype
 from bestiary.develop.wiring import wire
+from bestiary.genome.model import Genome
 
 __all__ = ["develop", "grow", "wire"]
 

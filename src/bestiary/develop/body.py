@@ -39,9 +39,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from bestiary.develop.phenotype import Body, PartInstance
 from bestiary.genome import bounds
 from bestiary.genome.model import DOF_AXES, FACES, Connection, Genome, JointType, Node
-from bestiary.develop.phenotype import Body, PartInstance
 
 _AXIS = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 

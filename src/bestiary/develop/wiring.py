@@ -25,8 +25,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from bestiary.genome.model import SENSORS_PER_PART, Genome, Input, Neuron, Source, Where
 from bestiary.develop.phenotype import ONE_SLOT, ZERO_SLOT, Body, Wiring, neuron_slot0, sensor_slot
+from bestiary.genome.model import SENSORS_PER_PART, Genome, Input, Neuron, Source, Where
 
 _INPUTS = 3  # input slots per neuron: the largest arity
 

@@ -40,6 +40,7 @@ from bestiary.evolution.patterns import RULES, Pattern
 from bestiary.genome.io import is_example
 from bestiary.genome.random import RandomSize
 
+
 class ConfigError(checks.Invalid):
     """A bad run configuration: `problems` lists every problem as (key, message), `errors` as
     "key: message" lines."""

@@ -15,11 +15,11 @@ from dataclasses import replace
 
 import numpy as np
 
+from bestiary.evolution.mutate import tidy
+from bestiary.evolution.prune import prune, reachable_nodes
 from bestiary.genome import bounds
 from bestiary.genome.model import Genome, Node
 from bestiary.genome.random import random_connection
-from bestiary.evolution.mutate import tidy
-from bestiary.evolution.prune import prune, reachable_nodes
 
 
 def crossover(a: Genome, b: Genome, rng: np.random.Generator, points: Sequence[int] | None = None) -> Genome:

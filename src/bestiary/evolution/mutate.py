@@ -40,13 +40,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 from typing import TypeVar
 
 import numpy as np
 
 from bestiary import checks
 from bestiary.checks import bounded
+from bestiary.evolution.prune import prune, prune_nodes
 from bestiary.genome import bounds
 from bestiary.genome.bounds import Range
 from bestiary.genome.model import FACES, Connection, Genome, Input, JointType, Neuron, NeuronFn, Node, Where
@@ -61,7 +62,6 @@ from bestiary.genome.random import (
     random_node,
 )
 from bestiary.genome.validate import input_problems
-from bestiary.evolution.prune import prune, prune_nodes
 
 _T = TypeVar("_T")
 _V = TypeVar("_V", bound=tuple[float, ...])
@@ -384,7 +384,7 @@ class _Mutator:
     # --- inner graphs ---
 
     def inner(self, genome: Genome) -> Genome:
-        rng, config = self.rng, self.config
+        rng = self.rng
         counts = [len(node.neurons) for node in genome.nodes]
         n_global = len(genome.global_neurons)
         self.elements = sum(counts) + sum(len(node.effectors) for node in genome.nodes) + n_global

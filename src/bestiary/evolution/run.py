@@ -54,8 +54,7 @@ from bestiary.contest import Ended
 from bestiary.evolution import config as config_io
 from bestiary.evolution.config import ConfigError, RunConfig
 from bestiary.evolution.patterns import Outcome, Pairing, Pattern, Schedule, score
-from bestiary.evolution.population import (Individual, Operator, Purpose, Standing, initial_population, redraw,
-                                           stream)
+from bestiary.evolution.population import Individual, Operator, Purpose, Standing, initial_population, redraw, stream
 from bestiary.evolution.reproduce import next_generation, rank, survivor_count
 from bestiary.genome.io import dumps as genome_dumps
 from bestiary.genome.io import load as genome_load

@@ -9,12 +9,12 @@ validation lives at the file boundary (`validate.py`, called by `io.py`), not he
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 
 FORMAT_VERSION = 1
 
 
-class JointType(str, Enum):
+class JointType(StrEnum):
     """How a part moves relative to its parent. Axes are in the child's frame (see DOF_AXES)."""
 
     RIGID = "rigid"
@@ -43,7 +43,7 @@ DOF_AXES: dict[JointType, tuple[str, ...]] = {
 }
 
 
-class NeuronFn(str, Enum):
+class NeuronFn(StrEnum):
     """The 23 neuron functions of §5.2; semantics are documented in `bestiary.brain`."""
 
     SUM = "sum"
@@ -116,7 +116,7 @@ CONTACT_SENSOR_0 = JOINT_ANGLE_SENSORS
 PHOTO_SENSOR_0 = JOINT_ANGLE_SENSORS + len(FACES)
 
 
-class Source(str, Enum):
+class Source(StrEnum):
     """What a neural input reads."""
 
     CONSTANT = "constant"  # the weight itself
@@ -125,7 +125,7 @@ class Source(str, Enum):
     GLOBAL = "global"  # a global neuron, by index
 
 
-class Where(str, Enum):
+class Where(StrEnum):
     """Which part a sensor or neuron input belongs to, seen from the reading element."""
 
     SELF = "self"  # the part the reading neuron or effector is in

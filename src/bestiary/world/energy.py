@@ -14,9 +14,33 @@ import numba
 
 from bestiary.world.mjdata import point_velocity
 from bestiary.world.tables import (
-    _DT, _GRAVITY_NOW, _NCRE, _NBODY, _B_QVEL, _B_SUBCOM, _B_QFRC, _B_XIPOS, _B_XIMAT, _B_CVEL,
-    _B_QCON, _B_QPAS, _B_QDMP, _O_CRE, _O_OWNER, _O_ROOTID, _F_BMASS, _F_BINERTIA, _F_ARMATURE,
-    _F_DAMPING, _S_WORK, _S_MOTOR, _S_KIN, _S_POT, _K_V0, _K_V1, _KCOLS
+    _B_CVEL,
+    _B_QCON,
+    _B_QDMP,
+    _B_QFRC,
+    _B_QPAS,
+    _B_QVEL,
+    _B_SUBCOM,
+    _B_XIMAT,
+    _B_XIPOS,
+    _DT,
+    _F_ARMATURE,
+    _F_BINERTIA,
+    _F_BMASS,
+    _F_DAMPING,
+    _GRAVITY_NOW,
+    _K_V0,
+    _K_V1,
+    _KCOLS,
+    _NBODY,
+    _NCRE,
+    _O_CRE,
+    _O_OWNER,
+    _O_ROOTID,
+    _S_KIN,
+    _S_MOTOR,
+    _S_POT,
+    _S_WORK,
 )  # fmt: skip
 
 

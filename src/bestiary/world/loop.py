@@ -47,8 +47,23 @@ from bestiary.world import energy, guard_checks, guards, mjdata, momentum, senso
 from bestiary.world.build import CreatureIndex
 from bestiary.world.guards import ALL_BITS, BITS_PER_CREATURE, GuardConfig
 from bestiary.world.tables import (
-    ACTIVE, PASSIVE, REPEL, REST, STILL, WARNED,
-    _DT, _NCRE, _B_CTRL, _O_CRE, _K_A0, _K_A1, _K_EFF, _KCOLS, _PEAK, _S_KIN, _S_POT,
+    _B_CTRL,
+    _DT,
+    _K_A0,
+    _K_A1,
+    _K_EFF,
+    _KCOLS,
+    _NCRE,
+    _O_CRE,
+    _PEAK,
+    _S_KIN,
+    _S_POT,
+    ACTIVE,
+    PASSIVE,
+    REPEL,
+    REST,
+    STILL,
+    WARNED,
 )  # fmt: skip
 
 __all__ = ["ACTIVE", "PASSIVE", "REPEL", "REST", "STILL", "WARNED", "Ticker"]

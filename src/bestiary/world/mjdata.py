@@ -41,7 +41,7 @@ def point_velocity(buf, v, rx, ry, rz):
 @numba.njit(nogil=True, inline="always")
 def warned(warn):
     """Whether any of MuJoCo's warning counters (the view of `struct_views`) is non-zero."""
-    for k in range(1, warn.shape[0], 2):  # (lastinfo, number) pairs
+    for k in range(1, warn.shape[0], 2):  # noqa: SIM110 (numba compiles no any() of a generator); (lastinfo, number) pairs
         if warn[k] != 0:
             return True
     return False

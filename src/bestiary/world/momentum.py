@@ -19,9 +19,33 @@ import numba
 
 from bestiary.world.mjdata import point_velocity
 from bestiary.world.tables import (
-    _PROJECT, _DT, _GRAVITY_NOW, _NCRE, _NBODY, _B_QPOS, _B_QVEL, _B_XPOS, _B_XMAT, _B_SUBCOM,
-    _B_XIPOS, _B_XIMAT, _B_CVEL, _B_QCON, _B_QAPP, _B_XFRC, _B_QPAS, _O_CRE, _O_OWNER, _F_BMASS,
-    _F_BINERTIA, _F_CMASS, _S_MOM, _K_Q0, _K_V0, _K_ROOT, _KCOLS
+    _B_CVEL,
+    _B_QAPP,
+    _B_QCON,
+    _B_QPAS,
+    _B_QPOS,
+    _B_QVEL,
+    _B_SUBCOM,
+    _B_XFRC,
+    _B_XIMAT,
+    _B_XIPOS,
+    _B_XMAT,
+    _B_XPOS,
+    _DT,
+    _F_BINERTIA,
+    _F_BMASS,
+    _F_CMASS,
+    _GRAVITY_NOW,
+    _K_Q0,
+    _K_ROOT,
+    _K_V0,
+    _KCOLS,
+    _NBODY,
+    _NCRE,
+    _O_CRE,
+    _O_OWNER,
+    _PROJECT,
+    _S_MOM,
 )  # fmt: skip
 
 

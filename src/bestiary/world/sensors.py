@@ -29,9 +29,28 @@ import numpy as np
 
 from bestiary.genome import model as _model
 from bestiary.world.tables import (
-    _NPARTS, _CUBE, _B_QPOS, _B_XPOS, _B_XMAT, _B_SUBCOM, _C_GEOM, _C_EXCLUDE, _C_FRAME, _O_PARTS,
-    _O_GEOMPART, _O_CRE, _S_TOUCH, _P_BODY, _P_CRE, _P_ROW, _P_MIRROR, _P_Q, _PCOLS, _K_OPP,
-    _K_SENS, _KCOLS
+    _B_QPOS,
+    _B_SUBCOM,
+    _B_XMAT,
+    _B_XPOS,
+    _C_EXCLUDE,
+    _C_FRAME,
+    _C_GEOM,
+    _CUBE,
+    _K_OPP,
+    _K_SENS,
+    _KCOLS,
+    _NPARTS,
+    _O_CRE,
+    _O_GEOMPART,
+    _O_PARTS,
+    _P_BODY,
+    _P_CRE,
+    _P_MIRROR,
+    _P_Q,
+    _P_ROW,
+    _PCOLS,
+    _S_TOUCH,
 )  # fmt: skip
 
 # Constants of genome.model, as literals. The compiled loop's cache is rebuilt when a source file
