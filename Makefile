@@ -23,6 +23,8 @@ run: $(STAMP_RUN)
 	MUJOCO_GL=egl $(BIN)/bestiary evolve
 
 test: $(STAMP_TEST) xvfb
+	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/mypy
 	MUJOCO_GL=egl $(BIN)/python -m pytest -q -n 2 --dist loadgroup  # loadgroup: tests/test_ray.py shares one Ray
 
 # The viewer's tests run under a virtual X display (tests/viz/test_watch.py, skipped without it):

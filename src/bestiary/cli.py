@@ -20,7 +20,7 @@ from bestiary.commands import common, contest, evolve, genome, tournament, watch
 class _OneLineErrors(TyperGroup):
     """The root group: click's errors as one `error: ...` line instead of a usage box."""
 
-    def main(self, args: Sequence[str] | None = None, prog_name: str | None = None,
+    def main(self, args: Sequence[str] | None = None, prog_name: str | None = None,  # type: ignore[override]
              complete_var: str | None = None, standalone_mode: bool = True, **extra: Any) -> Any:
         if not standalone_mode:
             return super().main(args, prog_name, complete_var, standalone_mode=False, **extra)

@@ -230,6 +230,7 @@ class RayEvaluator:
             deadline = time.monotonic() + self.straggler_seconds
         alone = self._remote.options(max_retries=0)
         pending: dict[Any, tuple[range | list[int], int]] = {}  # ref -> (indices, crashes so far)
+        indices: range | list[int]
         for indices in chunks(len(jobs), self.cpus(), self.chunk_most):
             pending[alone.remote(self.function, batch, list(indices))] = (indices, 0)
 
@@ -306,7 +307,7 @@ class RayEvaluator:
             n["NodeID"], soft=False)).remote() for n in new]
         here = node_environment()
         for node, theirs in zip(new, ray.get(refs)):
-            differs = versions.differences(here, theirs)
+            differs = versions.differences(dict(here), theirs)
             if differs:
                 raise ClusterError(f"the Ray cluster's node {node.get('NodeManagerAddress', node['NodeID'])} runs "
                                    f"other versions than this machine (here -> there: {', '.join(differs)}); install the same "

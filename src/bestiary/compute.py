@@ -209,9 +209,9 @@ if sys.platform != "win32":  # the platforms with a fork server
                 _reduction.dump(process_obj, buf)
             finally:
                 _mp_context.set_spawning_popen(None)
-            self.sentinel, w = _SERVER.connect_to_new_process(self._fds)
+            self.sentinel, w = _SERVER.connect_to_new_process(self._fds)  # type: ignore[attr-defined]
             parent_w = os.dup(w)  # the child watches this end to notice its parent's death
-            self.finalizer = _util.Finalize(self, _util.close_fds, (parent_w, self.sentinel))
+            self.finalizer = _util.Finalize(self, _util.close_fds, (parent_w, self.sentinel))  # type: ignore[attr-defined]
             with open(w, "wb", closefd=True) as f:
                 f.write(buf.getbuffer())
             self.pid = _forkserver.read_signed(self.sentinel)

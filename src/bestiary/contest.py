@@ -49,9 +49,10 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from enum import StrEnum
+from typing import cast
 
 import mujoco
 import numpy as np
@@ -230,7 +231,10 @@ def _run(model: mujoco.MjModel, data: mujoco.MjData, ticker: Ticker, mode: int, 
             result, _ = ticker.advance(mode, done, 0, stop, final=True)
     budget.spent -= (allowed - done) * per_step
     if result & WARNED:
-        text, kind, info = guards.warning_reason(data)
+        found = guards.warning_reason(data)
+        if found is None:
+            raise RuntimeError("the loop flagged a MuJoCo warning that mjData does not hold")
+        text, kind, info = found
         creatures = ticker.creatures
         culprits = tuple(k for k, c in enumerate(creatures) if c.dofs.start <= info < c.dofs.stop)
         if kind not in guards.DOF_WARNINGS or not culprits:
@@ -447,7 +451,7 @@ def _preparation_config(config: ContestConfig) -> ContestConfig:
 
 def _prepare_alone(creature: Genome | Phenotype, config: ContestConfig) -> Prepared:
     phenotype, reason = _develop(creature)
-    if reason:
+    if phenotype is None:
         return Prepared(None, reason, Ended.NOT_VIABLE)
     reason = _too_many(phenotype, config)
     if reason:
@@ -481,7 +485,7 @@ def _prepare(creatures: tuple[Genome | Phenotype, ...], config: ContestConfig, b
         return None, Ended.NOT_VIABLE if any(r.ended is Ended.NOT_VIABLE for r in ready) else Ended.DISQUALIFIED
     if budget.limit is not None and budget.spent > budget.limit:
         raise _Cut
-    world = Arena.of(tuple(r.phenotype for r in ready), config)
+    world = Arena.of(tuple(cast(Phenotype, r.phenotype) for r in ready), config)  # all entered: developed
     for c, r in zip(world.creatures, ready):
         world.data.qpos[c.qpos] = r.qpos
     world.place(config.placement_seed)
@@ -512,7 +516,7 @@ def build_arena(a: Genome | Phenotype, b: Genome | Phenotype | None = None,
     creature cannot enter."""
     reasons: list[str | None] = [None, None]
     world, ended = _prepare((a,) if b is None else (a, b), config, _Budget(None), reasons)
-    if ended:
+    if world is None:
         raise ValueError("; ".join(f"creature {arena.PREFIXES[k]}: {r}" for k, r in enumerate(reasons) if r))
     return world
 
@@ -526,6 +530,12 @@ def _outcome(reasons: list[str | None], solo: bool) -> tuple[float, float]:
     if solo or (reasons[0] and reasons[1]):
         return 0.0, 0.0
     return (0.0, 2.0) if reasons[0] else (2.0, 0.0)
+
+
+def _pair(values: Sequence[float]) -> tuple[float, float]:
+    """Two floats, as a result's per-creature fields hold them."""
+    first, second = values
+    return float(first), float(second)
 
 
 def run_contest(
@@ -549,15 +559,15 @@ def run_contest(
     def result(ended: Ended, fit=None, dist=(math.inf, math.inf), reach=(math.inf, math.inf),
                control=(0.0, 0.0), steps: int = 0) -> ContestResult:  # fmt: skip
         return ContestResult(
-            fitness=tuple(float(x) for x in (fit if fit is not None else _outcome(reasons, solo))),
-            distance=tuple(float(x) for x in dist),
+            fitness=_pair(fit if fit is not None else _outcome(reasons, solo)),
+            distance=_pair(dist),
             disqualified=(reasons[0], reasons[1]),
             sim_time=steps * config.timestep,
             steps=int(steps),
             ended=ended,
             cost=int(budget.spent),
-            reach=tuple(float(x) for x in reach),
-            control=tuple(float(x) for x in control),
+            reach=_pair(reach),
+            control=_pair(control),
             solo=solo,
             task=config.task,
         )
@@ -565,9 +575,9 @@ def run_contest(
     if problem := tasks.problem(config.task, 1 if solo else 2):
         raise ValueError(f"task: {problem}")
     try:
-        world, ended = _prepare((a,) if solo else (a, b), config, budget, reasons)
-        if ended:
-            return result(ended)
+        world, ended = _prepare((a,) if b is None else (a, b), config, budget, reasons)
+        if world is None:
+            return result(ended or Ended.NOT_VIABLE)
         return _contest(world, config, budget, reasons, result, record, on_step)
     except _Cut:
         return result(Ended.CUT, fit=(0.0, 0.0))

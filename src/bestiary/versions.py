@@ -12,6 +12,7 @@ made before the change are not silently continued with different physics.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from importlib import metadata
 
 PHYSICS_VERSION = 3  # 3: stiffer world contacts (benchmarks/PHYSICS.md, section 5), pyramidal cones, solver tolerance 1e-6
@@ -33,7 +34,7 @@ def environment() -> dict[str, str]:
     return versions
 
 
-def differences(recorded: dict[str, str | None], current: dict[str, str]) -> list[str]:
+def differences(recorded: Mapping[str, str | None], current: Mapping[str, str]) -> list[str]:
     """What changed from `recorded` to `current`, one "name old -> new" per differing entry in
     `current`'s order; an entry missing from `recorded` is "unknown"."""
     return [f"{name} {recorded.get(name) or 'unknown'} -> {value}"

@@ -79,8 +79,9 @@ def chosen_evaluator(evaluator: str | None, address: str | None) -> Evaluator | 
 def preflight(config: RunConfig) -> None:
     """Before anything is written: a one-line ClusterError if the run asks for Ray and Ray is not
     installed or its HOST:PORT address does not answer."""
-    if getattr(config, "cluster", None) is None:
+    cluster = getattr(config, "cluster", None)
+    if cluster is None:
         return
     import_ray()
-    if config.cluster.address not in (LOCAL, AUTO):
-        reachable(config.cluster.address)
+    if cluster.address not in (LOCAL, AUTO):
+        reachable(cluster.address)

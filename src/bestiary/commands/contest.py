@@ -14,7 +14,7 @@ from rich.text import Text
 
 from bestiary.commands import common
 from bestiary.commands.genome import GenomePath, load_or_exit
-from bestiary.tasks import NAMES
+from bestiary.tasks import DEFAULT, NAMES
 
 _OPTIONS = {"seconds": "--seconds", "placement_seed": "--seed", "task": "--task"}  # ContestConfig fields set by options
 
@@ -36,7 +36,7 @@ def contest_command(
                                                 show_default=False)] = None,
     solo: Annotated[bool, typer.Option(help="One creature alone with the cube.")] = False,
     task: Annotated[TaskName, typer.Option(help="What the trial asks: the contest for the cube, or walking or "
-                                           "swimming alone (one genome).")] = TaskName.cube,
+                                           "swimming alone (one genome).")] = TaskName(DEFAULT),
     seconds: Annotated[float, typer.Option(help="Simulated contest time, seconds.")] = 8.0,
     seed: Annotated[Optional[int], typer.Option(help="Turn and shift each start a little, seeded, to test "
                                                 "a strategy's robustness.", show_default="the exact start")] = None,
@@ -149,7 +149,7 @@ def export_command(
     genomes = [load_or_exit(p, err=True) for p in ([a] if b is None else [a, b])]
     with common.OutputFile(mjcf, "--mjcf") as target:
         try:
-            xml = creature_xml(develop(genomes[0])) if b is None else arena_xml(*genomes)
+            xml = creature_xml(develop(genomes[0])) if b is None else arena_xml(genomes[0], genomes[1])
         except ValueError as e:
             raise common.fail(f"cannot export: {e}") from None
         target.write(lambda path: path.write_text(xml, encoding="utf-8"))

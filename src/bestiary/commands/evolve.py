@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import sys
-from contextlib import nullcontext
+from contextlib import closing, nullcontext
 from pathlib import Path
 from typing import Annotated, Any, Optional
 
@@ -41,6 +41,7 @@ from bestiary.commands.common import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_USAGE,
 from bestiary.commands.contest import TaskName
 from bestiary.evolution.config import RunConfig
 from bestiary.evolution.patterns import Pattern
+from bestiary.evolution.run import Progress
 
 RunDir = Annotated[Path, typer.Argument(help="A run directory (holding run.db).", show_default=False)]
 
@@ -176,7 +177,7 @@ def resume_command(
             return
         pool = resumed_evaluator(config, evaluator.value if evaluator else None, address, workers)
         with _Bars(banner=f"Resuming {run} at generation {before.generations}: {_summary(config)}") as bars, \
-                pool or nullcontext():
+                closing(pool) if pool is not None else nullcontext():
             done = resume(run, pool, progress=bars, generations=generations, workers=workers, force=force)
     except (ConfigError, StoreError, ValueError) as e:
         raise fail(str(e), EXIT_USAGE if isinstance(e, ConfigError) else EXIT_FAILURE) from None
@@ -304,7 +305,7 @@ class _Rate(ProgressColumn):
         return Text("" if speed is None else f"{speed:.1f}/s", style="progress.data.speed")
 
 
-class _Bars:
+class _Bars(Progress):
     """Draws a run's progress: the banner and a bar for the batch under way on standard error,
     one line per generation on standard output.
 

@@ -244,7 +244,7 @@ def _nodes_table(genome: Genome) -> Table:
     return table
 
 
-def _functions(neurons: tuple) -> str:  # type: ignore[type-arg]
+def _functions(neurons: tuple) -> str:
     return f"{len(neurons)}: " + ", ".join(n.function.value for n in neurons) if neurons else "0"
 
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated, Any, Optional
 
 import typer
 
@@ -57,8 +57,9 @@ def watch_command(
         raise typer.BadParameter(f"{frames} is outside [1, inf)", param_hint="--frames")
     if solo and b is not None:
         raise common.usage("--solo takes one genome file, but two were given")
-    overrides = {name: value for name, value in (("seconds", seconds), ("placement_seed", seed),
-                                                 ("task", task.value if task else None)) if value is not None}
+    overrides: dict[str, Any] = {name: value for name, value in (("seconds", seconds), ("placement_seed", seed),
+                                                               ("task", task.value if task else None))
+                                 if value is not None}
     if a.is_dir():
         if b is not None:
             raise common.usage("a run directory brings its own champions: give no second genome")

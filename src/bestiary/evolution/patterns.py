@@ -39,7 +39,7 @@ those who go further are measured against stronger opponents.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Sequence, Set
 from dataclasses import dataclass
 from enum import StrEnum
 
@@ -119,7 +119,7 @@ class Schedule:
         else:
             if len(outcomes) != len(self._last):
                 raise ValueError(f"expected {len(self._last)} outcomes, got {len(outcomes)}")
-            winners = [p.a if o.fitness[0] >= o.fitness[1] else p.b
+            winners = [p.a if o.fitness[0] >= o.fitness[1] or p.b is None else p.b
                        for p, o in zip(self._last, outcomes) if o.valid]
             self._alive = self._bye + winners
         if len(self._alive) < 2:
@@ -184,13 +184,14 @@ def all_vs_best(eligible: Sequence[Sequence[int]], rng: np.random.Generator) -> 
     pairings: list[Pairing] = []
     for s in range(len(eligible)):
         for t in range(len(eligible)):
-            if t == s or best[t] is None:
+            rival = best[t]
+            if t == s or rival is None:
                 continue
             for i in eligible[s]:
                 if i == best[s] and s > t:
                     continue  # the two bests already met as (t, s)
                 both = i == best[s]
-                pairings.append(Pairing((s, i), (t, best[t]), (True, both)))
+                pairings.append(Pairing((s, i), (t, rival), (True, both)))
     return pairings
 
 
@@ -210,7 +211,7 @@ def champion(members: Sequence[int], rng: np.random.Generator) -> int | None:
 
 
 def score(pairings: Sequence[Pairing], fitness: Sequence[tuple[float, float]],
-          zeroed: set[Who] = frozenset()) -> dict[Who, float]:
+          zeroed: Set[Who] = frozenset()) -> dict[Who, float]:
     """Each individual's fitness: the mean of its counted contest fitnesses, 0 for those in
     `zeroed` (cut or disqualified); individuals without a counted contest are absent."""
     total: dict[Who, float] = {}

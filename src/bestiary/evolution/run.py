@@ -426,8 +426,8 @@ def _evaluate(generation: int, members: list[list[Individual]], config: RunConfi
         for k, (p, r) in enumerate(zip(pairings, results)):
             cut = k in slow or r.ended is Ended.CUT
             played.append((p, r, cut, batch))
-            fitness = tuple(0.0 if r.disqualified[side] is not None else r.fitness[side] for side in (0, 1))
-            outcomes.append(Outcome(fitness, valid=not cut))
+            standing = [0.0 if r.disqualified[side] is not None else r.fitness[side] for side in (0, 1)]
+            outcomes.append(Outcome((standing[0], standing[1]), valid=not cut))
         batch += 1
 
     disqualified: dict[tuple[int, int], str] = {}

@@ -278,7 +278,7 @@ def from_dict(data: Any) -> Genome:
     return check(genome)
 
 
-class _JsonObject(dict):  # type: ignore[type-arg]
+class _JsonObject(dict):
     """A parsed JSON object that remembers keys given more than once (JSON keeps the last)."""
 
     duplicates: tuple[str, ...] = ()
@@ -288,7 +288,7 @@ class _JsonObject(dict):  # type: ignore[type-arg]
         obj = cls(pairs)
         if len(obj) != len(pairs):
             seen: set[str] = set()
-            repeated = []
+            repeated: list[str] = []
             for k, _ in pairs:
                 (repeated.append if k in seen else seen.add)(k)
             obj.duplicates = tuple(dict.fromkeys(repeated))

@@ -256,16 +256,16 @@ def _draw_input(rng: np.random.Generator, scope: _Scope, effector: bool = False)
         if source is Source.SENSOR:
             node, index = int(rng.integers(len(scope.node_neurons))), int(rng.integers(SENSORS_PER_PART))
         else:
-            node, count = neuron_targets[int(rng.integers(len(neuron_targets)))]
-            index = int(rng.integers(count))
+            target = neuron_targets[int(rng.integers(len(neuron_targets)))]
+            node, index = int(target[0]), int(rng.integers(target[1]))
         return Input(source, weight=weight, where=Where.NODE, node=node,
                      instance=int(rng.integers(MAX_DRAWN_INSTANCE + 1)), index=index)
     if source is Source.SENSOR:
         wheres = {Where.SELF: 0.6, Where.PARENT: 0.2, Where.CHILD: 0.2 if scope.child_neurons else 0.0}
-        where = _weighted(rng, wheres)
+        sensed = _weighted(rng, wheres)
         index = int(rng.integers(SENSORS_PER_PART))
-        connection = int(rng.integers(len(scope.child_neurons))) if where is Where.CHILD else 0
-        return Input(Source.SENSOR, weight=weight, where=where, index=index, connection=connection)
+        connection = int(rng.integers(len(scope.child_neurons))) if sensed is Where.CHILD else 0
+        return Input(Source.SENSOR, weight=weight, where=sensed, index=index, connection=connection)
     where, connection, count = neuron_targets[int(rng.integers(len(neuron_targets)))]
     return Input(Source.NEURON, weight=weight, where=where, connection=connection,
                  index=int(rng.integers(count)))

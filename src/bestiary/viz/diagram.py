@@ -183,8 +183,9 @@ class _Chart:
                 # the arc is a quadratic Bezier through matplotlib's arc3 control point
                 control = (0.5 * (a.x + b.x) + arrow.bend * (b.y - a.y), 0.5 * (a.y + b.y) - arrow.bend * (b.x - a.x))
                 t = arrow.at
-                middle = tuple((1 - t) ** 2 * p + 2 * t * (1 - t) * c + t**2 * q
-                               for p, c, q in zip((a.x, a.y), control, (b.x, b.y)))
+                mx, my = ((1 - t) ** 2 * p + 2 * t * (1 - t) * c + t**2 * q
+                          for p, c, q in zip((a.x, a.y), control, (b.x, b.y)))
+                middle = (mx, my)
             patch.set_gid(arrow.gid)
             ax.add_patch(patch)
             if arrow.label:

@@ -30,7 +30,7 @@ import math
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -148,12 +148,13 @@ class Scene:
 
         creatures, colours = [], []
         for prefix in PREFIXES:
-            ids = []
+            ids: list[int] = []
             while (g := geom(f"{prefix}/{len(ids)}")) >= 0:
                 ids.append(g)
             if ids:
                 creatures.append(np.array(ids))
-                colours.append(tuple(float(c) for c in model.geom_rgba[ids[0], :3]))
+                red, green, blue = (float(c) for c in model.geom_rgba[ids[0], :3])
+                colours.append((red, green, blue))
         return cls(geom(_CUBE), tuple(creatures), tuple(colours))
 
     def cube_centre(self, data: mujoco.MjData) -> np.ndarray:
@@ -374,7 +375,7 @@ class _Clip:
 
     def __init__(self, images: Iterator[np.ndarray], fps: float, title: str = "") -> None:
         self.images, self.fps, self.title = images, fps, title
-        self.index, self.image = -1, None
+        self.index, self.image = -1, cast(np.ndarray | None, None)
 
     def at(self, t: float) -> np.ndarray:
         """The image shown at time t (the last one once the clip has ended)."""
@@ -432,6 +433,7 @@ def _duration(item: Recording | str | Path) -> float:
     if isinstance(item, (str, Path)):
         import imageio.v2 as imageio
 
+        reader: Any
         with imageio.get_reader(item) as reader:
             count = reader.count_frames() if hasattr(reader, "count_frames") else len(reader)
             rate = float(reader.get_meta_data().get("fps") or 30.0)
@@ -443,7 +445,7 @@ def _clip(item: Recording | str | Path, tile: VideoOptions, title: str) -> _Clip
     if isinstance(item, (str, Path)):
         import imageio.v2 as imageio
 
-        reader = imageio.get_reader(item)
+        reader: Any = imageio.get_reader(item)
         rate = float(reader.get_meta_data().get("fps") or 30.0)
         if Path(item).suffix.lower() == ".gif":
             duration = reader.get_meta_data().get("duration")
@@ -483,6 +485,7 @@ def _image_at(clip: _Clip, t: float, tile: VideoOptions) -> np.ndarray:
 def _write_mp4(images: Iterator[np.ndarray], path: Path, fps: float) -> None:
     import imageio.v2 as imageio
 
+    writer: Any
     with imageio.get_writer(path, format="FFMPEG", fps=fps, macro_block_size=1) as writer:
         for image in images:
             writer.append_data(image)

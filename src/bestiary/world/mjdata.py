@@ -88,7 +88,7 @@ def address(array: np.ndarray) -> int:
 
 def _flat_view(at: int, nbytes: int, dtype: type) -> np.ndarray:
     raw = (ctypes.c_char * nbytes).from_address(at)
-    return np.frombuffer(raw, dtype=dtype)
+    return np.frombuffer(raw, dtype=dtype)  # type: ignore[call-overload]  # a ctypes array is a buffer
 
 
 def buffer_view(data: mujoco.MjData, names: Sequence[str]) -> tuple[np.ndarray, dict[str, int]]:
