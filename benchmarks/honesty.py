@@ -10,6 +10,12 @@
    positives) and the largest rise of the energy balance (J/kg); then the same contests with a
    lift of 1.05 x creature a's weight injected at its root: the share caught (disqualified, by
    whichever guard) within 1 s.
+3. Airborne phases of ordinary contests (gravity, ground, cube; the same random pairs, by
+   their brains and by oscillators): every stretch of at least 0.1 s in which a creature touches
+   nothing but itself, and over it how far its centre-of-mass velocity strays from what gravity
+   gives (m/s) and how far its spin changes (rad/s): of the momenta the loop's projection
+   enforces at every step (its reference), and of the state as read after a step, before the
+   next step's projection removes that step's integrator error.
 
     python benchmarks/honesty.py [--creatures 30] [--pairs 40] [--run RUN] [--timestep 0.002]
 """
@@ -28,7 +34,7 @@ from bestiary import contest as C
 from bestiary.develop import develop
 from bestiary.genome.drive import oscillating
 from bestiary.genome.random import random_genome
-from bestiary.world import guards
+from bestiary.world import guards, tables
 from bestiary.world.loop import ACTIVE, Ticker
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -123,6 +129,66 @@ def energy(sets: dict, config: C.ContestConfig) -> None:
         C.Arena.of = saved
 
 
+def airborne(sets: dict, config: C.ContestConfig, shortest: float = 0.1) -> None:
+    print(f"3. airborne phases of ordinary contests, stretches of at least {shortest:g} s touching nothing but "
+          "itself (CoM velocity off ballistic m/s | spin change rad/s)")
+    worlds = []
+    saved = C.Arena.of
+
+    def of(phenotypes, cfg):
+        worlds.append(saved(phenotypes, cfg))
+        return worlds[-1]
+
+    C.Arena.of = of
+    try:
+        for name, pairs in sets.items():
+            stretches, seconds = 0, 0.0
+            worst_v, worst_w = np.zeros(2), np.zeros(2)  # (as read after a step, the loop's reference)
+            for a, b in pairs:
+                state: dict[int, tuple] = {}  # creature -> ((step, v, L) first, the same last, inertia) of its stretch
+
+                def watch(m, d, step, state=state):
+                    nonlocal stretches, worst_v, worst_w, seconds
+                    world = worlds[-1]
+                    owner = np.full(m.nbody, -1)
+                    for k, c in enumerate(world.creatures):
+                        owner[c.bodies] = k
+                    n = d.ncon
+                    who = owner[m.geom_bodyid[d.contact.geom[:n]]] if n else np.zeros((0, 2), int)
+                    live = d.contact.exclude[:n] == 0 if n else np.zeros(0, bool)
+                    mujoco.mj_subtreeVel(m, d)
+                    for k, c in enumerate(world.creatures):
+                        mine = (who[:, 0] == k) | (who[:, 1] == k)
+                        touching = bool((mine & ~((who[:, 0] == k) & (who[:, 1] == k)) & live).any())
+                        # after step `step`: its contacts are those it was computed with
+                        if not touching:
+                            ref = world.ticker.I[tables._S_MOM] + 9 * k  # the loop's reference momenta
+                            p_ref, l_ref = world.ticker.S[ref : ref + 3] / c.mass, world.ticker.S[ref + 3 : ref + 6]
+                            now = (step, np.concatenate([d.subtree_linvel[c.root], p_ref]),
+                                   np.concatenate([d.subtree_angmom[c.root], l_ref]))
+                            first = state.get(k, (now, None, None))[0]
+                            inertia = state[k][2] if k in state else guards.inertia(m, d, c)
+                            state[k] = (first, now, inertia)
+                        elif k in state:
+                            (s0, v0, l0), (s1, v1, l1), inertia = state.pop(k)
+                            span = (s1 - s0) * m.opt.timestep  # from the first airborne step's end to the last's
+                            if span >= shortest:
+                                stretches += 1
+                                seconds += span
+                                off = (v1 - v0).reshape(2, 3) - m.opt.gravity * span
+                                spin = np.linalg.solve(inertia, (l1 - l0).reshape(2, 3).T).T
+                                worst_v = np.maximum(worst_v, np.linalg.norm(off, axis=1))
+                                worst_w = np.maximum(worst_w, np.linalg.norm(spin, axis=1))
+
+                C.run_contest(a, b, config, on_step=watch)
+            print(f"   {name:18s} {len(pairs):4d} contests: {stretches} airborne stretches ({seconds:.1f} s in all); "
+                  f"momentum the loop keeps: velocity off ballistic max {worst_v[1]:.1e} m/s, spin change max "
+                  f"{worst_w[1]:.1e} rad/s | the state between a step and the next projection (one step's "
+                  f"integrator error): {worst_v[0]:.1e} m/s, {worst_w[0]:.1e} rad/s", flush=True)
+    finally:
+        C.Arena.of = saved
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--creatures", type=int, default=30)
@@ -143,6 +209,7 @@ def main() -> None:
 
         sets["evolved"] = evolved_pairs(args.run, args.pairs)
     energy(sets, C.ContestConfig(timestep=args.timestep))
+    airborne(sets, C.ContestConfig(timestep=args.timestep))
 
 
 if __name__ == "__main__":
