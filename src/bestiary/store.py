@@ -8,7 +8,7 @@ SQLite's JSON functions read them, e.g.
 
     sqlite3 run.db "SELECT json_extract(genome, '$.nodes[0].dimensions') FROM individuals LIMIT 3"
 
-Schema (version 3):
+Schema (version 4):
 
     meta(key TEXT PRIMARY KEY, value TEXT)
         schema, created (UTC, ISO 8601), config (the resolved TOML, its `task` included), seed_genomes (a JSON list,
@@ -38,18 +38,22 @@ Schema (version 3):
         parts: parts grown; contests: how many contests counted for its fitness
     contests(generation, number, batch, species_a, index_a, species_b, index_b, counts_a,
              counts_b, fitness_a, fitness_b, distance_a, distance_b, disqualified_a,
-             disqualified_b, ended, cost, steps, sim_time, cut)   PRIMARY KEY (generation, number)
+             disqualified_b, ended, cost, steps, sim_time, cut, generation_b)
+             PRIMARY KEY (generation, number)
         counts_a/counts_b: whether the result counted for that side's fitness; cut: 1 if the
         contest was cut (over budget, or among the slowest of its generation); species_b,
         index_b: NULL for a solo trial (pattern "solo"; version-2 databases written before
         tasks existed declare them NOT NULL and hold no solo trials); distance_a/distance_b:
-        the task's score (the cube: distance to the cube, m)
+        the task's score (the cube: distance to the cube, m); generation_b: NULL, or for a
+        hall-of-fame contest the earlier generation whose champion (species_b, index_b) side b is
+        (a written row may leave it out)
 
-Version 2 is version 3 without `standing`: its `reason` held both, as "not viable: why",
+Version 3 is version 4 without `generation_b` (it held no hall-of-fame contests). Version 2 is
+version 3 without `standing`: its `reason` held both, as "not viable: why",
 "disqualified: why", "cut" or "no opponent". Version 1 (Bestiary 0.1.0) is version 2 with each
 genome a zlib-compressed BLOB of the same JSON and no environment entries in meta. All are read
-(an older database's rows come back in version 3's form); `Store.upgrade` rewrites one as
-version 3 (in one transaction) before a resumed run writes to it.
+(an older database's rows come back in version 4's form); `Store.upgrade` rewrites one as
+version 4 (in one transaction) before a resumed run writes to it.
 """
 
 from __future__ import annotations
@@ -66,8 +70,8 @@ from typing import Any
 from bestiary.genome.io import from_dict, to_dict
 from bestiary.genome.model import Genome
 
-SCHEMA_VERSION = 3
-READABLE_SCHEMAS = (1, 2, 3)
+SCHEMA_VERSION = 4
+READABLE_SCHEMAS = (1, 2, 3, 4)
 DB_NAME = "run.db"
 
 # The schema, in one place: each per-generation table's columns (name, SQLite type) in order, and
@@ -89,10 +93,11 @@ _SPECS: dict[str, tuple[tuple[tuple[str, str], ...], tuple[str, ...]]] = {
                   ("species_b", _I), ("index_b", _I), ("counts_a", _IN), ("counts_b", _IN), ("fitness_a", _RN),
                   ("fitness_b", _RN), ("distance_a", _R), ("distance_b", _R), ("disqualified_a", _T),
                   ("disqualified_b", _T), ("ended", _TN), ("cost", _IN), ("steps", _IN), ("sim_time", _RN),
-                  ("cut", _IN)),
+                  ("cut", _IN), ("generation_b", _I)),
                  ("generation", "number")),
 }
 _COLUMNS = {name: tuple(c for c, _ in columns) for name, (columns, _) in _SPECS.items()}
+_OPTIONAL = {"generation_b"}  # columns a written row may leave out (NULL)
 _KEYS = {name: key for name, (_, key) in _SPECS.items()}
 _TABLES = ("meta", *_SPECS)
 _SCHEMA = ["CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)"] + [
@@ -248,35 +253,45 @@ class Store:
         if name == "individuals" and self.schema < 3:
             for row in rows:
                 row["standing"], row["reason"] = split_reason(row["reason"])
+        if name == "contests" and self.schema < 4:
+            for row in rows:
+                row["generation_b"] = None
         return rows
 
     # --- writing ---
 
     def upgrade(self) -> None:
         """Rewrite an older database as the current schema (genomes as JSON text, standing apart
-        from reason), in one transaction; nothing to do for a current one."""
+        from reason, contests with generation_b), in one transaction; nothing to do for a current one."""
         if self.schema == SCHEMA_VERSION:
             return
         with _transaction(self._db):
-            self._db.execute("ALTER TABLE individuals ADD COLUMN standing TEXT")
-            rows = self._db.execute("SELECT DISTINCT reason FROM individuals WHERE reason IS NOT NULL").fetchall()
-            self._db.executemany("UPDATE individuals SET standing = ?, reason = ? WHERE reason = ? AND standing IS NULL",
-                                 [(*split_reason(r), r) for (r,) in rows])
-            old = self.schema == 1  # genomes as zlib-compressed JSON
-            generations = [r[0] for r in self._db.execute("SELECT DISTINCT generation FROM individuals")] if old else []
-            for g in generations:  # a generation at a time, to bound memory
-                rows = self._db.execute("SELECT species, idx, genome FROM individuals WHERE generation = ?",
-                                        (g,)).fetchall()
-                updates = []
-                for species, idx, stored in rows:
-                    try:
-                        updates.append((_genome_text(stored), g, species, idx))
-                    except (zlib.error, UnicodeDecodeError) as e:
-                        raise StoreError(f"{self._where(g, species, idx)} is damaged ({e})") from None
-                self._db.executemany("UPDATE individuals SET genome = ? WHERE generation = ? AND species = ? "
-                                     "AND idx = ?", updates)
+            self._db.execute("ALTER TABLE contests ADD COLUMN generation_b INTEGER")
+            if self.schema < 3:
+                self._upgrade_to_3()
             self._db.execute("UPDATE meta SET value = ? WHERE key = 'schema'", (str(SCHEMA_VERSION),))
         self.schema = SCHEMA_VERSION
+
+    def _upgrade_to_3(self) -> None:
+        """Schemas 1 and 2 to 3, inside upgrade's transaction: standing apart from reason, and
+        (schema 1) genomes as JSON text."""
+        self._db.execute("ALTER TABLE individuals ADD COLUMN standing TEXT")
+        rows = self._db.execute("SELECT DISTINCT reason FROM individuals WHERE reason IS NOT NULL").fetchall()
+        self._db.executemany("UPDATE individuals SET standing = ?, reason = ? WHERE reason = ? AND standing IS NULL",
+                             [(*split_reason(r), r) for (r,) in rows])
+        old = self.schema == 1  # genomes as zlib-compressed JSON
+        generations = [r[0] for r in self._db.execute("SELECT DISTINCT generation FROM individuals")] if old else []
+        for g in generations:  # a generation at a time, to bound memory
+            rows = self._db.execute("SELECT species, idx, genome FROM individuals WHERE generation = ?",
+                                    (g,)).fetchall()
+            updates = []
+            for species, idx, stored in rows:
+                try:
+                    updates.append((_genome_text(stored), g, species, idx))
+                except (zlib.error, UnicodeDecodeError) as e:
+                    raise StoreError(f"{self._where(g, species, idx)} is damaged ({e})") from None
+            self._db.executemany("UPDATE individuals SET genome = ? WHERE generation = ? AND species = ? "
+                                 "AND idx = ?", updates)
 
     def set_meta(self, entries: Mapping[str, str]) -> None:
         """Set meta entries, all in one transaction."""
@@ -298,7 +313,7 @@ class Store:
                 columns = _COLUMNS[name]
                 self._db.executemany(
                     f"INSERT INTO {name} ({', '.join(columns)}) VALUES ({', '.join('?' * len(columns))})",
-                    [tuple(row[c] for c in columns) for row in rows])
+                    [tuple(row[c] if c in row or c not in _OPTIONAL else None for c in columns) for row in rows])
 
 
 @contextmanager

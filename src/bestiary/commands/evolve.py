@@ -77,6 +77,12 @@ def evolve_command(
     pattern: Annotated[Optional[Pattern], _option("Competition pattern.", _D.pattern)] = None,
     opponents: Annotated[Optional[int], _option("k, the opponents per individual for k-random.",
                                                 _D.opponents)] = None,
+    hall_of_fame: Annotated[Optional[int], _option(
+        "K: each individual also meets K champions drawn from the other species' earlier generations "
+        "(0: none).", _D.hall_of_fame, "--hall-of-fame")] = None,
+    hall_of_fame_only: Annotated[bool, typer.Option(
+        "--hall-of-fame-only", help="Meet the hall-of-fame champions instead of the pattern's opponents "
+        "(from generation 1 on).")] = False,
     survival: Annotated[Optional[float], _option("Fraction surviving each generation.", _D.survival)] = None,
     asexual: Annotated[Optional[float], _option("Chance a child is a mutated copy.", _D.asexual)] = None,
     crossover: Annotated[Optional[float], _option("Chance a child is a crossover.", _D.crossover)] = None,
@@ -111,6 +117,7 @@ def evolve_command(
         "species": species, "population": population, "generations": generations,
         "task": task.value if task is not None else None,
         "pattern": pattern.value if pattern is not None else None, "opponents": opponents,
+        "hall_of_fame": hall_of_fame, "hall_of_fame_only": hall_of_fame_only or None,
         "survival": survival, "asexual": asexual, "crossover": crossover, "graft": graft, "seed": seed,
         "workers": workers, "straggler_fraction": straggler_fraction, "contest_max_cost": max_cost,
         "initial_rounds": initial_rounds,
@@ -293,8 +300,10 @@ def _number(value: float | None, digits: int = 3) -> str:
 
 
 def _summary(config: Any) -> str:
+    hall = (f" + hall of fame {config.hall_of_fame}" if not config.hall_of_fame_only
+            else f", then hall of fame {config.hall_of_fame} only") if config.hall_of_fame else ""
     return (f"task {config.task}, {config.species} species x {config.population}, {config.generations} "
-            f"generations, {config.pattern}, {config.contest.seconds:g} s contests, seed {config.seed}")
+            f"generations, {config.pattern}{hall}, {config.contest.seconds:g} s contests, seed {config.seed}")
 
 
 class _Rate(ProgressColumn):

@@ -71,6 +71,10 @@ class RunConfig:
         creature, so they need pattern "solo" (each individual alone) and one species.
     pattern: competition pattern (see `patterns`); opponents: k for "k-random" (at most the
         possible opponents: population - 1 with one species, else the other species' members).
+    hall_of_fame: K, 0 for none: every member also meets K champions drawn (seeded) from the
+        best of the other species' earlier generations (Rosin & Belew; see `patterns`), counted
+        for the member only; hall_of_fame_only: instead of the pattern's opponents, from
+        generation 1 on (generation 0 has no hall and plays the pattern).
     survival: the fraction that survives each generation (§7; the paper used 1/5).
     asexual, crossover, graft: chances of each way of making a child (sum 1; paper 40/30/30).
     seed: the run's random seed.
@@ -93,6 +97,8 @@ class RunConfig:
     task: str = tasks.DEFAULT
     pattern: Pattern = Pattern.ALL_VS_BEST  # a string naming one is converted
     opponents: int = bounded(3, 1, 100, integer=True)
+    hall_of_fame: int = bounded(0, 0, 100, integer=True)
+    hall_of_fame_only: bool = False
     survival: float = bounded(0.2, 0.0, 1.0, open_low=True, open_high=True)
     asexual: float = bounded(0.4, 0.0, 1.0)
     crossover: float = bounded(0.3, 0.0, 1.0)
@@ -148,6 +154,14 @@ def _rules(c: RunConfig) -> list[checks.Problem]:
             among = "population - 1, with one species" if c.species == 1 else "the members of the other species"
             errors.append(("opponents", f"{c.opponents} is outside [1, {possible}] (k-random: at most the "
                            f"possible opponents of an individual, {among})"))
+    if not isinstance(c.hall_of_fame_only, bool):
+        errors.append(("hall_of_fame_only", f"expected true or false, got {c.hall_of_fame_only!r}"))
+    elif c.hall_of_fame_only and "hall_of_fame" not in bad and c.hall_of_fame == 0:
+        errors.append(("hall_of_fame_only", "true needs hall_of_fame >= 1 (else nobody is met)"))
+    if ("hall_of_fame" not in bad and c.hall_of_fame and isinstance(c.pattern, Pattern)
+            and RULES[c.pattern].creatures == 1):
+        errors.append(("hall_of_fame", f"{c.hall_of_fame} is outside [0, 0] with pattern '{c.pattern}' "
+                       "(its trials meet nobody)"))
     if not isinstance(c.seed_genomes, tuple) or not all(isinstance(p, str) for p in c.seed_genomes):
         errors.append(("seed_genomes", f"expected a list of file names, got {c.seed_genomes!r}"))
     elif "species" not in bad and len(c.seed_genomes) > c.species:

@@ -35,6 +35,19 @@ one out in a round gets a bye drawn at random; the higher contest fitness advanc
 to side a; a disqualified side has fitness 0); a contest that was cut eliminates both sides. The bracket only
 decides who plays whom: fitness is, as in every pattern, the mean over the contests played, so
 those who go further are measured against stronger opponents.
+
+Hall of fame (Rosin & Belew 1997; `RunConfig.hall_of_fame` = K): besides (or, with
+`hall_of_fame_only`, instead of) the pattern's opponents, every eligible member of species s
+meets K champions of earlier generations: the hall of s holds the best of each earlier
+generation of every other species (of s itself when it is the only one), and K of them are
+drawn without replacement from the stream of (generation, s), the same K for every member of s
+so that a species' members are scored against the same opponents (all of them while the hall
+holds K or fewer). A hall contest counts for the member only: the old champion is not scored
+again. `hall_of_fame` makes those pairings (`Pairing.b_generation` names the champion's
+generation); the generation loop keeps the hall as the stored best of each generation, so a
+resumed run has the same hall. Contests per generation g: the pattern's (none with
+`hall_of_fame_only` once the hall is not empty) plus S N min(K, (S - 1) g), or N min(K, g) with
+one species.
 """
 
 from __future__ import annotations
@@ -62,11 +75,13 @@ class Pattern(StrEnum):
 @dataclass(frozen=True)
 class Pairing:
     """One contest to play: side a against side b (None: a alone, a solo trial), and for which
-    sides the result counts."""
+    sides the result counts. b_generation: b's generation when b is a hall-of-fame champion of an
+    earlier one (b is then (species, index) in that generation); None: the current one."""
 
     a: Who
     b: Who | None
     counts: tuple[bool, bool] = (True, True)
+    b_generation: int | None = None
 
 
 @dataclass(frozen=True)
@@ -198,6 +213,32 @@ def all_vs_best(eligible: Sequence[Sequence[int]], rng: np.random.Generator) -> 
 def solo(eligible: Sequence[Sequence[int]]) -> list[Pairing]:
     """Every eligible individual alone, species after species, in index order."""
     return [Pairing((s, i), None, (True, False)) for s, members in enumerate(eligible) for i in members]
+
+
+def hall_of_fame(eligible: Sequence[Sequence[int]], best: Sequence[Sequence[int]], k: int,
+                 rngs: Sequence[np.random.Generator]) -> list[Pairing]:
+    """The hall-of-fame contests of a generation (see the module docstring).
+
+    best[t][h]: the index of species t's best in earlier generation h (every species has the
+    same number of earlier generations); rngs[s]: species s's stream for the draw. Each eligible
+    member of s is side a against each of the K champions drawn for s, counted for a only.
+    """
+    if len(best) != len(eligible) or len({len(b) for b in best}) > 1:
+        raise ValueError("hall_of_fame: best must list the same earlier generations for every species")
+    pairings: list[Pairing] = []
+    for s, members in enumerate(eligible):
+        others = [t for t in range(len(eligible)) if t != s] or [s]
+        hall = [(t, h) for t in others for h in range(len(best[t]))]
+        if not hall or not members:
+            continue
+        drawn = sorted(hall[j] for j in rngs[s].choice(len(hall), size=min(k, len(hall)), replace=False))
+        pairings += [Pairing((s, i), (t, best[t][h]), (True, False), h) for i in members for t, h in drawn]
+    return pairings
+
+
+def hall_contests(species: int, population: int, k: int, generation: int) -> int:
+    """The hall-of-fame contests of `generation` when everyone is eligible."""
+    return species * population * min(k, max(species - 1, 1) * generation)
 
 
 def champion(members: Sequence[int], rng: np.random.Generator) -> int | None:

@@ -34,6 +34,7 @@ class Purpose(IntEnum):
     PAIRING = 1  # the competition pattern's draws (with the evaluation round)
     PLAN = 2  # choosing operators and second parents
     CHILD = 3  # the genetic operators making one child (with the child's number)
+    HALL = 4  # drawing a species' hall-of-fame opponents (patterns.hall_of_fame)
 
 
 def stream(seed: int, generation: int, species: int, purpose: Purpose, *more: int) -> np.random.Generator:

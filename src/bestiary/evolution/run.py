@@ -27,6 +27,13 @@ The task (`RunConfig.task`, bestiary.tasks) decides what a trial is; with the "s
 a species' best score (metrics' best_distance) is the best of its task's score: the smallest
 distance to the cube, the longest distance walked or swum.
 
+Hall of fame (`RunConfig.hall_of_fame` = K, see `patterns`): from generation 1 on, every eligible
+member also meets (or, with `hall_of_fame_only`, only meets) K champions drawn from the best of
+the other species' earlier generations, as read back from run.db (species_metrics' best_index),
+so a resumed run has the very hall an uninterrupted one had. Those contests are the last batch
+of a generation, recorded with the champion's generation in `generation_b`, and count for the
+member only.
+
 Fitness (paper §2, §3): the mean of an individual's counted contest fitnesses (see `patterns`),
 zero when it is not viable, was disqualified in any contest (a physics blow-up or the like),
 played a counted contest that was cut, or had no opponent.
@@ -53,7 +60,7 @@ from bestiary.compute import CachingEvaluator, Check, Evaluator, Match, straggle
 from bestiary.contest import Ended
 from bestiary.evolution import config as config_io
 from bestiary.evolution.config import ConfigError, RunConfig
-from bestiary.evolution.patterns import Outcome, Pairing, Pattern, Schedule, score
+from bestiary.evolution.patterns import Outcome, Pairing, Pattern, Schedule, hall_of_fame, score
 from bestiary.evolution.population import Individual, Operator, Purpose, Standing, initial_population, redraw, stream
 from bestiary.evolution.reproduce import next_generation, rank, survivor_count
 from bestiary.genome.io import dumps as genome_dumps
@@ -355,6 +362,9 @@ def _continue(path: Path, evaluator: Evaluator | None, progress: Progress | None
         evaluator = CachingEvaluator(inner)
         try:
             members = _load_population(store, last, config) if last >= 0 else None
+            hall = _Hall(config)
+            for g in range(last + 1):
+                hall.add(store, g)
             for g in range(last + 1, config.generations):
                 started = time.perf_counter()
                 if members is None:
@@ -364,12 +374,13 @@ def _continue(path: Path, evaluator: Evaluator | None, progress: Progress | None
                                                survival=config.survival, ratios=config.ratios,
                                                mutation=config.mutation)
                                for s in range(config.species)]
-                    contests, rounds = _evaluate(g, members, config, evaluator, progress, 0), 1
+                    contests, rounds = _evaluate(g, members, config, evaluator, progress, 0, hall), 1
                 rows = _rows(g, members, contests, rounds, time.perf_counter() - started, config.task)
                 store.write_generation(*rows)
                 # Breed from what was stored, so an uninterrupted run and a resumed one read
                 # the same data.
                 members = _load_population(store, g, config)
+                hall.add(store, g)
                 progress.generation(_metrics_entry(rows[0], rows[1]))
         finally:
             if own:
@@ -395,8 +406,36 @@ def _first_generation(config: RunConfig, seeds: Sequence[Genome | None], evaluat
     return members, contests, round_ + 1
 
 
+class _Hall:
+    """The hall of fame of a run: per species, the stored best (index, genome) of each generation
+    written so far; empty when the run has none (config.hall_of_fame = 0)."""
+
+    def __init__(self, config: RunConfig) -> None:
+        self.size = config.hall_of_fame
+        self.champions: list[list[tuple[int, Genome]]] = [[] for _ in range(config.species)]
+
+    def add(self, store: Store, generation: int) -> None:
+        """Enter the stored best of each species in `generation` (the next one not yet in)."""
+        if not self.size:
+            return
+        for row in store.table("species_metrics", generation):
+            best = row["best_index"]
+            self.champions[row["species"]].append((best, store.genome(generation, row["species"], best)))
+
+    def genome(self, species: int, generation: int) -> Genome:
+        return self.champions[species][generation][1]
+
+    def pairings(self, generation: int, eligible: list[list[int]], seed: int) -> list[Pairing]:
+        """This generation's hall-of-fame contests (none without a hall or before generation 1)."""
+        if not self.size or not self.champions[0]:
+            return []
+        best = [[index for index, _ in species] for species in self.champions]
+        rngs = [stream(seed, generation, s, Purpose.HALL) for s in range(len(eligible))]
+        return hall_of_fame(eligible, best, self.size, rngs)
+
+
 def _evaluate(generation: int, members: list[list[Individual]], config: RunConfig, evaluator: Evaluator,
-              progress: Progress, round_: int) -> list[dict[str, Any]]:
+              progress: Progress, round_: int, hall: _Hall | None = None) -> list[dict[str, Any]]:
     """Evaluate one generation in place (fitness, reason, ...); returns its contest records."""
     cc = config.contest_config
     unchecked = [m for species in members for m in species if m.viable is None]
@@ -407,35 +446,43 @@ def _evaluate(generation: int, members: list[list[Individual]], config: RunConfi
             m.viable, m.viability, m.parts = checked.reason is None, checked.reason, checked.parts
 
     eligible = [[i for i, m in enumerate(species) if m.viable] for species in members]
+    hall_pairings = hall.pairings(generation, eligible, config.seed) if hall is not None else []
     schedule = Schedule(config.pattern, eligible,
                         stream(config.seed, generation, 0, Purpose.PAIRING, round_), config.opponents)
     played: list[tuple[Pairing, Any, bool, int]] = []  # pairing, result, cut, batch
-    outcomes: list[Outcome] = []
-    batch = 0
-    while pairings := schedule.next_batch(outcomes):
-        label = {Pattern.TOURNAMENT: f"tournament round {batch + 1}", Pattern.SOLO: "solo trials"}.get(
-            config.pattern, "contests")
+
+    def play(pairings: list[Pairing], label: str) -> list[Outcome]:
+        """Play one batch, cut its stragglers and record it; the outcomes in its order."""
         if round_:
             label += f" (redraw {round_})"
         progress.batch(generation, label, len(pairings))
-        jobs = [Match(members[p.a[0]][p.a[1]].genome, None if p.b is None else members[p.b[0]][p.b[1]].genome, cc)
-                for p in pairings]
+        jobs = [Match(members[p.a[0]][p.a[1]].genome, _side_b(p, members, hall), cc) for p in pairings]
         results = evaluator.evaluate(jobs, progress.advance)
         slow = set(stragglers([r.cost for r in results], config.straggler_fraction))
+        batch = played[-1][3] + 1 if played else 0
         outcomes = []
         for k, (p, r) in enumerate(zip(pairings, results)):
             cut = k in slow or r.ended is Ended.CUT
             played.append((p, r, cut, batch))
             standing = [0.0 if r.disqualified[side] is not None else r.fitness[side] for side in (0, 1)]
             outcomes.append(Outcome((standing[0], standing[1]), valid=not cut))
-        batch += 1
+        return outcomes
+
+    outcomes: list[Outcome] = []
+    rounds = 0
+    while not (hall_pairings and config.hall_of_fame_only) and (pairings := schedule.next_batch(outcomes)):
+        rounds += 1
+        outcomes = play(pairings, {Pattern.TOURNAMENT: f"tournament round {rounds}",
+                                   Pattern.SOLO: "solo trials"}.get(config.pattern, "contests"))
+    if hall_pairings:
+        play(hall_pairings, "hall of fame")
 
     disqualified: dict[tuple[int, int], str] = {}
     cut_sides: set[tuple[int, int]] = set()
     counted: dict[tuple[int, int], int] = {}
     for p, r, cut, _ in played:
         for side, who in enumerate((p.a, p.b)):
-            if who is None:  # a solo trial's missing side
+            if who is None or (side and p.b_generation is not None):  # no side b, or an earlier champion
                 continue
             if r.disqualified[side] is not None:
                 disqualified.setdefault(who, r.disqualified[side])
@@ -464,6 +511,16 @@ def _evaluate(generation: int, members: list[list[Individual]], config: RunConfi
     return [_contest_row(generation, n, p, r, cut, b) for n, (p, r, cut, b) in enumerate(played)]
 
 
+def _side_b(p: Pairing, members: list[list[Individual]], hall: _Hall | None) -> Genome | None:
+    """The genome of a pairing's side b: a member, an earlier generation's champion, or None."""
+    if p.b is None:
+        return None
+    if p.b_generation is not None:
+        assert hall is not None
+        return hall.genome(p.b[0], p.b_generation)
+    return members[p.b[0]][p.b[1]].genome
+
+
 def _contest_row(generation: int, number: int, p: Pairing, r: Any, cut: bool, batch: int) -> dict[str, Any]:
     return {
         "generation": generation, "number": number, "batch": batch,
@@ -474,7 +531,7 @@ def _contest_row(generation: int, number: int, p: Pairing, r: Any, cut: bool, ba
         "distance_a": _real(r.distance[0]), "distance_b": _real(r.distance[1]),
         "disqualified_a": r.disqualified[0], "disqualified_b": r.disqualified[1],
         "ended": r.ended, "cost": int(r.cost), "steps": int(r.steps), "sim_time": float(r.sim_time),
-        "cut": int(cut),
+        "cut": int(cut), "generation_b": p.b_generation,
     }
 
 
@@ -498,7 +555,7 @@ def _rows(generation: int, members: list[list[Individual]], contests: list[dict[
     for s, species in enumerate(members):
         best = rank([m.fitness for m in species])[0]
         distances = [c[f"distance_{side}"] for c in contests for side in "ab"
-                     if c[f"species_{side}"] == s and not c["cut"] and c[f"disqualified_{side}"] is None
+                     if c[f"species_{side}"] == s and (side == "a" or c["generation_b"] is None) and not c["cut"] and c[f"disqualified_{side}"] is None
                      and c[f"distance_{side}"] is not None]
         parts = [m.parts for m in species if m.viable and m.parts is not None]
         species_rows.append({
