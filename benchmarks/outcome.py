@@ -75,9 +75,11 @@ def lead_changes(metrics: Sequence[dict[str, Any]]) -> int:
     return changes
 
 
-def run_once(config: Any, out: Path, every: int, workers: int) -> tuple[Any, Any, float]:
-    """Evolve (or reuse, or resume) the run at `out`, then analyse it; (run, analysis, seconds)."""
+def run_once(config: Any, out: Path, every: int, workers: int) -> tuple[Any, Any, str]:
+    """Evolve (or reuse, or resume) the run at `out`, then analyse it; (run, analysis, how long
+    this took, saying when the run was reused)."""
     started = time.perf_counter()
+    reused = (out / "run.db").exists() and open_run(out).complete
     if (out / "run.db").exists():
         run = open_run(out)
         if run.config != replace(config, workers=run.config.workers):
@@ -88,15 +90,16 @@ def run_once(config: Any, out: Path, every: int, workers: int) -> tuple[Any, Any
         run = evolve(config, out, progress=Dots())
     result = analyze(run, every=every, workers=workers)
     print(file=sys.stderr)
-    return run, result, time.perf_counter() - started
+    took = f"{time.perf_counter() - started:.0f} s"
+    return run, result, f"{took} (run reused, {result.played} analysis contests played)" if reused else took
 
 
-def report(seed: int, k: int, run: Any, result: Any, seconds: float) -> list[str]:
+def report(seed: int, k: int, run: Any, result: Any, took: str) -> list[str]:
     """The lines of one run: per species reach and panel scores, then leads and dominance."""
     metrics = run.metrics
     levels = result.dominance
     top = f"{len(levels)} ({SPECIES_NAMES[levels[-1].species]}, gen {levels[-1].generation})" if levels else "0"
-    lines = [f"seed {seed}, hall of fame {k}: {sum(m['contests'] for m in metrics)} contests, {seconds:.0f} s; "
+    lines = [f"seed {seed}, hall of fame {k}: {sum(m['contests'] for m in metrics)} contests, {took}; "
              f"lead changes {lead_changes(metrics)}, dominance levels {top}"]
     for row, s in enumerate(result.panel.species):
         reach = first_reach(metrics, s)
@@ -129,8 +132,8 @@ def main() -> None:
         for seed in args.seeds:
             for k in args.hall_of_fame:
                 config = run_config(args, seed, hall_of_fame=k)
-                run, result, seconds = run_once(config, root / f"seed{seed}-k{k}", args.every, args.workers)
-                print("\n".join(report(seed, k, run, result, seconds)), flush=True)
+                run, result, took = run_once(config, root / f"seed{seed}-k{k}", args.every, args.workers)
+                print("\n".join(report(seed, k, run, result, took)), flush=True)
                 rows.append((seed, k, run.metrics, result))
     print("\nseed  hall  levels  leads  reach A  reach B  panel A last/best  panel B last/best")
     for seed, k, metrics, result in rows:
