@@ -10,7 +10,6 @@ import pytest
 from typer.testing import CliRunner
 
 from bestiary.cli import app
-
 from bestiary.compute import ProcessEvaluator, SerialEvaluator
 from bestiary.evolution.config import ConfigError, RunConfig
 from bestiary.evolution.patterns import expected_contests, hall_contests, hall_of_fame
