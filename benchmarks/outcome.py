@@ -42,6 +42,7 @@ from pathlib import Path
 from typing import Any
 
 from _common import add_run_options, run_config
+
 from bestiary.analysis import analyze
 from bestiary.evolution.run import Progress, evolve, open_run, resume
 from bestiary.viz.plot import SPECIES_NAMES
