@@ -69,3 +69,21 @@ def test_bad_input_is_one_line(tiny_run: Path, args: list[str], message: str) ->
     result = run(*[tiny_run if a == "RUN" else a for a in args])
     assert result.exit_code == 2, output(result)
     assert result.stderr.startswith(message) and len(result.stderr.strip().splitlines()) == 1
+
+
+def test_tournament_montage_tiles_the_contests_among_the_best_rated(tmp_path: Path) -> None:
+    import imageio.v2 as imageio
+    import numpy as np
+
+    video = tmp_path / "top.mp4"
+    result = run("tournament", "example:reacher", "example:still", "example:worm", "example:legs_mirrored",
+                 "--seconds", "0.3", "--workers", "1", "-o", tmp_path / "t.png", "--montage", video,
+                 "--montage-top", "3")
+    assert result.exit_code == 0, output(result)
+    reader = imageio.get_reader(video)
+    frame = np.asarray(reader.get_data(reader.count_frames() - 1))
+    assert frame.shape[:2] == (480, 640)  # 3 contests among the top 3: 2 x 2 tiles of 320 x 240
+    tiles = [frame[r:r + 240, c:c + 320] for r in (0, 240) for c in (0, 320)]
+    assert all(t.std() > 5 for t in tiles[:3]) and tiles[3].max() == 0  # three drawn, the fourth empty
+    bad = run("tournament", "example:reacher", "example:still", "-o", tmp_path / "t.png", "--montage", tmp_path / "x.avi")
+    assert bad.exit_code == 2 and "--montage" in output(bad)

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -188,3 +188,26 @@ def draw_matrix(result: TournamentResult, out: str | Path) -> Path:
                    title=f"Tournament: {len(result.labels)} creatures, {result.contests} contests",
                    xlabel="opponent")
 
+
+
+def draw_montage(result: TournamentResult, field: Sequence[Entrant], config: ContestConfig, out: str | Path,
+                 top: int = 3, size: tuple[int, int] = (320, 240)) -> Path:
+    """The contests among the `top` best-rated entrants (each pair once, the better-rated as
+    creature a, from the exact start), recorded and tiled side by side into one video at `out`
+    (.mp4 or .gif), each tile titled "a vs b"."""
+    from bestiary.contest import Recording, run_contest
+    from bestiary.viz.render import VideoOptions, montage
+
+    by_label = {e.label: e for e in field}
+    best = [by_label[s.label] for s in result.standings[: max(2, top)]]
+    recordings, titles = [], []
+    for i, a in enumerate(best):
+        for b in best[i + 1:]:
+            record = Recording()
+            run_contest(a.genome, b.genome, replace(config, placement_seed=None), record=record)
+            if record.frames:
+                recordings.append(record)
+                titles.append(f"{a.label} vs {b.label}")
+    if not recordings:
+        raise ValueError("montage: none of the top entrants' contests could start")
+    return montage(recordings, out, titles=titles, tile=VideoOptions(width=size[0], height=size[1]))

@@ -120,17 +120,27 @@ def tournament_command(
     workers: Annotated[int, typer.Option(help="Worker processes, 0 for one per CPU; never changes results.")] = 0,
     evaluator: Annotated[Optional[EvaluatorKind], typer.Option(help=EVALUATOR_HELP, show_default="process")] = None,
     address: Annotated[Optional[str], typer.Option(help=ADDRESS_HELP, show_default="local")] = None,
+    montage: Annotated[Optional[Path], typer.Option(help="Also render the contests among the best-rated creatures "
+                                                    "side by side into this .mp4 or .gif.", show_default=False)] = None,
+    montage_top: Annotated[int, typer.Option(help="With --montage: how many of the best-rated creatures meet.")] = 3,
 ) -> None:
     """Round robin between creatures, each pair from both starting sides: a ranking by
     Bradley–Terry rating (Elo scale, ± standard error) and the fitness matrix as a heatmap."""
     from bestiary.analysis.referee import MAX_JITTERS
-    from bestiary.analysis.tournament import draw_matrix, tournament
+    from bestiary.analysis.tournament import draw_matrix, draw_montage, tournament
     from bestiary.contest import ContestConfig
     from bestiary.viz.plot import image_format
+    from bestiary.viz.render import RenderError, check_suffix
 
     _in_range(every, "--every", 1, MAX_EVERY)
     _in_range(jitters, "--jitters", 0, MAX_JITTERS)
     _in_range(workers, "--workers", 0, MAX_WORKERS)
+    _in_range(montage_top, "--montage-top", 2, 8)
+    if montage is not None:
+        try:
+            check_suffix(montage)
+        except (RenderError, ValueError) as e:
+            raise fail(f"--montage: {e}", EXIT_USAGE) from None
     config = _contest_config(ContestConfig(), seconds)
     try:
         image_format(output)
@@ -155,6 +165,13 @@ def tournament_command(
         _print_standings(result)
         target.write(lambda path: draw_matrix(result, path))
     note(f"wrote {output}; {result.contests} contests, {result.played} played, the rest from {cache}")
+    if montage is not None:
+        with common.OutputFile(montage, "--montage") as video:
+            try:
+                video.write(lambda path: draw_montage(result, field, config, path, top=montage_top))
+            except (RenderError, ValueError) as e:
+                raise fail(f"--montage: {e}") from None
+        note(f"wrote {montage}: the contests among the {min(montage_top, len(field))} best-rated, side by side")
 
 
 def _print_standings(result: Any) -> None:
