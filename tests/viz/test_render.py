@@ -11,6 +11,7 @@ import pytest
 from PIL import Image
 from typer.testing import CliRunner
 
+from bestiary import checks
 from bestiary.cli import app
 from bestiary.contest import ContestConfig, Recording, run_contest
 from bestiary.genome.io import load
@@ -164,7 +165,10 @@ def test_bad_sizes_and_options_say_what_is_wrong():
                         ("16x480", "width 16"), ("640x9999", "height 9999")):
         with pytest.raises(ValueError, match=words):
             render.parse_size(text)
-    assert VideoOptions(camera="zoom").problems() == ["camera: 'zoom' is not one of still, follow"]
+    with pytest.raises(checks.Invalid) as e:
+        VideoOptions(camera="zoom", width=641)
+    assert e.value.problems == [("width", "641 is not an even number in [32, 3840]"),
+                                ("camera", "'zoom' is not one of still, follow")]
 
 
 def test_contest_command_video_size_and_flags(tmp_path):

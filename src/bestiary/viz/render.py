@@ -34,6 +34,8 @@ from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
+from bestiary import checks
+
 if TYPE_CHECKING:
     import mujoco
 
@@ -82,20 +84,21 @@ def parse_size(text: str) -> tuple[int, int]:
         raise ValueError(f"{text!r} is not WIDTHxHEIGHT in pixels (e.g. 640x480)") from None
     problems = _size_problems(width, height)
     if problems:
-        raise ValueError(f"{text!r}: {'; '.join(problems)}")
+        raise ValueError(f"{text!r}: {'; '.join(f'{name} {message}' for name, message in problems)}")
     return width, height
 
 
-def _size_problems(width: object, height: object) -> list[str]:
+def _size_problems(width: object, height: object) -> list[checks.Problem]:
     low, high = SIZE_RANGE
-    return [f"{name} {value!r} is not an even number in [{low}, {high}]"
+    return [(name, f"{value!r} is not an even number in [{low}, {high}]")
             for name, value in (("width", width), ("height", height))
             if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high or value % 2]
 
 
 @dataclass(frozen=True)
 class VideoOptions:
-    """What a video shows and how big it is (see the module docstring); check with `problems`.
+    """What a video shows and how big it is (see the module docstring); bad values raise
+    checks.Invalid naming every field.
 
     labels: the legend's name of each creature (creature "a" first); missing ones are "a", "b".
     legend: draw the legend; overlay: the time and the distances; camera: "still" or "follow".
@@ -108,12 +111,9 @@ class VideoOptions:
     overlay: bool = True
     camera: str = "still"
 
-    def problems(self) -> list[str]:
-        """Every bad field as "field: what is wrong" (empty: valid)."""
-        out = [f"size: {p}" for p in _size_problems(self.width, self.height)]
-        if self.camera not in CAMERAS:
-            out.append(f"camera: {self.camera!r} is not one of {', '.join(CAMERAS)}")
-        return out
+    def __post_init__(self) -> None:
+        camera = [] if self.camera in CAMERAS else [("camera", f"{self.camera!r} is not one of {', '.join(CAMERAS)}")]
+        checks.enforce(self, _size_problems(self.width, self.height) + camera)
 
     def label(self, k: int) -> str:
         """The legend's name of creature k."""
@@ -240,8 +240,6 @@ def render_frames(model: mujoco.MjModel, frames: np.ndarray, options: VideoOptio
     import mujoco
 
     frames = np.asarray(frames)
-    if problems := options.problems():
-        raise ValueError("; ".join(problems))
     model = _with_offscreen_size(model, options.width, options.height)
     try:
         renderer = mujoco.Renderer(model, options.height, options.width)
@@ -399,8 +397,6 @@ def montage(items: Sequence[Recording | str | Path], path: str | Path, columns: 
     path = check_suffix(path)
     if not items:
         raise ValueError("montage: no contests to tile")
-    if problems := tile.problems():
-        raise ValueError("; ".join(problems))
     fps = frame_rate(path)
     n = len(items)
     columns = columns or math.ceil(math.sqrt(n))
