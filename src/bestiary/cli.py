@@ -14,7 +14,7 @@ from typing import Any
 import typer
 from typer.core import TyperGroup
 
-from bestiary.commands import common, contest, evolve, genome, tournament, watch
+from bestiary.commands import common, contest, evolve, genome, report, tournament, watch
 
 
 class _OneLineErrors(TyperGroup):
@@ -51,6 +51,7 @@ contest.register(app)
 evolve.register(app)
 tournament.register(app)
 watch.register(app)
+report.register(app)
 
 if __name__ == "__main__":
     app()

@@ -24,6 +24,8 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 from rich.progress import Progress as RichBar
+from rich.console import Group
+from rich.live import Live
 from rich.table import Table
 from rich.text import Text
 
@@ -38,6 +40,7 @@ from bestiary.commands.cluster import (
     resumed_evaluator,
 )
 from bestiary.commands.common import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_USAGE, fail, note
+from bestiary.commands.report import check_interval
 from bestiary.commands.contest import TaskName
 from bestiary.evolution.config import RunConfig
 from bestiary.evolution.patterns import Pattern
@@ -193,42 +196,70 @@ def resume_command(
     note(f"Done: {done.generations} generations in {done.path}.")
 
 
-def status_command(run: RunDir) -> None:
+def status_command(
+    run: RunDir,
+    follow: Annotated[bool, typer.Option("--follow", "-f", help="Keep watching: show each generation as it "
+                                         "completes (run.db read-only, while `evolve` or `resume` writes it); "
+                                         "stop when the run is complete, or on Ctrl-C.")] = False,
+    interval: Annotated[float, typer.Option(help="With --follow: seconds between looks at run.db.",
+                                            callback=check_interval)] = 2.0,
+) -> None:
     """Show a run's configuration and a table of its generations."""
-    from bestiary import tasks
-    from bestiary.evolution.run import open_run
     from bestiary.store import StoreError
+    from bestiary.viz.report import follow as follow_run
 
+    out = common.console()
     try:
-        opened = open_run(run)
-        metrics = opened.metrics
-        not_reproducible = opened.reproducibility_note
+        if not follow:
+            from bestiary.evolution.run import open_run
+
+            opened = open_run(run)
+            out.print(_status_view(run, opened, opened.metrics))
+            return
+        _follow_status(run, follow_run(run, interval), out)
     except (StoreError, ValueError) as e:
         raise fail(str(e)) from None
+    except KeyboardInterrupt:
+        raise fail("interrupted", EXIT_INTERRUPTED) from None
+
+
+def _status_view(path: Path, opened: Any, metrics: list[dict[str, Any]]) -> Group:
+    """The status of a run: a line saying what it is, how far it is, and the table of its
+    generations (bestiary.viz.report.status_table) with its legend."""
+    from bestiary.viz.report import status_table
+
     config = opened.config
-    out = common.console()
-    out.print(Text.assemble((str(run), "bold"), f": {_summary(config)}"))
-    out.print(Text(f"{len(metrics)} of {config.generations} generations complete."))
-    if not_reproducible is not None:
-        out.print(Text(f"Not reproducible: {not_reproducible}."))
+    lines: list[Any] = [Text.assemble((str(path), "bold"), f": {_summary(config)}"),
+                        Text(f"{len(metrics)} of {config.generations} generations complete.")]
+    if (not_reproducible := opened.reproducibility_note) is not None:
+        lines.append(Text(f"Not reproducible: {not_reproducible}."))
+    numbers = status_table(config, metrics)
     table = Table(box=None, padding=(0, 1), collapse_padding=True, pad_edge=False)
-    for name in ("gen", "contests", "cut"):
+    for name in numbers.columns:
         table.add_column(name, justify="right", no_wrap=True)
-    for s in range(config.species):
-        for name in ("fit", "dist", "parts", "ok"):
-            table.add_column(f"{_letter(s)} {name}", justify="right", no_wrap=True)
-    table.add_column("time s", justify="right", no_wrap=True)
-    for m in metrics:
-        cells = [str(m["generation"]), str(m["contests"]), str(m["cut"])]
-        for s in range(config.species):
-            cells += [f"{m['best_fitness'][s]:.3f}", _number(m["best_distance"][s], 2),
-                      _number(m["mean_parts"][s], 1), str(m["viable"][s])]
-        cells.append(f"{m['wall_seconds']:.0f}")
-        table.add_row(*cells)
-    out.print(table)
-    task = tasks.get(config.task)
-    out.print(Text(f"fit: best {task.fitness_label}; dist: best {task.score_kind.title}; "
-                   "parts: mean parts of the viable; ok: viable members"), style="dim")
+    for row in numbers.rows:
+        table.add_row(*row)
+    return Group(*lines, table, Text(numbers.legend, style="dim"))
+
+
+def _follow_status(path: Path, updates: Any, out: Any) -> None:
+    """--follow: on a terminal the whole status redrawn in place (rich Live) as generations
+    land; elsewhere (a pipe, a file) the run's line, then one line per generation as it lands
+    (the lines `evolve` prints), then how many are complete."""
+    if out.is_terminal:
+        with Live(console=out, auto_refresh=False, transient=False) as live:
+            for opened, metrics in updates:
+                live.update(_status_view(path, opened, metrics), refresh=True)
+        return
+    shown, opened = 0, None
+    for opened, metrics in updates:
+        if not shown:
+            out.print(Text.assemble((str(path), "bold"), f": {_summary(opened.config)}"))
+        for m in metrics[shown:]:
+            print(_generation_line(m), flush=True)
+        shown = len(metrics)
+    if opened is not None:
+        out.print(Text(f"{shown} of {opened.config.generations} generations complete."))
 
 
 def best_command(
@@ -300,10 +331,9 @@ def _number(value: float | None, digits: int = 3) -> str:
 
 
 def _summary(config: Any) -> str:
-    hall = (f" + hall of fame {config.hall_of_fame}" if not config.hall_of_fame_only
-            else f", then hall of fame {config.hall_of_fame} only") if config.hall_of_fame else ""
-    return (f"task {config.task}, {config.species} species x {config.population}, {config.generations} "
-            f"generations, {config.pattern}{hall}, {config.contest.seconds:g} s contests, seed {config.seed}")
+    from bestiary.viz.report import summary
+
+    return summary(config)
 
 
 class _Rate(ProgressColumn):

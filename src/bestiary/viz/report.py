@@ -32,7 +32,8 @@ import html
 import json
 import math
 import shutil
-from collections.abc import Callable, Mapping, Sequence
+import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
 from datetime import datetime, timezone
 from pathlib import Path
@@ -51,7 +52,12 @@ FORMAT = 1  # of report.json; another is rebuilt from scratch
 
 
 class ReportError(Exception):
-    """The report cannot be written (a run without generations, an output folder that is not a report)."""
+    """The report cannot be written (a run without generations, an output folder that is not a
+    report); `folder` says the output folder is the problem."""
+
+    def __init__(self, message: str, folder: bool = False) -> None:
+        super().__init__(message)
+        self.folder = folder
 
 
 @dataclass(frozen=True)
@@ -129,9 +135,30 @@ def status_table(config: Any, metrics: Sequence[Mapping[str, Any]]) -> StatusTab
 
 
 def summary(config: Any) -> str:
-    """One line saying what a run is (its task, species, size, pattern, contests, seed)."""
+    """One line saying what a run is (its task, species, size, pattern and hall of fame, contests, seed)."""
+    hall = (f" + hall of fame {config.hall_of_fame}" if not config.hall_of_fame_only
+            else f", then hall of fame {config.hall_of_fame} only") if config.hall_of_fame else ""
     return (f"task {config.task}, {config.species} species x {config.population}, {config.generations} "
-            f"generations, {config.pattern}, {config.contest.seconds:g} s contests, seed {config.seed}")
+            f"generations, {config.pattern}{hall}, {config.contest.seconds:g} s contests, seed {config.seed}")
+
+
+def follow(run_path: str | Path, interval: float = 2.0,
+           sleep: Callable[[float], None] = time.sleep) -> Iterator[tuple[Any, list[dict[str, Any]]]]:
+    """Follow a run that another process may be writing: yield (Run, metrics) now, then each
+    time more generations are complete, polling run.db (read-only) every `interval` seconds;
+    stop after yielding a complete run. A run made longer (`resume --generations`) is followed on."""
+    from bestiary.evolution.run import open_run
+
+    seen = -1
+    while True:
+        run = open_run(run_path)  # afresh: the planned generations may change on a resume
+        metrics = run.metrics
+        if len(metrics) != seen:
+            seen = len(metrics)
+            yield run, metrics
+        if len(metrics) >= run.config.generations:
+            return
+        sleep(interval)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -404,11 +431,11 @@ def _manifest(out: Path) -> dict[str, Any]:
     if not out.exists():
         return {}
     if not out.is_dir():
-        raise ReportError(f"{out}: not a directory")
+        raise ReportError(f"{out}: not a directory", folder=True)
     path = out / MANIFEST
     if not path.is_file():
         if any(out.iterdir()):
-            raise ReportError(f"{out} is not empty and holds no Bestiary report; choose another folder")
+            raise ReportError(f"{out} is not empty and holds no Bestiary report; choose another folder", folder=True)
         return {}
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
