@@ -27,15 +27,19 @@ test: $(STAMP_TEST) xvfb
 	$(BIN)/mypy
 	MUJOCO_GL=egl $(BIN)/python -m pytest -q -n 2 --dist loadgroup  # loadgroup: tests/test_ray.py shares one Ray
 
-# The viewer's tests run under a virtual X display (tests/viz/test_watch.py, skipped without it):
-# Debian's xvfb, installed here when missing and possible (root with apt-get, as CI runs).
+# The viewer's tests run under a virtual X display (tests/viz/test_watch.py, skipped without it),
+# the report's in a real headless browser (tests/viz/test_report.py): Debian's xvfb and chromium,
+# installed here when missing and possible (root with apt-get, as CI runs).
 xvfb:
-	@if ! command -v Xvfb >/dev/null 2>&1; then \
-	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
-	    echo "installing xvfb (Debian) for the viewer's tests"; \
-	    apt-get install -y -q xvfb >/dev/null 2>&1 || { apt-get update -q >/dev/null && apt-get install -y -q xvfb >/dev/null; }; \
-	  else echo "Xvfb not found: the viewer's tests will be skipped (install Debian's xvfb)"; fi; \
-	fi
+	@for need in Xvfb:xvfb chromium:chromium; do \
+	  tool=$${need%%:*}; package=$${need#*:}; \
+	  if ! command -v $$tool >/dev/null 2>&1; then \
+	    if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	      echo "installing $$package (Debian) for the viewer's and the report's tests"; \
+	      apt-get install -y -q $$package >/dev/null 2>&1 || { apt-get update -q >/dev/null && apt-get install -y -q $$package >/dev/null; }; \
+	    else echo "$$tool not found: its tests will be skipped (install Debian's $$package)"; fi; \
+	  fi; \
+	done
 
 bench: $(STAMP_RUN)
 	for b in benchmarks/*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done

@@ -252,8 +252,8 @@ def _follow_status(path: Path, updates: Any, out: Any) -> None:
                 live.update(_status_view(path, opened, metrics), refresh=True)
         return
     shown, opened = 0, None
-    for opened, metrics in updates:
-        if not shown:
+    for looks, (opened, metrics) in enumerate(updates):
+        if not looks:
             out.print(Text.assemble((str(path), "bold"), f": {_summary(opened.config)}"))
         for m in metrics[shown:]:
             print(_generation_line(m), flush=True)
