@@ -136,7 +136,8 @@ def test_every_linked_file_exists_and_nothing_is_fetched_from_elsewhere(made: Pa
         assert (made / link).is_file(), f"{link} is linked but missing"
     for asset in report.ASSETS:  # the package's own files, copied
         assert f"web/{asset}" in links.links
-        assert (made / "web" / asset).read_bytes() == resources.files("bestiary.viz").joinpath("web", asset).read_bytes()
+        packaged = resources.files("bestiary.viz").joinpath("web", asset)
+        assert (made / "web" / asset).read_bytes() == packaged.read_bytes()
     assert "http-equiv" not in text  # a complete run's page does not reload itself
     assert 'data-state="complete"' in text
 
@@ -212,6 +213,15 @@ def test_the_replay_poses_are_the_bodies_of_the_recorded_contest() -> None:
         moved = max(moved, float(np.abs(pose[:, :3] - np.array(data["frames"][0]).reshape(-1, 7)[:, :3]).max()))
     assert moved > 1e-3  # the creatures move: frames are not copies of the first
     assert len(data["distances"]) == len(data["frames"]) and all(len(x) == 2 for x in data["distances"])
+
+
+@pytest.mark.parametrize("task, ground", [("walk", True), ("swim", False)])
+def test_a_replay_without_a_cube(task: str, ground: bool) -> None:
+    record = Recording(fps=30)
+    run_contest(load("example:worm"), None, ContestConfig(seconds=0.2, task=task), record=record)
+    data = report.replay_data(record, ["worm"])
+    assert [b["creature"] for b in data["boxes"]] == [0] * len(develop(load("example:worm")).body.parts)
+    assert data["distances"] == [] and data["ground"] is ground and data["labels"] == ["worm"]
 
 
 def test_shown_generations() -> None:

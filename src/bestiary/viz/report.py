@@ -492,7 +492,7 @@ def _page(run: Any, metrics: Sequence[Mapping[str, Any]], task: Any, champions: 
                if options.refresh and not done else "")
     now = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     settings = [("task", config.task), ("species", config.species), ("population", config.population),
-                ("generations", f"{len(metrics)} of {config.generations} complete ({state})"),
+                ("generations", f"{len(metrics)} of {config.generations} complete" + ("" if done else ", in progress")),
                 ("pattern", config.pattern), ("survival", config.survival),
                 ("asexual / crossover / graft", f"{config.asexual:g} / {config.crossover:g} / {config.graft:g}"),
                 ("contest", f"{config.contest.seconds:g} s, timestep {config.contest.timestep:g} s"),
@@ -534,7 +534,7 @@ def _page(run: Any, metrics: Sequence[Mapping[str, Any]], task: Any, champions: 
 <header>
 <h1>{_e(name)}</h1>
 <p>{_e(summary(config))}</p>
-<p class="dim">{len(metrics)} of {config.generations} generations complete ({state}); report written {now}{
+<p class="dim">{len(metrics)} of {config.generations} generations complete{"" if done else " (in progress)"}; report written {now}{
     ", reloading every " + format(options.refresh, "g") + " s" if refresh else ""}.</p>
 </header>
 <main>
