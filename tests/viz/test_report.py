@@ -399,13 +399,19 @@ def test_status_follow_stops_on_ctrl_c_with_status_130(following) -> None:
 
 
 def test_status_follow_on_a_terminal_redraws_the_table(following, tiny_run: Path) -> None:
-    """On a terminal (a pseudo-terminal here) the whole status is drawn again as generations land."""
+    """On a terminal (a pseudo-terminal here, 10 lines high) the whole status is drawn again as
+    generations land, the newest rows kept in view."""
+    import fcntl
     import pty
+    import struct
+    import termios
 
     copy, store, start = following
     master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 10, 160, 0, 0))
     process = subprocess.Popen([*BESTIARY, "status", str(copy), "--follow", "--interval", "0.2"], stdout=slave,
-                               stderr=subprocess.PIPE, env={**os.environ, "COLUMNS": "160", "TERM": "xterm"})
+                               stderr=subprocess.PIPE, env={**os.environ, "COLUMNS": "160", "LINES": "10",
+                                                            "TERM": "xterm"})
     os.close(slave)
     seen = bytearray()
 
@@ -428,6 +434,9 @@ def test_status_follow_on_a_terminal_redraws_the_table(following, tiny_run: Path
     text = seen.decode(errors="replace")
     assert text.count("A fit") >= 4  # the table's header drawn with every update
     assert "\x1b[" in text  # redrawn in place
+    final = text.rsplit("3 of 3 generations complete.", 1)[1]
+    assert "... 1 earlier generation not shown" in final  # 10 lines: the last two rows of three
+    assert re.search(r"^\s*2\s+\d+\s+\d+\s+[\d.]+", final, re.M) and not re.search(r"^\s*0\s+\d+\s+\d+\s", final, re.M)
 
 
 def test_report_follow_rewrites_the_page_until_the_run_is_complete(following, tiny_run: Path) -> None:

@@ -223,9 +223,10 @@ def status_command(
         raise fail("interrupted", EXIT_INTERRUPTED) from None
 
 
-def _status_view(path: Path, opened: Any, metrics: list[dict[str, Any]]) -> Group:
+def _status_view(path: Path, opened: Any, metrics: list[dict[str, Any]], last: int | None = None) -> Group:
     """The status of a run: a line saying what it is, how far it is, and the table of its
-    generations (bestiary.viz.report.status_table) with its legend."""
+    generations (bestiary.viz.report.status_table) with its legend; only the `last` rows if
+    given (a live view keeps to the terminal's height, newest rows shown)."""
     from bestiary.viz.report import status_table
 
     config = opened.config
@@ -237,7 +238,11 @@ def _status_view(path: Path, opened: Any, metrics: list[dict[str, Any]]) -> Grou
     table = Table(box=None, padding=(0, 1), collapse_padding=True, pad_edge=False)
     for name in numbers.columns:
         table.add_column(name, justify="right", no_wrap=True)
-    for row in numbers.rows:
+    rows = numbers.rows if last is None or len(numbers.rows) <= last else numbers.rows[-last:]
+    if len(rows) < len(numbers.rows):
+        hidden = len(numbers.rows) - len(rows)
+        lines.append(Text(f"... {hidden} earlier generation{'s' if hidden > 1 else ''} not shown", style="dim"))
+    for row in rows:
         table.add_row(*row)
     return Group(*lines, table, Text(numbers.legend, style="dim"))
 
@@ -249,7 +254,7 @@ def _follow_status(path: Path, updates: Any, out: Any) -> None:
     if out.is_terminal:
         with Live(console=out, auto_refresh=False, transient=False) as live:
             for opened, metrics in updates:
-                live.update(_status_view(path, opened, metrics), refresh=True)
+                live.update(_status_view(path, opened, metrics, last=max(1, out.height - 8)), refresh=True)
         return
     shown, opened = 0, None
     for looks, (opened, metrics) in enumerate(updates):
