@@ -318,6 +318,28 @@ def test_the_page_in_a_browser_plays_the_replay_with_no_console_errors(made: Pat
     assert ((r - b > 80) & (np.abs(r - g) < 40)).sum() > 200, "no yellow cube in the 3D view"
 
 
+def test_the_browser_plays_the_champions_videos(made: Path, tmp_path: Path) -> None:
+    """Each video decodes in the browser at its size (a probe page beside the report's index)."""
+    videos = sorted(p.relative_to(made).as_posix() for p in (made / "videos").glob("*.mp4"))
+    probe = tmp_path / "probe"
+    shutil.copytree(made, probe)
+    (probe / "index.html").write_text("<!doctype html><body><pre id=out></pre><script>\n" + f"""
+        var out = document.getElementById("out");
+        {json.dumps(videos)}.forEach(function (src) {{
+          var v = document.createElement("video");
+          v.muted = true; v.preload = "auto"; v.src = src;
+          v.addEventListener("loadeddata", function () {{
+            out.textContent += src + " " + v.videoWidth + "x" + v.videoHeight + "\\n"; }});
+          v.addEventListener("error", function () {{ out.textContent += src + " error\\n"; }});
+          document.body.appendChild(v);
+        }});
+        </script>""")
+    dom = _chromium(probe, tmp_path / "profile-video", "--dump-dom")
+    assert dom.returncode == 0, dom.stderr[-2000:]
+    shown = re.search(r'<pre id="out">([^<]*)</pre>', dom.stdout).group(1).split("\n")
+    assert sorted(line for line in shown if line) == [f"{v} 320x240" for v in videos]
+
+
 # --- following a run that another process writes ---
 
 
