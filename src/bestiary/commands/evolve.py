@@ -14,6 +14,8 @@ from pathlib import Path
 from typing import Annotated, Any, Optional
 
 import typer
+from rich.console import Group
+from rich.live import Live
 from rich.progress import (
     BarColumn,
     MofNCompleteColumn,
@@ -24,8 +26,6 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 from rich.progress import Progress as RichBar
-from rich.console import Group
-from rich.live import Live
 from rich.table import Table
 from rich.text import Text
 
@@ -40,8 +40,8 @@ from bestiary.commands.cluster import (
     resumed_evaluator,
 )
 from bestiary.commands.common import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_USAGE, fail, note
-from bestiary.commands.report import check_interval
 from bestiary.commands.contest import TaskName
+from bestiary.commands.report import check_interval
 from bestiary.evolution.config import RunConfig
 from bestiary.evolution.patterns import Pattern
 from bestiary.evolution.run import Progress

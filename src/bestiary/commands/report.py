@@ -55,7 +55,8 @@ def report_command(
     from bestiary.contest import ContestConfig
     from bestiary.store import StoreError
     from bestiary.viz.render import RenderError, parse_size
-    from bestiary.viz.report import ReportError, ReportOptions, follow as follow_run, write_report
+    from bestiary.viz.report import ReportError, ReportOptions, write_report
+    from bestiary.viz.report import follow as follow_run
 
     if every is not None and every < 1:
         raise typer.BadParameter(f"{every} is outside [1, inf)", param_hint="--every")

@@ -35,7 +35,7 @@ import shutil
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -183,7 +183,9 @@ def creature_sizes(run: Any, generations: Sequence[int], cached: Mapping[str, An
             entry = []
             rows = store.table("individuals", g)
             for s in range(run.config.species):
-                parts, neurons, best = [], [], (None, None)
+                parts: list[int] = []
+                neurons: list[int] = []
+                best: tuple[int | None, int | None] = (None, None)
                 for row in rows:
                     if row["species"] != s or not row["viable"]:
                         continue
@@ -214,13 +216,13 @@ def sizes_figure(sizes: Mapping[str, Any], species: int):  # -> matplotlib.figur
     FigureCanvasAgg(figure)
     top, bottom = figure.subplots(2, 1, sharex=True)
     gens = sorted(int(g) for g in sizes)
+    def series(s: int, k: str) -> list[float]:
+        return [math.nan if sizes[str(g)][s][k] is None else sizes[str(g)][s][k] for g in gens]
+
     for s in range(species):
         for axes, key in ((top, "parts"), (bottom, "neurons")):
-            def series(k: str) -> list[float]:
-                return [math.nan if sizes[str(g)][s][k] is None else sizes[str(g)][s][k] for g in gens]
-
-            line, = axes.plot(gens, series(key), marker=".", label=f"species {SPECIES_NAMES[s]}, mean")
-            axes.plot(gens, series("best_" + key), linestyle="--", color=line.get_color(),
+            (line,) = axes.plot(gens, series(s, key), marker=".", label=f"species {SPECIES_NAMES[s]}, mean")
+            axes.plot(gens, series(s, "best_" + key), linestyle="--", color=line.get_color(),
                       label=f"species {SPECIES_NAMES[s]}, champion")
     top.set_ylabel("parts per creature")
     bottom.set_ylabel("neurons per creature")
@@ -312,7 +314,8 @@ class Champion:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> Champion:
-        return cls(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in d.items()})
+        fields: dict[str, Any] = {k: (tuple(v) if isinstance(v, list) else v) for k, v in d.items()}
+        return cls(**fields)
 
 
 def _contestants(run: Any) -> tuple[int, ...]:
@@ -490,7 +493,7 @@ def _page(run: Any, metrics: Sequence[Mapping[str, Any]], task: Any, champions: 
     state = "complete" if done else "in progress"
     refresh = (f'<meta http-equiv="refresh" content="{options.refresh:g}">'
                if options.refresh and not done else "")
-    now = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    now = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     settings = [("task", config.task), ("species", config.species), ("population", config.population),
                 ("generations", f"{len(metrics)} of {config.generations} complete" + ("" if done else ", in progress")),
                 ("pattern", config.pattern), ("survival", config.survival),
