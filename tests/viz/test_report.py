@@ -229,6 +229,9 @@ def test_shown_generations() -> None:
     assert report.shown_generations(5, 2) == [0, 2, 4]
     assert report.shown_generations(6, 2) == [0, 2, 4, 5]  # the last always
     assert report.shown_generations(1, 10) == [0] and report.shown_generations(0, 1) == []
+    assert [report._every(k) for k in (1, 2, 3, 4, 11, 22)] == [
+        "Every generation", "Every 2nd generation", "Every 3rd generation", "Every 4th generation",
+        "Every 11th generation", "Every 22nd generation"]
 
 
 def test_a_second_report_renders_nothing_again(tiny_run: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -576,7 +576,7 @@ def _page(run: Any, metrics: Sequence[Mapping[str, Any]], task: Any, champions: 
 </section>
 <section id="champions">
 <h2>Champions</h2>
-<p class="dim">Every {every}{"st" if every == 1 else "th"} generation and the last, newest first: the champions' contest
+<p class="dim">{_every(every)} and the last, newest first: the champions' contest
 ({config.contest.seconds if options.seconds is None else options.seconds:g} s), their fitness in the run, this
 contest's score, and their genomes.</p>
 <div class="cards">
@@ -600,6 +600,14 @@ contest's score, and their genomes.</p>
 """
 
 
+def _every(k: int) -> str:
+    """"Every generation", "Every 2nd generation", ..., "Every 11th generation"."""
+    if k == 1:
+        return "Every generation"
+    suffix = "th" if 10 <= k % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(k % 10, "th")
+    return f"Every {k}{suffix} generation"
+
+
 def _card(c: Champion, task: Any, unit: str) -> str:
     result = c.result
     rows = []
@@ -618,6 +626,6 @@ def _card(c: Champion, task: Any, unit: str) -> str:
 {video}
 <table class="small"><thead><tr><th>species</th><th>fitness in the run</th><th>fitness here</th>
 <th>{_e(task.score_kind.title)} here</th><th></th></tr></thead><tbody>{"".join(rows)}</tbody></table>
-<p class="dim">ended: {_e(result["ended"])} after {result["sim_time"]:.2f} s</p>
+<p class="dim">ended: {_e(result["ended"])}, after {result["sim_time"]:.2f} s</p>
 <details><summary>genomes</summary>{diagrams}</details>
 </article>"""
