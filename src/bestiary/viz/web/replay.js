@@ -18,6 +18,8 @@
 
   var renderer = new THREE.WebGLRenderer({ antialias: true });
   renderer.setPixelRatio(window.devicePixelRatio || 1);
+  renderer.shadowMap.enabled = true;
+  renderer.shadowMap.type = THREE.PCFShadowMap;
   holder.insertBefore(renderer.domElement, holder.firstChild);
   var scene = new THREE.Scene();
   scene.background = new THREE.Color(0x9fb8cf);
@@ -30,22 +32,41 @@
   scene.add(new THREE.HemisphereLight(0xdfe9f5, 0x4a5a4a, 1.6));
   var sun = new THREE.DirectionalLight(0xffffff, 1.8);
   sun.position.set(3, 8, 2);
+  sun.castShadow = true;  // shadows show where the boxes touch the ground
+  sun.shadow.mapSize.set(2048, 2048);
+  sun.shadow.camera.left = sun.shadow.camera.bottom = -6;
+  sun.shadow.camera.right = sun.shadow.camera.top = 6;
+  sun.shadow.camera.near = 0.5;
+  sun.shadow.camera.far = 30;
+  sun.shadow.bias = -0.0005;
   scene.add(sun);
+  scene.add(sun.target);
 
-  // the ground: MuJoCo's checker (0.5 m squares) and a line every metre
-  var checker = new THREE.DataTexture(new Uint8Array([133, 143, 133, 255, 112, 122, 112, 255,
-    112, 122, 112, 255, 133, 143, 133, 255]), 2, 2);
-  checker.magFilter = THREE.NearestFilter;
+  // the ground: MuJoCo's checker (0.5 m squares) with a line every metre, drawn into one texture
+  // tile a metre wide; water (no ground) keeps the lines alone, for scale
+  var N = 64, texels = new Uint8Array(4 * N * N);
+  for (var y = 0; y < N; y++) {
+    for (var x = 0; x < N; x++) {
+      var line = x === 0 || y === 0, light = (x < N / 2) !== (y < N / 2);
+      var v = line ? [78, 88, 80] : light ? [140, 150, 140] : [118, 128, 118];
+      texels.set([v[0], v[1], v[2], 255], 4 * (y * N + x));
+    }
+  }
+  var checker = new THREE.DataTexture(texels, N, N);
   checker.wrapS = checker.wrapT = THREE.RepeatWrapping;
   checker.repeat.set(60, 60);
+  checker.magFilter = THREE.LinearFilter;
+  checker.minFilter = THREE.LinearMipmapLinearFilter;
+  checker.generateMipmaps = true;
   checker.colorSpace = THREE.SRGBColorSpace;
   checker.needsUpdate = true;
-  var ground = new THREE.Mesh(new THREE.PlaneGeometry(60, 60),
-    new THREE.MeshLambertMaterial({ map: checker }));
+  var ground = new THREE.Mesh(new THREE.PlaneGeometry(60, 60), new THREE.MeshLambertMaterial({ map: checker }));
   ground.rotation.x = -Math.PI / 2;
-  ground.position.y = -0.005;
+  ground.receiveShadow = true;
+  checker.anisotropy = renderer.capabilities.getMaxAnisotropy();
   scene.add(ground);
-  var grid = new THREE.GridHelper(60, 60, 0x3d463f, 0x58635a);
+  var grid = new THREE.GridHelper(60, 60, 0x5b6a7a, 0x5b6a7a);
+  grid.visible = false;
   scene.add(grid);
   var world = new THREE.Group();  // MuJoCo's frame: z up
   world.rotation.x = -Math.PI / 2;
@@ -77,10 +98,13 @@
       var edges = new THREE.LineSegments(new THREE.EdgesGeometry(geometry),
         new THREE.LineBasicMaterial({ color: hex(box.rgba).multiplyScalar(0.45) }));
       mesh.add(edges);
+      mesh.castShadow = true;
+      mesh.receiveShadow = true;
       world.add(mesh);
       return mesh;
     });
     ground.visible = !!data.ground;
+    grid.visible = !data.ground;
     legend.innerHTML = "";
     data.labels.forEach(function (label, k) {
       var row = document.createElement("div");
@@ -102,6 +126,8 @@
     var centre = box.getCenter(new THREE.Vector3());
     var size = Math.max(2.0, box.getSize(new THREE.Vector3()).length());
     controls.target.copy(centre);
+    sun.target.position.set(centre.x, 0, centre.z);
+    sun.position.set(centre.x + 3, 10, centre.z + 2);
     camera.position.set(centre.x - 0.6 * size, centre.y + 0.28 * size + 0.5, centre.z + 0.8 * size);
     controls.update();
     scrub.max = String(data.frames.length - 1);
