@@ -519,8 +519,9 @@ def _page(run: Any, metrics: Sequence[Mapping[str, Any]], task: Any, champions: 
         levels = "".join(f"<tr><td>{_e(lv.get('level'))}</td><td>{_e(SPECIES_NAMES[lv.get('species', 0)])}</td>"
                          f"<td>{_e(lv.get('generation'))}</td></tr>" for lv in analyses.get("levels", [])
                          if isinstance(lv, dict))
-        level_table = (f'<table class="small"><thead><tr><th>level</th><th>species</th><th>generation</th></tr>'
-                       f"</thead><tbody>{levels}</tbody></table>") if levels else ""
+        level_table = ('<h3>Dominance levels</h3><table class="small levels"><thead><tr><th>level</th>'
+                       f"<th>species</th><th>generation</th></tr></thead><tbody>{levels}</tbody></table>"
+                       if levels else "")
         analysis_html = (f'<section id="analyses"><h2>Arms race</h2><p class="dim">From <code>bestiary analyze</code>'
                          f"(figures copied from the run's analysis folder).</p><div class=\"figures\">{figures}</div>"
                          f"{level_table}</section>")
