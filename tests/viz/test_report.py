@@ -277,12 +277,12 @@ BROWSER_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe
 DRIVER_NOTE = "GL Driver Message"  # the software GL driver's own performance notes, not the page's
 
 
-def _chromium(folder: Path, profile: Path, *flags: str) -> subprocess.CompletedProcess:
+def _chromium(folder: Path, profile: Path, *flags: str, fragment: str = "") -> subprocess.CompletedProcess:
     browser = shutil.which("chromium") or shutil.which("chromium-browser")
     if browser is None:
         pytest.skip("chromium is not installed (Debian's chromium; `make test` installs it as root)")
     return subprocess.run([browser, *BROWSER_FLAGS, f"--user-data-dir={profile}", "--enable-logging=stderr", "--v=0",
-                           *flags, (folder / "index.html").resolve().as_uri()],
+                           *flags, (folder / "index.html").resolve().as_uri() + fragment],
                           capture_output=True, text=True, timeout=180)
 
 
@@ -321,6 +321,15 @@ def test_the_page_in_a_browser_plays_the_replay_with_no_console_errors(made: Pat
     assert ((r - g > 60) & (r - b > 60)).sum() > 30, "no red creature in the 3D view"
     assert ((b - r > 80) & (b - g > 50)).sum() > 30, "no blue creature in the 3D view"
     assert ((r - b > 80) & (np.abs(r - g) < 40)).sum() > 200, "no yellow cube in the 3D view"
+
+
+def test_a_link_to_a_contest_loads_its_replay(made: Path, tmp_path: Path) -> None:
+    """index.html#gen-0 loads that contest's replay script and draws it (not the default, the last)."""
+    dom = _chromium(made, tmp_path / "profile", "--dump-dom", fragment="#gen-0")
+    assert dom.returncode == 0 and _console(dom.stderr) == [], dom.stderr[-2000:]
+    assert 'data-replay="drawn"' in re.search(r"<body[^>]*>", dom.stdout).group(0)
+    assert '<script src="replays/gen-0.js"></script>' in dom.stdout and "replays/gen-2.js\"></script>" not in dom.stdout
+    assert "A gen 0" in dom.stdout and "B gen 0" in dom.stdout
 
 
 def test_the_browser_plays_the_champions_videos(made: Path, tmp_path: Path) -> None:

@@ -5,7 +5,7 @@
 // flattened], distances, labels, colours, ground}; it is loaded when picked (a page opened from
 // disk may not fetch files, but it may add a script). MuJoCo's world is z-up; the boxes live in
 // a group turned so that three.js's y is up. When the first frame is drawn, the page's body gets
-// data-replay="drawn" (the tests read it).
+// data-replay="drawn" (the tests read it). index.html#KEY shows that contest first.
 (function () {
   "use strict";
   var THREE = window.THREE;
@@ -223,6 +223,8 @@
   }
 
   resize();
+  var wanted = decodeURIComponent(window.location.hash.slice(1));  // index.html#gen-4: that contest first
+  if (wanted && pick.querySelector('option[value="' + wanted + '"]')) { pick.value = wanted; }
   if (pick.value) { show(pick.value); } else { status.textContent = "no contest to replay"; }
   requestAnimationFrame(frame);
 })();
