@@ -39,6 +39,7 @@ from bestiary.viz import report
 from bestiary.viz.render import Scene
 from bestiary.world.build import CREATURE_RGBA
 
+pytestmark = pytest.mark.xdist_group("report")  # one worker runs them all: the tiny run and its report are made once
 runner = CliRunner(env={"COLUMNS": "200"})
 ARTIFACTS = Path(__file__).resolve().parents[1] / "artifacts"
 BESTIARY = [sys.executable, "-c", "from bestiary.cli import app; app()"]
