@@ -500,6 +500,9 @@ def _page(run: Any, metrics: Sequence[Mapping[str, Any]], task: Any, champions: 
                 ("asexual / crossover / graft", f"{config.asexual:g} / {config.crossover:g} / {config.graft:g}"),
                 ("contest", f"{config.contest.seconds:g} s, timestep {config.contest.timestep:g} s"),
                 ("seed", config.seed)]
+    if config.hall_of_fame:
+        settings.insert(5, ("hall of fame", f"{config.hall_of_fame} champions per species"
+                            + (", instead of the pattern's opponents" if config.hall_of_fame_only else "")))
     note = run.reproducibility_note
     if note:
         settings.append(("not reproducible", note))
