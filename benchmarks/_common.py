@@ -1,12 +1,15 @@
-"""What benchmarks/evolve.py and benchmarks/progress.py share: run options and their RunConfig."""
+"""What the benchmark scripts share: run options and their RunConfig; a run evolved, or reused."""
 
 from __future__ import annotations
 
 import argparse
+import sys
 from dataclasses import replace
+from pathlib import Path
 from typing import Any
 
 from bestiary.evolution.config import RunConfig
+from bestiary.evolution.run import Progress, Run, evolve, open_run, resume
 
 
 def add_run_options(parser: argparse.ArgumentParser, population: int, generations: int) -> None:
@@ -23,3 +26,24 @@ def run_config(args: argparse.Namespace, seed: int, **options: Any) -> RunConfig
     config = RunConfig(species=args.species, population=args.population, generations=args.generations,
                        seed=seed, workers=args.workers, **options)
     return replace(config, contest=replace(config.contest, seconds=args.seconds))
+
+
+class Dots(Progress):
+    """A dot on standard error per generation."""
+
+    def generation(self, metrics: dict) -> None:
+        print(".", end="", file=sys.stderr, flush=True)
+
+
+def evolved(config: RunConfig, out: Path) -> tuple[Run, bool]:
+    """The run of `config` at `out`: evolved there, or resumed if incomplete, or reused as it
+    is if complete; (run, whether it was complete already). Another configuration there is an
+    error (SystemExit, one line)."""
+    if not (out / "run.db").exists():
+        return evolve(config, out, progress=Dots()), False
+    run = open_run(out)
+    if run.config != replace(config, workers=run.config.workers):
+        raise SystemExit(f"error: {out} holds another configuration; choose another --out")
+    if run.complete:
+        return run, True
+    return resume(out, progress=Dots()), False

@@ -37,23 +37,16 @@ import sys
 import tempfile
 import time
 from collections.abc import Sequence
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from _common import add_run_options, run_config
+from _common import add_run_options, evolved, run_config
 
 from bestiary.analysis import analyze
-from bestiary.evolution.run import Progress, evolve, open_run, resume
 from bestiary.viz.plot import SPECIES_NAMES
 from bestiary.world.arena import CUBE_EDGE
 
 REACH = CUBE_EDGE / 2 + 0.1  # m from the cube's centre: within 0.1 m of a face
-
-
-class Dots(Progress):
-    def generation(self, metrics: dict) -> None:
-        print(".", end="", file=sys.stderr, flush=True)
 
 
 def first_reach(metrics: Sequence[dict[str, Any]], species: int, reach: float = REACH) -> int | None:
@@ -80,15 +73,7 @@ def run_once(config: Any, out: Path, every: int, workers: int) -> tuple[Any, Any
     """Evolve (or reuse, or resume) the run at `out`, then analyse it; (run, analysis, how long
     this took, saying when the run was reused)."""
     started = time.perf_counter()
-    reused = (out / "run.db").exists() and open_run(out).complete
-    if (out / "run.db").exists():
-        run = open_run(out)
-        if run.config != replace(config, workers=run.config.workers):
-            raise SystemExit(f"error: {out} holds another configuration; choose another --out")
-        if not run.complete:
-            run = resume(out, progress=Dots())
-    else:
-        run = evolve(config, out, progress=Dots())
+    run, reused = evolved(config, out)
     result = analyze(run, every=every, workers=workers)
     print(file=sys.stderr)
     took = f"{time.perf_counter() - started:.0f} s"
