@@ -107,13 +107,13 @@ def main() -> None:
     args = parser.parse_args()
     try:
         sizes = [parse_config(c) for c in args.configs]
+        if any(s < 2 for s, _ in sizes):
+            raise ValueError("--configs: every configuration needs at least 2 species (individuals meet other species)")
         runs = [(f"{s}x{n}", seed, run_config(argparse.Namespace(**vars(args), species=s, population=n),
                                               seed, pattern=args.pattern))
                 for s, n in sizes for seed in args.seeds]
     except (ValueError, ConfigError) as e:
         parser.error(str(e).splitlines()[0])
-    if any(s < 2 for s, _ in sizes):
-        parser.error("--configs: every configuration needs at least 2 species (individuals meet other species)")
     print(f"species: {' vs '.join(args.configs)}, {args.generations} generations, {args.pattern}, "
           f"{args.seconds:g} s contests, seeds {' '.join(map(str, args.seeds))}")
     with tempfile.TemporaryDirectory() as tmp:
