@@ -102,7 +102,7 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=4.0, help="simulated seconds per contest")
     parser.add_argument("--pattern", default=Pattern.ALL_VS_BEST.value,
                         choices=[p.value for p in Pattern if p not in (Pattern.SOLO, Pattern.TOURNAMENT)])
-    parser.add_argument("--workers", type=int, default=1, help="0: one per CPU")
+    parser.add_argument("--workers", type=int, default=0, help="0: one per CPU")
     parser.add_argument("--out", type=Path, help="keep the runs and the judging cache here; reused")
     args = parser.parse_args()
     try:
