@@ -13,7 +13,9 @@ every run's last generation (one per species) are then judged two ways:
   configurations' too.
 
 It prints per run its contests and time, per champion its panel score and rating, and per
-configuration the mean panel score and the mean rating of its champions (`summarize`). Equal
+configuration the mean panel score and the mean rating of its champions, and the mean over its
+runs of each run's best champion (`summarize`): a run of 4 species has twice the champions of a
+run of 2, and a lagging species weighs on the first mean but not on the second. Equal
 population and generations are not equal work: all vs. best plays S (S - 1) N - C(S, 2) contests
 a generation with S species of N (39 for 2 x 20, 114 for 4 x 10), so the contest counts are
 printed; `--pattern random` (one random opponent from another species: ceil(S N / 2) contests, 20
@@ -62,12 +64,16 @@ class Champion:
 
 @dataclass(frozen=True)
 class Summary:
-    """One configuration's champions on average (over seeds and species)."""
+    """One configuration's champions on average over seeds and species (panel, rating), and
+    each run's best champion on average over seeds (best_panel, best_rating: a run of more
+    species has more champions, and some species of it may lag)."""
 
     config: str
     champions: int
     panel: float
     rating: float
+    best_panel: float
+    best_rating: float
 
 
 def parse_config(text: str) -> tuple[int, int]:
@@ -78,14 +84,24 @@ def parse_config(text: str) -> tuple[int, int]:
     return int(match[1]), int(match[2])
 
 
+def mean(values: Sequence[float]) -> float:
+    return sum(values) / len(values)
+
+
 def summarize(champions: Sequence[Champion]) -> list[Summary]:
     """Per configuration, in order of first appearance: how many champions, their mean panel
-    score and their mean rating."""
-    groups: dict[str, list[Champion]] = {}
+    score and mean rating, and the mean over its runs (seeds) of each run's highest panel score
+    and highest rating."""
+    groups: dict[str, dict[int, list[Champion]]] = {}
     for c in champions:
-        groups.setdefault(c.config, []).append(c)
-    return [Summary(config, len(group), sum(c.panel for c in group) / len(group),
-                    sum(c.rating for c in group) / len(group)) for config, group in groups.items()]
+        groups.setdefault(c.config, {}).setdefault(c.seed, []).append(c)
+    rows = []
+    for config, runs in groups.items():
+        field = [c for run in runs.values() for c in run]
+        rows.append(Summary(config, len(field), mean([c.panel for c in field]), mean([c.rating for c in field]),
+                            mean([max(c.panel for c in run) for run in runs.values()]),
+                            mean([max(c.rating for c in run) for run in runs.values()])))
+    return rows
 
 
 def label(config: str, seed: int, species: int) -> str:
@@ -150,9 +166,11 @@ def main() -> None:
         print(f"{s.label:<24}  {scores[s.label]:>6.3f}  {s.rating:>+6.0f} ± {s.rating_error:<3.0f}  "
               f"{s.wins:>3}-{s.draws}-{s.losses}")
     champions = [Champion(name, seed, s, scores[e.label], ratings[e.label].rating) for name, seed, s, e in field]
-    print(f"\n{'config':<8}  {'champions':>9}  {'mean panel':>10}  {'mean rating':>11}")
+    print(f"\n{'config':<8}  {'champions':>9}  {'mean panel':>10}  {'mean rating':>11}  "
+          f"{'best of a run: panel':>20}  {'rating':>6}")
     for row in summarize(champions):
-        print(f"{row.config:<8}  {row.champions:>9}  {row.panel:>10.3f}  {row.rating:>+11.0f}")
+        print(f"{row.config:<8}  {row.champions:>9}  {row.panel:>10.3f}  {row.rating:>+11.0f}  "
+              f"{row.best_panel:>20.3f}  {row.best_rating:>+6.0f}")
 
 
 if __name__ == "__main__":

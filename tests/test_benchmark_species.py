@@ -43,15 +43,19 @@ def test_a_configuration_is_species_x_population(species: ModuleType) -> None:
 def test_summaries_average_each_configuration_in_order_of_appearance(species: ModuleType) -> None:
     Champion = species.Champion
     field = [Champion("4x10", 0, 0, 1.2, 100.0), Champion("2x20", 0, 0, 0.9, -40.0),
-             Champion("4x10", 0, 1, 1.0, -20.0), Champion("2x20", 1, 1, 1.3, 10.0),
+             Champion("4x10", 0, 1, 1.0, 150.0), Champion("2x20", 1, 1, 1.3, 10.0),
              Champion("4x10", 1, 3, 0.5, 50.0)]
     rows = species.summarize(field)
     assert [r.config for r in rows] == ["4x10", "2x20"]
     assert [r.champions for r in rows] == [3, 2]
     assert rows[0].panel == pytest.approx((1.2 + 1.0 + 0.5) / 3)
-    assert rows[0].rating == pytest.approx((100 - 20 + 50) / 3)
+    assert rows[0].rating == pytest.approx((100 + 150 + 50) / 3)
     assert rows[1].panel == pytest.approx((0.9 + 1.3) / 2)
     assert rows[1].rating == pytest.approx((-40 + 10) / 2)
+    assert rows[0].best_panel == pytest.approx((1.2 + 0.5) / 2)  # seed 0's best is 1.2, seed 1's 0.5
+    assert rows[0].best_rating == pytest.approx((150 + 50) / 2)  # seed 0's best rating is another's
+    assert rows[1].best_panel == pytest.approx((0.9 + 1.3) / 2)
+    assert rows[1].best_rating == pytest.approx((-40 + 10) / 2)
     assert species.summarize([]) == []
 
 
@@ -79,6 +83,8 @@ def test_a_tiny_comparison_judges_every_champion_once_and_averages_them(tmp_path
         assert int(table[config][1]) == count
         assert float(table[config][2]) == pytest.approx(sum(float(c[4]) for c in mine) / count, abs=1e-3)
         assert float(table[config][3]) == pytest.approx(sum(float(c[5]) for c in mine) / count, abs=1.01)
+        assert float(table[config][4]) == pytest.approx(max(float(c[4]) for c in mine), abs=1e-3)  # one seed
+        assert float(table[config][5]) == pytest.approx(max(float(c[5]) for c in mine), abs=1)
     again = run_script("--configs", "2x3", "3x2", "--seeds", "0", "--generations", "1", "--seconds", "0.5",
                        "--workers", "1", "--out", str(tmp_path / "out"), cwd=tmp_path)
     assert again.returncode == 0, again.stderr
