@@ -36,7 +36,8 @@ xvfb:
 	  if ! command -v $$tool >/dev/null 2>&1; then \
 	    if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
 	      echo "installing $$package (Debian) for the viewer's and the report's tests"; \
-	      apt-get install -y -q $$package >/dev/null 2>&1 || { apt-get update -q >/dev/null && apt-get install -y -q $$package >/dev/null; }; \
+	      apt-get install -y -q $$package >/dev/null 2>&1 || { apt-get update -q >/dev/null && apt-get install -y -q $$package >/dev/null; } \
+	        || echo "could not install $$package: its tests will be skipped"; \
 	    else echo "$$tool not found: its tests will be skipped (install Debian's $$package)"; fi; \
 	  fi; \
 	done
