@@ -109,3 +109,73 @@ def test_stragglers_cut_the_costliest_fraction_deterministically():
     assert stragglers(costs, 0.09) == []  # floor(0.9) contests
     assert stragglers(list(range(300)), 0.02) == [299, 298, 297, 296, 295, 294]
     assert stragglers([], 0.5) == []
+
+
+# --- poses travel with their genome's matches (issue 7: no genome is relaxed twice) ---
+
+
+def _reacher_pair():
+    from bestiary.genome.io import load
+
+    examples = Path(ROOT) / "examples" / "genomes"
+    return load(examples / "reacher.json"), load(examples / "worm.json")
+
+
+def _counting_preparations(monkeypatch):
+    from bestiary import contest
+
+    prepared = []
+    real = contest._prepare_alone
+    monkeypatch.setattr(contest, "_prepare_alone", lambda c, cfg: prepared.append(c) or real(c, cfg))
+    contest._PREPARED.clear()
+    return prepared
+
+
+def test_a_match_carrying_its_checks_poses_relaxes_nobody_again_and_plays_the_same(monkeypatch):
+    from bestiary import contest
+    from bestiary.compute import perform
+
+    a, b = _reacher_pair()
+    config = contest.ContestConfig(seconds=1.0)
+    prepared = _counting_preparations(monkeypatch)
+    poses = [perform(Check(g, config)).pose for g in (a, b)]
+    assert all(p is not None and p.qpos is not None and p.cost > 0 for p in poses)
+    assert len(prepared) == 2
+    contest._PREPARED.clear()  # as in a worker that checked neither genome
+    posed = perform(Match(a, b, config, poses=(poses[0], None)))
+    assert prepared[2:] == [b]  # only the side without a pose was prepared here
+    contest._PREPARED.clear()
+    plain = perform(Match(a, b, config))
+    assert posed == plain and posed.cost == plain.cost
+    assert Match(a, b, config, poses=(poses[0], None)) == Match(a, b, config)  # poses are no part of a job
+
+
+class _Recording:
+    """An evaluator that runs `perform` here and keeps every job it was given."""
+
+    def __init__(self):
+        from bestiary.compute import perform
+
+        self.jobs, self.inner = [], SerialEvaluator(perform)
+
+    def evaluate(self, tasks, progress=None):
+        self.jobs.extend(tasks)
+        return self.inner.evaluate(tasks, progress)
+
+    def close(self):
+        pass
+
+
+def test_the_caching_evaluator_sends_checked_poses_with_later_matches(monkeypatch):
+    from bestiary import contest
+    from bestiary.compute import CachingEvaluator
+
+    a, b = _reacher_pair()
+    config = contest.ContestConfig(seconds=1.0)
+    inner = _Recording()
+    evaluator = CachingEvaluator(inner)
+    checked = evaluator.evaluate([Check(a, config), Check(b, config)])
+    evaluator.evaluate([Match(a, b, config), Match(b, box(0.3), config)])
+    first, second = inner.jobs[2:]
+    assert first.poses == (checked[0].pose, checked[1].pose)
+    assert second.poses == (checked[1].pose, None)  # box(0.3) was never checked

@@ -9,6 +9,12 @@ number of workers. Two kinds of job exist:
 - `Match`: a trial of the configured task (`ContestConfig.task`): a contest between two
   genomes, or a solo trial when `b` is None (`ContestResult`).
 
+A genome's preparation (repel and relaxation, `contest.prepare`) is kept per worker process; a
+Check's result also carries it as plain data (`Checked.pose`), and `CachingEvaluator` sends it
+along with the genome's later Matches (`Match.poses`), so whichever worker plays a contest
+takes the preparation over (`contest.adopt`) instead of relaxing the genome again. Poses never
+change a result (preparation is deterministic) and take no part in a job's equality.
+
 An evaluator is built around one *job function* mapping a job to its result; the default,
 `perform`, calls the contest module. Tests and experiments pass their own top-level (so
 picklable) function instead.
@@ -34,13 +40,13 @@ from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any, Protocol
 
 from bestiary.genome.model import Genome
 
 if TYPE_CHECKING:
-    from bestiary.contest import ContestConfig
+    from bestiary.contest import ContestConfig, Pose
 
 
 @dataclass(frozen=True)
@@ -53,20 +59,23 @@ class Check:
 
 @dataclass(frozen=True)
 class Checked:
-    """Result of a Check: None if viable, else the reason; and the number of parts grown."""
+    """Result of a Check: None if viable, else the reason; the number of parts grown; and the
+    genome's preparation (None from job functions that do not prepare)."""
 
     reason: str | None
     parts: int
+    pose: Pose | None = field(default=None, compare=False, repr=False)
 
 
 @dataclass(frozen=True)
 class Match:
     """A job: a contest of `a` against `b`, or a solo trial of `a` when `b` is None, of the
-    task `config.task`."""
+    task `config.task`. `poses`: the sides' preparations where known (see the module docstring)."""
 
     a: Genome
     b: Genome | None
     config: ContestConfig
+    poses: tuple[Pose | None, Pose | None] = field(default=(None, None), compare=False, repr=False)
 
 
 Job = Check | Match
@@ -83,9 +92,12 @@ def perform(task: Job) -> Result:
     if isinstance(task, Check):
         # by genome, so the preparation is kept for the genome's contests in this process
         reason = contest.viability(task.genome, task.config)
-        phenotype = contest.prepare(task.genome, task.config).phenotype  # kept: no new work
-        parts = len((phenotype.body if phenotype is not None else grow(task.genome)).parts)
-        return Checked(reason, parts)
+        ready = contest.prepare(task.genome, task.config)  # kept: no new work
+        parts = len((ready.phenotype.body if ready.phenotype is not None else grow(task.genome)).parts)
+        return Checked(reason, parts, ready.pose)
+    for genome, pose in zip((task.a, task.b), task.poses):
+        if genome is not None and pose is not None:
+            contest.adopt(genome, task.config, pose)
     if task.b is None:
         return contest.solo(task.a, task.config)
     return contest.contest(task.a, task.b, task.config)
@@ -318,11 +330,29 @@ class CachingEvaluator:
     before (a survivor meeting an unchanged one-to-beat again, a genome checked twice) is
     answered from the cache, and identical tasks within a batch run once. The `capacity` most
     recently used results are kept; `hits` counts the tasks answered without running.
+
+    It also remembers the poses that Checks bring back, by genome and configuration (the
+    `capacity` latest), and attaches them to the Matches it sends on (`Match.poses`).
     """
 
     def __init__(self, inner: Evaluator, capacity: int = 50_000) -> None:
         self.inner, self.capacity, self.hits = inner, capacity, 0
         self._results: OrderedDict[Job, Result] = OrderedDict()
+        self._poses: OrderedDict[tuple[Genome, Any], Pose] = OrderedDict()
+
+    def _posed(self, task: Job) -> Job:
+        """`task` with the poses known for its genomes."""
+        if not isinstance(task, Match):
+            return task
+        a, b = (None if g is None else self._poses.get((g, task.config)) for g in (task.a, task.b))
+        return replace(task, poses=(a, b)) if a or b else task
+
+    def _remember(self, task: Job, result: Result) -> None:
+        pose = getattr(result, "pose", None)
+        if isinstance(task, Check) and pose is not None:
+            self._poses[(task.genome, task.config)] = pose
+            while len(self._poses) > self.capacity:
+                self._poses.popitem(last=False)
 
     def evaluate(self, tasks: Sequence[Job], progress: ProgressCallback | None = None) -> list[Result]:
         todo = list(dict.fromkeys(t for t in tasks if t not in self._results))
@@ -333,8 +363,9 @@ class CachingEvaluator:
             if progress is not None:
                 progress(known + done, len(tasks))
 
-        for task, result in zip(todo, self.inner.evaluate(todo, forward) if todo else []):
+        for task, result in zip(todo, self.inner.evaluate([self._posed(t) for t in todo], forward) if todo else []):
             self._results[task] = result
+            self._remember(task, result)
         results = []
         for t in tasks:
             self._results.move_to_end(t)

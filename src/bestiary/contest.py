@@ -421,6 +421,23 @@ class Prepared:
     qpos: np.ndarray | None = None
     cost: int = 0
 
+    @property
+    def pose(self) -> Pose:
+        """What this preparation leaves for the creature's contests, as plain data."""
+        return Pose(self.reason, self.ended, self.qpos, self.cost)
+
+
+@dataclass(frozen=True, eq=False)
+class Pose:
+    """A preparation without its phenotype (`Prepared.pose`): small plain data that travels with
+    a genome's contest jobs (`compute.Match.poses`), so that a process which did not prepare the
+    genome itself takes it over (`adopt`) instead of repelling and relaxing it again."""
+
+    reason: str | None
+    ended: Ended | None
+    qpos: np.ndarray | None
+    cost: int
+
 
 _PREPARED: OrderedDict[tuple[Genome, ContestConfig], Prepared] = OrderedDict()
 PREPARED_CAPACITY = 4096  # genomes kept per process (the one-to-beat of a generation is the usual hit)
@@ -440,6 +457,19 @@ def prepare(creature: Genome | Phenotype, config: ContestConfig) -> Prepared:
     else:
         _PREPARED.move_to_end(key)
     return found
+
+
+def adopt(genome: Genome, config: ContestConfig, pose: Pose) -> None:
+    """Keep `pose`, prepared from `genome` under `config` by another process, as this process's
+    preparation of it; only development (cheap) runs here. Preparation is deterministic, so the
+    contests that follow are those this process would hold after preparing the genome itself."""
+    key = (genome, _preparation_config(config))
+    if key in _PREPARED:
+        return
+    phenotype = _develop(genome)[0]
+    _PREPARED[key] = Prepared(phenotype, pose.reason, pose.ended, pose.qpos, pose.cost)
+    while len(_PREPARED) > PREPARED_CAPACITY:
+        _PREPARED.popitem(last=False)
 
 
 def _preparation_config(config: ContestConfig) -> ContestConfig:
