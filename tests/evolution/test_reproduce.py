@@ -125,3 +125,20 @@ def test_next_generation_is_a_function_of_seed_generation_and_species():
     assert [c.genome for c in breed(members)] == [c.genome for c in breed(species(12))]
     assert [c.genome for c in breed(members, generation=2)] != [c.genome for c in breed(members)]
     assert [c.genome for c in breed(members, s=1)] != [c.genome for c in breed(members)]
+
+
+def test_bred_genomes_are_exactly_what_their_stored_text_decodes_to():
+    # the run loop breeds from the genomes it just stored without decoding them again
+    # (evolution/run.py): that is only the same as a resumed run if decoding gives them back
+    # with the same values and types, e.g. no numpy scalar where a decoded genome has a float
+    from bestiary.store import decode_genome, encode_genome
+
+    members, seen = species(5, n=30), 0
+    for generation in range(1, 6):
+        members = breed(members, generation)
+        for k, m in enumerate(members):
+            back = decode_genome(encode_genome(m.genome))
+            assert back == m.genome and repr(back) == repr(m.genome)
+            m.fitness, m.viable, m.parts = 0.1 + (k * 7919 % 13) / 13, True, 1
+            seen += m.operator in (Operator.ASEXUAL, Operator.CROSSOVER, Operator.GRAFT)
+    assert seen > 100  # mutated and mated children, not only survivors

@@ -49,7 +49,7 @@ import secrets
 import shutil
 import sqlite3
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from datetime import datetime
 from pathlib import Path
 from typing import Any
@@ -378,8 +378,11 @@ def _continue(path: Path, evaluator: Evaluator | None, progress: Progress | None
                 rows = _rows(g, members, contests, rounds, time.perf_counter() - started, config.task)
                 store.write_generation(*rows)
                 # Breed from what was stored, so an uninterrupted run and a resumed one read
-                # the same data.
-                members = _load_population(store, g, config)
+                # the same data. The genomes just encoded are reused rather than decoded again
+                # (a second a generation at 2 x 300): decoding their text gives them back
+                # exactly (tests/evolution/test_reproduce.py).
+                encoded = {row["genome"]: m.genome for row, m in zip(rows[2], (m for sp in members for m in sp))}
+                members = _load_population(store, g, config, encoded)
                 hall.add(store, g)
                 progress.generation(_metrics_entry(rows[0], rows[1]))
         finally:
@@ -574,14 +577,18 @@ def _rows(generation: int, members: list[list[Individual]], contests: list[dict[
     return generation_row, species_rows, individuals, contests
 
 
-def _load_population(store: Store, generation: int, config: RunConfig) -> list[list[Individual]]:
-    """The evaluated members of a stored generation, as the loop left them."""
+def _load_population(store: Store, generation: int, config: RunConfig,
+                     decoded: Mapping[str, Genome] | None = None) -> list[list[Individual]]:
+    """The evaluated members of a stored generation, as the loop left them. `decoded`: genomes
+    already known by their stored text, used instead of decoding it again."""
     members: list[list[Individual]] = [[] for _ in range(config.species)]
+    decoded = decoded or {}
     for row in store.table("individuals", generation):
         viable = bool(row["viable"])
         standing = None if row["standing"] is None else Standing(row["standing"])
+        genome = decoded.get(row["genome"]) if isinstance(row["genome"], str) else None
         members[row["species"]].append(Individual(
-            store.decode(row), Operator(row["operator"]), (row["parent_a"], row["parent_b"]),
+            genome or store.decode(row), Operator(row["operator"]), (row["parent_a"], row["parent_b"]),
             viable=viable, viability=None if viable else row["reason"], parts=row["parts"],
             fitness=row["fitness"], standing=standing, reason=row["reason"], contests=row["contests"]))
     if any(len(m) != config.population for m in members):
