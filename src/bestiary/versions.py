@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from importlib import metadata
 
-PHYSICS_VERSION = 3  # 3: stiffer world contacts (benchmarks/PHYSICS.md, section 5), pyramidal cones, solver tolerance 1e-6
+PHYSICS_VERSION = 4  # 3: stiffer world contacts (benchmarks/PHYSICS.md, section 5), pyramidal cones, solver tolerance 1e-6; 4: held interpenetration guard
 
 _LIBRARIES = ("mujoco", "numba", "numpy")
 

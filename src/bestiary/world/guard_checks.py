@@ -3,7 +3,7 @@
 `check` runs on the state after every mj_step1: every step the motion bits of each creature
 (finite state, root speed and spin, every part's fastest corner); every `GuardConfig.interval`
 steps, outside REPEL, `_slow_checks`: kinetic energy, the passive energy guard and rest
-(PASSIVE), the energy balance and stillness (ACTIVE). MuJoCo's warning counters are read by the
+(PASSIVE), the energy balance, held interpenetration and stillness (ACTIVE). MuJoCo's warning counters are read by the
 loop itself (world.mjdata.warned).
 
 Compiled code of the loop (world.loop: how it is compiled and cached).
@@ -15,7 +15,15 @@ import numba
 import numpy as np
 
 from bestiary.world.energy import energy
-from bestiary.world.guards import ENERGY_LEAK, NON_FINITE, PASSIVE_LEAK, TOO_ENERGETIC, TOO_FAST, TOO_SPINNING
+from bestiary.world.guards import (
+    ENERGY_LEAK,
+    NON_FINITE,
+    PASSIVE_LEAK,
+    TOO_DEEP,
+    TOO_ENERGETIC,
+    TOO_FAST,
+    TOO_SPINNING,
+)
 from bestiary.world.mjdata import point_velocity
 from bestiary.world.tables import (
     _ANCHOR_STEP,
@@ -36,6 +44,7 @@ from bestiary.world.tables import (
     _K_V0,
     _K_V1,
     _KCOLS,
+    _MAXDEPTH,
     _MAXKIN,
     _MAXSPEED,
     _MAXSPIN,
@@ -51,6 +60,8 @@ from bestiary.world.tables import (
     _PEAK,
     _REST,
     _S_ANCHOR,
+    _S_DEEP,
+    _S_HELD,
     _S_KIN,
     _S_LOW,
     _S_MOTOR,
@@ -153,6 +164,14 @@ def _slow_checks(buf, I, F, S, mode, step):
         S[_PEAK] = max(S[_PEAK], rise)
         if rise > F[_BALANCE] + F[_FRACTION] * abs(S[motor + c]) / F[cmass + c]:
             status |= ENERGY_LEAK << (8 * c)
+        # held interpenetration: deeper than max_penetration into the ground or the cube (as
+        # the last step's contacts had it, world.sensors) at two slow checks in a row
+        if S[I[_S_DEEP] + c] > F[_MAXDEPTH]:
+            if S[I[_S_HELD] + c] > 0.0:
+                status |= TOO_DEEP << (8 * c)
+            S[I[_S_HELD] + c] = 1.0
+        else:
+            S[I[_S_HELD] + c] = 0.0
     if _displacement(buf, I, F, S, False) > F[_STILL]:
         _displacement(buf, I, F, S, True)
         S[_ANCHOR_STEP] = step

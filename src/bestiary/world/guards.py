@@ -19,7 +19,10 @@ Every `interval` steps:
   by more than `balance_tolerance` J per kg of its own mass (plus `balance_fraction` of its
   motors' work per kg, 0 by default), measured from the balance's lowest value so far: the
   integrator on its own only dissipates, and that must not hide a later gain. Applied forces
-  (xfrc_applied, qfrc_applied) are no honest source: energy through them is a leak.
+  (xfrc_applied, qfrc_applied) are no honest source: energy through them is a leak;
+- contest: held interpenetration. A part deeper than `max_penetration` into the ground or the
+  cube at two slow checks in a row. MuJoCo's contacts are soft: an impact sinks a part by up to
+  v x 4 ms for a few steps, which is allowed; a part held that deep is not.
 
 MuJoCo's warning counters (bad qacc etc.) are checked by the compiled loop after every
 mj_step1 and mj_step2; a raised warning stops the phase (`warning_reason` names it).
@@ -46,6 +49,7 @@ TOO_SPINNING = 4
 TOO_ENERGETIC = 8
 ENERGY_LEAK = 16
 PASSIVE_LEAK = 32
+TOO_DEEP = 64
 
 # A loop result holds creature c's guard bits at bits 8c..8c+7 (world.loop.Ticker.bits)
 BITS_PER_CREATURE = 8
@@ -58,6 +62,7 @@ _REASONS = {
     TOO_ENERGETIC: "absurd kinetic energy",
     ENERGY_LEAK: "energy leak (gained more energy than its motors supplied)",
     PASSIVE_LEAK: "energy leak (passive creature gained energy)",
+    TOO_DEEP: "held interpenetration (a part stayed deeper than max_penetration in the ground or the cube)",
 }
 
 
@@ -81,6 +86,8 @@ class GuardConfig:
     balance_tolerance (J/kg) and balance_fraction: contest energy-balance slack (honest creatures'
         balance rose at most 0.01 J/kg with their brains, 0.6 J/kg with saturated oscillators;
         a lift of 1.05 x weight adds about 2.5 J/kg a second: benchmarks/PHYSICS.md).
+    max_penetration (m): how deep a part may be in the ground or the cube at two slow checks in a
+        row (impacts sink deeper for a few steps; held loads stay within 7 mm: benchmarks/PHYSICS.md).
     interval (steps): how often the slower checks run.
     """
 
@@ -90,6 +97,7 @@ class GuardConfig:
     passive_tolerance: float = bounded(0.05, 0.0, 1e6)
     balance_tolerance: float = bounded(1.0, 0.0, 1e6)
     balance_fraction: float = bounded(0.0, 0.0, 1.0)
+    max_penetration: float = bounded(0.02, 0.0, 10.0)
     interval: int = bounded(25, 1, 1000, integer=True)
 
     def __post_init__(self) -> None:

@@ -33,6 +33,7 @@ from bestiary.world.tables import (
     _B_SUBCOM,
     _B_XMAT,
     _B_XPOS,
+    _C_DIST,
     _C_EXCLUDE,
     _C_FRAME,
     _C_GEOM,
@@ -40,6 +41,7 @@ from bestiary.world.tables import (
     _K_OPP,
     _K_SENS,
     _KCOLS,
+    _NCRE,
     _NPARTS,
     _O_CRE,
     _O_GEOMPART,
@@ -50,6 +52,7 @@ from bestiary.world.tables import (
     _P_Q,
     _P_ROW,
     _PCOLS,
+    _S_DEEP,
     _S_TOUCH,
 )  # fmt: skip
 
@@ -112,9 +115,11 @@ def sense(buf, cf, ci, ncon, I, S, fa, fb):
     n_parts = I[_NPARTS]
     xpos, xmat, qpos, subcom = I[_B_XPOS], I[_B_XMAT], I[_B_QPOS], I[_B_SUBCOM]
     parts, geom_part, cre, cube = I[_O_PARTS], I[_O_GEOMPART], I[_O_CRE], I[_CUBE]
-    touch = I[_S_TOUCH]
+    touch, deep = I[_S_TOUCH], I[_S_DEEP]
     for k in range(6 * n_parts):
         S[touch + k] = -1.0
+    for c in range(I[_NCRE]):
+        S[deep + c] = 0.0
     g_col, x_col, f_col = I[_C_GEOM], I[_C_EXCLUDE], I[_C_FRAME]
     for i in range(ncon):
         if ci[i, x_col] != 0:  # a contact MuJoCo does not turn into forces
@@ -128,6 +133,10 @@ def sense(buf, cf, ci, ncon, I, S, fa, fb):
             if p < 0:
                 continue
             row = parts + _PCOLS * p
+            other = ci[i, g_col + 1 - side]
+            if other >= 0 and I[geom_part + other] < 0:  # the ground or the cube: how deep (guard_checks)
+                c = I[row + _P_CRE]
+                S[deep + c] = max(S[deep + c], -cf[i, _C_DIST])
             sign = 1.0 if side == 0 else -1.0
             r = xmat + 9 * I[row + _P_BODY]
             face = _face(buf, r, sign * nx, sign * ny, sign * nz, I[row + _P_MIRROR] != 0)

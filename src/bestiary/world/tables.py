@@ -41,15 +41,16 @@ WARNED = REST << 2  # MuJoCo raised a warning (see guards.warning_reason)
  _C_GEOM, _C_EXCLUDE, _C_FRAME,
  _O_PARTS, _O_GEOMPART, _O_CRE, _O_OWNER, _O_ROOTID,
  _F_BMASS, _F_BINERTIA, _F_HALF, _F_CMASS, _F_ARMATURE, _F_DAMPING, _F_REACH,
- _S_WORK, _S_MOTOR, _S_OWN0, _S_KIN, _S_POT, _S_QUIET, _S_ANCHOR, _S_TOUCH, _S_MOM, _S_LOW, _PROJECT,
- _IHEADER) = range(49)  # fmt: skip
+ _S_WORK, _S_MOTOR, _S_OWN0, _S_KIN, _S_POT, _S_QUIET, _S_ANCHOR, _S_TOUCH, _S_MOM, _S_LOW, _S_DEEP, _S_HELD,
+ _PROJECT, _IHEADER) = range(51)  # fmt: skip
+_C_DIST = 0  # the contact view's column of `dist` (world.mjdata.contact_views starts at it)
 # part table columns
 _P_BODY, _P_CRE, _P_ROW, _P_MIRROR, _P_Q, _PCOLS = 0, 1, 2, 3, 4, 7
 # creature table columns
 _K_Q0, _K_Q1, _K_V0, _K_V1, _K_A0, _K_A1, _K_OPP, _K_SENS, _K_EFF, _K_ROOT, _KCOLS = range(11)
 # float table header
 (_DT, _MAXSPEED, _MAXSPIN, _MAXKIN, _PASSIVE, _BALANCE, _FRACTION, _STILL, _REST, _GRAVITY,
- _GRAVITY_NOW, _FHEADER) = range(12)  # fmt: skip
+ _GRAVITY_NOW, _MAXDEPTH, _FHEADER) = range(13)  # fmt: skip
 # state header
 _ANCHOR_STEP, _PEAK, _SHEADER = 0, 1, 2
 
@@ -124,15 +125,16 @@ def pack(
     f_head[_MAXKIN], f_head[_PASSIVE] = guard.max_kinetic, guard.passive_tolerance
     f_head[_BALANCE], f_head[_FRACTION] = guard.balance_tolerance, guard.balance_fraction
     f_head[_STILL], f_head[_REST] = still_distance, relax_rest
+    f_head[_MAXDEPTH] = guard.max_penetration
     f_head[_GRAVITY] = f_head[_GRAVITY_NOW] = -float(model.opt.gravity[2])
     at_f = _FHEADER
     for slot, section in zip(range(_F_BMASS, _F_REACH + 1), sections_f):
         header[slot] = at_f
         at_f += len(section)
 
-    sizes = [n_cre, n_cre, n_cre, n_cre, n_cre, n_cre, 24 * n_parts, 6 * n_parts, 9 * n_cre, n_cre]
+    sizes = [n_cre, n_cre, n_cre, n_cre, n_cre, n_cre, 24 * n_parts, 6 * n_parts, 9 * n_cre, n_cre, n_cre, n_cre]
     at_s = _SHEADER
-    for slot, size in zip(range(_S_WORK, _S_LOW + 1), sizes):
+    for slot, size in zip(range(_S_WORK, _S_HELD + 1), sizes):
         header[slot] = at_s
         at_s += size
     return np.concatenate([header, *sections_i]), np.concatenate([f_head, *sections_f]), np.zeros(at_s)
