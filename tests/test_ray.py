@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import ctypes
 import os
-import signal
-import sqlite3
 import subprocess
 import sys
 import time
@@ -271,7 +269,7 @@ def test_a_node_with_other_versions_is_refused_in_one_line(address, monkeypatch)
     assert f"mujoco 9.9.9 -> {real()['mujoco']}" in message and "127.0.0.1" in message
 
 
-def test_driver_killed_mid_run_resumes_on_ray_exactly(address, tmp_path):
+def test_driver_killed_mid_run_resumes_on_ray_exactly(address, tmp_path, kill_mid_run):
     config = replace(SMALL, generations=6)
     whole = evolve(config, tmp_path / "whole", evaluator=SerialEvaluator(fake_task))
     config_io.save(config, tmp_path / "config.toml")
@@ -285,23 +283,7 @@ def test_driver_killed_mid_run_resumes_on_ray_exactly(address, tmp_path):
     )
     child = subprocess.Popen([sys.executable, "-c", script, ROOT, str(tmp_path / "config.toml"), str(out), address],
                              stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 90
-    complete = -1
-    while time.monotonic() < deadline and child.poll() is None:
-        if (out / "run.db").exists():
-            try:
-                with sqlite3.connect(out / "run.db", timeout=1) as db:
-                    complete = db.execute("SELECT COUNT(*) FROM generations").fetchone()[0]
-            except sqlite3.OperationalError:
-                pass
-        if complete >= 2:
-            time.sleep(0.1)  # into the next generation
-            break
-        time.sleep(0.02)
-    assert child.poll() is None, child.stderr.read().decode()
-    os.kill(child.pid, signal.SIGKILL)
-    child.wait()
-    child.stderr.close()
+    kill_mid_run(child, out, timeout=90, settle=0.1)  # into the next generation
     assert 2 <= open_run(out).generations < config.generations
     with RayEvaluator(address, fake_task) as evaluator:
         resumed = resume(out, evaluator=evaluator)

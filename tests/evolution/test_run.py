@@ -108,7 +108,7 @@ def test_a_different_seed_gives_a_different_run(tmp_path):
     assert snapshot(a.path)["individuals"] != snapshot(b.path)["individuals"]
 
 
-def test_run_killed_mid_generation_and_resumed_equals_an_uninterrupted_one(tmp_path):
+def test_run_killed_mid_generation_and_resumed_equals_an_uninterrupted_one(tmp_path, kill_mid_run):
     config = replace(SMALL, generations=7)
     whole = run_serial(tmp_path, config, name="whole")
     config_io.save(config, tmp_path / "config.toml")
@@ -122,23 +122,7 @@ def test_run_killed_mid_generation_and_resumed_equals_an_uninterrupted_one(tmp_p
     )
     child = subprocess.Popen([sys.executable, "-c", script, ROOT, str(tmp_path / "config.toml"), str(out)],
                              stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 60
-    complete = -1
-    while time.monotonic() < deadline and child.poll() is None:
-        if (out / "run.db").exists():
-            try:
-                with sqlite3.connect(out / "run.db", timeout=1) as db:
-                    complete = db.execute("SELECT COUNT(*) FROM generations").fetchone()[0]
-            except sqlite3.OperationalError:
-                pass
-        if complete >= 2:
-            time.sleep(0.15)  # into the middle of the next generation
-            break
-        time.sleep(0.02)
-    assert child.poll() is None, child.stderr.read().decode()
-    os.kill(child.pid, signal.SIGKILL)
-    child.wait()
-    child.stderr.close()
+    kill_mid_run(child, out, timeout=60, settle=0.15)  # into the next generation
     interrupted = open_run(out)
     assert 2 <= interrupted.generations < config.generations
     resumed = resume(out, evaluator=SerialEvaluator(fake_task))
