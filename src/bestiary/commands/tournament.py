@@ -105,6 +105,22 @@ def _evaluator(evaluator: EvaluatorKind | None, address: str | None) -> Iterator
             pool.close()
 
 
+@contextmanager
+def _one_line_errors(cache: Path, writing: str, *errors: type[Exception]) -> Iterator[None]:
+    """Play contests with their failures as one-line errors: any of `errors` as it says, an
+    OSError after `writing` (what was being written), and Ctrl-C naming the results file `cache`
+    that the same command continues from."""
+    try:
+        yield
+    except errors as e:
+        raise fail(str(e)) from None
+    except OSError as e:
+        raise fail(f"{writing}: {e}") from None
+    except KeyboardInterrupt:
+        raise fail(f"interrupted; the same command continues (results so far are in {cache})",
+                   EXIT_INTERRUPTED) from None
+
+
 def tournament_command(
     sources: Annotated[list[Path], typer.Argument(help="Genome files, example:NAMEs and run directories (a run "
                                                   "brings the champion of each species).", show_default=False)],
@@ -151,17 +167,10 @@ def tournament_command(
         raise fail(f"SOURCES: a tournament needs at least 2 creatures, got {len(field)}", EXIT_USAGE)
     cache = cache if cache is not None else output.with_name("tournament.db")
     with common.OutputFile(output, "--output") as target:
-        try:
-            with _evaluator(evaluator, address) as pool, _Bar("contests") as bar:
-                result = tournament(field, config, jitters=jitters, cache=cache, workers=workers, evaluator=pool,
-                                    progress=bar)
-        except ClusterError as e:
-            raise fail(str(e)) from None
-        except OSError as e:
-            raise fail(f"--cache: {e}") from None
-        except KeyboardInterrupt:
-            raise fail(f"interrupted; the same command continues (results so far are in {cache})",
-                       EXIT_INTERRUPTED) from None
+        with (_one_line_errors(cache, "--cache", ClusterError), _evaluator(evaluator, address) as pool,
+              _Bar("contests") as bar):
+            result = tournament(field, config, jitters=jitters, cache=cache, workers=workers, evaluator=pool,
+                                progress=bar)
         _print_standings(result)
         target.write(lambda path: draw_matrix(result, path))
     note(f"wrote {output}; {result.contests} contests, {result.played} played, the rest from {cache}")
@@ -225,18 +234,11 @@ def analyze_command(
     if species[0] == species[1]:
         raise fail(f"--species: {species[0]} twice; give two different species", EXIT_USAGE)
     config = _contest_config(opened.config.contest, seconds)
-    try:
-        with _evaluator(evaluator, address) as pool, _Bar("contests") as bar:
+    with _one_line_errors(run / CACHE_NAME, f"{run}: cannot write the analysis", StoreError, ValueError):
+        with _evaluator(evaluator, address) as pool, _Bar("contests") as bar:  # a ClusterError is a ValueError
             result = analyze(opened, every, species, config, jitters, workers, evaluator=pool, progress=bar,
                              figures=False)
         drawn = write(result, run / FIGURES_DIR, name=run.resolve().name)
-    except (StoreError, ValueError) as e:  # a ClusterError is a ValueError
-        raise fail(str(e)) from None
-    except OSError as e:
-        raise fail(f"{run}: cannot write the analysis: {e}") from None
-    except KeyboardInterrupt:
-        raise fail(f"interrupted; the same command continues (results so far are in {run / CACHE_NAME})",
-                   EXIT_INTERRUPTED) from None
     _print_analysis(result)
     done = "wrote" if drawn else "up to date:"
     note(f"{done} {run / FIGURES_DIR}/ (ciao, master, dominance, panel .png; analysis.json); "
