@@ -17,7 +17,7 @@ import secrets
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import typer
 from rich.console import Console
@@ -129,6 +129,30 @@ def _pydantic_input(e: Exception) -> tuple[Any, str | None]:
     except Exception:
         first = None
     return (first.get("input"), first.get("type")) if isinstance(first, dict) else (None, None)
+
+
+# --- watching a run while it goes on: --follow, --interval ---
+
+INTERVAL = (0.1, 3600.0)  # s: the range of --interval
+DEFAULT_INTERVAL = 2.0  # s
+
+
+def check_interval(value: float) -> float:
+    """--interval as given, or a usage error naming it, the value and the range."""
+    low, high = INTERVAL
+    if not low <= value <= high:
+        raise typer.BadParameter(f"{value:g} is outside [{low:g}, {high:g}] seconds", param_hint="--interval")
+    return value
+
+
+def follow_option(meanwhile: str) -> Any:
+    """The --follow/-f flag of a command that keeps watching a run while `evolve` or `resume`
+    writes it: `meanwhile` says what the command does meanwhile (for its help)."""
+    return typer.Option("--follow", "-f", help=f"{meanwhile}; stop when the run is complete, or on Ctrl-C.")
+
+
+Interval = Annotated[float, typer.Option(help="With --follow: seconds between looks at run.db.",
+                                         callback=check_interval)]  # = DEFAULT_INTERVAL
 
 
 # --- files a command writes ---

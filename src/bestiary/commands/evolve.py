@@ -41,7 +41,6 @@ from bestiary.commands.cluster import (
 )
 from bestiary.commands.common import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_USAGE, fail, note
 from bestiary.commands.contest import TaskName
-from bestiary.commands.report import check_interval
 from bestiary.evolution.config import RunConfig
 from bestiary.evolution.patterns import Pattern
 from bestiary.evolution.run import Progress
@@ -198,11 +197,9 @@ def resume_command(
 
 def status_command(
     run: RunDir,
-    follow: Annotated[bool, typer.Option("--follow", "-f", help="Keep watching: show each generation as it "
-                                         "completes (run.db read-only, while `evolve` or `resume` writes it); "
-                                         "stop when the run is complete, or on Ctrl-C.")] = False,
-    interval: Annotated[float, typer.Option(help="With --follow: seconds between looks at run.db.",
-                                            callback=check_interval)] = 2.0,
+    follow: Annotated[bool, common.follow_option("Keep watching: show each generation as it completes (run.db "
+                                                 "read-only, while `evolve` or `resume` writes it)")] = False,
+    interval: common.Interval = common.DEFAULT_INTERVAL,
 ) -> None:
     """Show a run's configuration and a table of its generations."""
     from bestiary.store import StoreError

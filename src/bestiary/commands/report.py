@@ -10,15 +10,6 @@ import typer
 from bestiary.commands import common
 
 REFRESH = 10.0  # s: how often a page written with --follow reloads itself while the run goes on
-INTERVAL = (0.1, 3600.0)  # s: the range of --interval (here and `status --follow`)
-
-
-def check_interval(value: float) -> float:
-    """--interval as given, or a usage error naming it, the value and the range."""
-    low, high = INTERVAL
-    if not low <= value <= high:
-        raise typer.BadParameter(f"{value:g} is outside [{low:g}, {high:g}] seconds", param_hint="--interval")
-    return value
 
 
 def register(app: typer.Typer) -> None:
@@ -38,11 +29,9 @@ def report_command(
     size: Annotated[str, typer.Option(help="Video size, WIDTHxHEIGHT in pixels.")] = "320x240",
     videos: Annotated[bool, typer.Option(help="Render a video of each champions' contest (the 3D replay "
                                          "and the diagrams are always there).")] = True,
-    follow: Annotated[bool, typer.Option("--follow", "-f", help="Keep the report up to date while the run goes "
-                                         "on (the page reloads itself); stop when the run is complete, or "
-                                         "on Ctrl-C.")] = False,
-    interval: Annotated[float, typer.Option(help="With --follow: seconds between looks at run.db.",
-                                            callback=check_interval)] = 2.0,
+    follow: Annotated[bool, common.follow_option("Keep the report up to date while the run goes on (the page "
+                                                 "reloads itself)")] = False,
+    interval: common.Interval = common.DEFAULT_INTERVAL,
 ) -> None:
     """Write a run's report: index.html with its configuration and table, figures, the champions'
     videos and genomes, a 3D replay of their contests, and the analyses if there are any.
