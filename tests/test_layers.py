@@ -24,7 +24,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("develop",),
     ("brain",),
     ("world",),
-    ("tasks", "contest", "export"),
+    ("tasks", "trial", "contest", "export"),
     ("compute", "store", "cluster"),
     ("evolution",),
     ("tournament", "analysis", "viz"),

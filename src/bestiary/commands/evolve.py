@@ -11,7 +11,7 @@ import math
 import sys
 from contextlib import closing, nullcontext
 from pathlib import Path
-from typing import Annotated, Any, Optional
+from typing import TYPE_CHECKING, Annotated, Any, Optional
 
 import typer
 from rich.console import Group
@@ -43,7 +43,11 @@ from bestiary.commands.common import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_USAGE,
 from bestiary.commands.contest import TaskName
 from bestiary.evolution.config import RunConfig
 from bestiary.evolution.patterns import Pattern
-from bestiary.evolution.run import Progress
+
+if TYPE_CHECKING:
+    from bestiary.evolution.run import Progress
+else:  # the run (and MuJoCo behind it) loads only when a command runs; _Bars has every method anyway
+    Progress = object
 
 RunDir = Annotated[Path, typer.Argument(help="A run directory (holding run.db).", show_default=False)]
 

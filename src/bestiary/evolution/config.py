@@ -34,11 +34,11 @@ import tomli_w
 from bestiary import checks, tasks
 from bestiary.checks import bounded
 from bestiary.cluster import ClusterConfig
-from bestiary.contest import ContestConfig
 from bestiary.evolution.mutate import MutationConfig
 from bestiary.evolution.patterns import RULES, Pattern
 from bestiary.genome.io import is_example
 from bestiary.genome.random import RandomSize
+from bestiary.trial import ContestConfig
 
 
 class ConfigError(checks.Invalid):

@@ -6,8 +6,9 @@
 cube: the contest for the cube of paper §2 (and its solo against a phantom); walk: distance
 walked on flat ground, alone; swim: distance swum in water, alone.
 
-This registry is the one list of tasks. Importing it is light (the CLI lists the names without
-loading MuJoCo); a task's module is imported when the task is first asked for.
+This registry is the one list of tasks. Importing it is light (the CLI lists the names, and a
+configuration's task is checked, without loading MuJoCo); a task's module is imported when the
+task is first asked for.
 """
 
 from __future__ import annotations
@@ -20,6 +21,9 @@ if TYPE_CHECKING:
 
 _REGISTRY = {"cube": "bestiary.tasks.cube:Cube", "walk": "bestiary.tasks.walk:Walk",
              "swim": "bestiary.tasks.swim:Swim"}  # fmt: skip
+# How many creatures a trial of each takes: the home of each task's `creatures`, here so that a
+# configuration is checked (`problem`) without loading the task's module, nor MuJoCo
+CREATURES: dict[str, tuple[int, ...]] = {"cube": (1, 2), "walk": (1,), "swim": (1,)}
 NAMES: tuple[str, ...] = tuple(_REGISTRY)
 DEFAULT = "cube"
 _TASKS: dict[str, Task] = {}  # name -> the task, once loaded
@@ -41,8 +45,10 @@ def problem(name: object, creatures: int | None = None) -> str | None:
     field's name ("'fly' is not one of cube, walk, swim"), or None."""
     if not isinstance(name, str) or name not in _REGISTRY:
         return _unknown(name)
-    allowed = get(name).creatures
-    if creatures is not None and creatures not in allowed:
+    if creatures is None:
+        return None
+    allowed = CREATURES[name] if name in CREATURES else get(name).creatures
+    if creatures not in allowed:
         return f"{name!r} takes {' or '.join(map(str, allowed))} creature{'s' if max(allowed) > 1 else ''}, not {creatures}"
     return None
 
@@ -51,4 +57,4 @@ def _unknown(name: object) -> str:
     return f"{name!r} is not one of {', '.join(NAMES)}"
 
 
-__all__ = ["DEFAULT", "NAMES", "get", "problem"]
+__all__ = ["CREATURES", "DEFAULT", "NAMES", "get", "problem"]

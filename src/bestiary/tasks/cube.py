@@ -19,6 +19,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from bestiary.tasks import CREATURES
 from bestiary.tasks.base import Measure, ScoreKind, Task, World
 from bestiary.world import arena
 
@@ -73,7 +74,7 @@ class Cube(Task):
 
     name = "cube"
     scene = arena.CUBE_SCENE
-    creatures = (1, 2)
+    creatures = CREATURES["cube"]
     score_kind = ScoreKind("distance to the cube", "m", lower_is_better=True)
     fitness_label = "relative fitness"
     relative = True

@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 
+from bestiary.tasks import CREATURES
 from bestiary.tasks.base import ScoreKind
 from bestiary.tasks.travel import Travel
 from bestiary.world import arena
@@ -32,6 +33,7 @@ class Swim(Travel):
     """Distance swum in water."""
 
     name = "swim"
+    creatures = CREATURES["swim"]
     scene = arena.Scene(ground=False, cube=False, gravity=0.0, density=WATER_DENSITY, viscosity=WATER_VISCOSITY)
     score_kind = ScoreKind("distance swum", "m", lower_is_better=False)
     fitness_label = "fitness (distance swum, m)"

@@ -39,7 +39,6 @@ def centre(world: World, k: int, height: float | None, placement_seed: int | Non
 class Travel(Task):
     """Distance travelled by the centre of mass, alone (module docstring)."""
 
-    creatures = (1,)
     start_height: ClassVar[float | None] = None  # m: the start's centre of mass; None: lowest corner on the ground
 
     @staticmethod

@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from bestiary.tasks import CREATURES
 from bestiary.tasks.base import ScoreKind
 from bestiary.tasks.travel import Travel
 from bestiary.world import arena
@@ -20,6 +21,7 @@ class Walk(Travel):
     """Distance walked on flat ground."""
 
     name = "walk"
+    creatures = CREATURES["walk"]
     scene = arena.Scene(ground=True, cube=False)
     score_kind = ScoreKind("distance walked", "m", lower_is_better=False)
     fitness_label = "fitness (distance walked, m)"

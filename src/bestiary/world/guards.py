@@ -1,9 +1,9 @@
 """Guards against numerical blow-ups and energy leaks (paper §6: evolution exploits every leak).
 
-This module holds what the guards are: their thresholds (`GuardConfig`), their bits and
-reasons. Their compiled code is world.guard_checks (energies in world.energy), run inside the
-loop of world.loop every step; an offending creature is disqualified with the reason and
-nothing is reset or raised.
+This module holds what the guards are: their thresholds (`GuardConfig`, at home in
+world.guard_config, free of MuJoCo), their bits and reasons. Their compiled code is
+world.guard_checks (energies in world.energy), run inside the loop of world.loop every step; an
+offending creature is disqualified with the reason and nothing is reset or raised.
 
 Every step, per creature: qpos and qvel finite; the root's linear speed, and the speed of every
 part's fastest corner, below `max_speed` (a part faster than that could pass through the cube);
@@ -34,13 +34,10 @@ constraint (contact, joint limit) energy is not counted.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import mujoco
 import numpy as np
 
-from bestiary import checks
-from bestiary.checks import bounded
+from bestiary.world.guard_config import GuardConfig  # noqa: F401  (its home; imported from here too)
 
 # Per-creature guard bits
 NON_FINITE = 1
@@ -72,36 +69,6 @@ def reason(bits: int) -> str:
         if bits & bit:
             return text
     raise ValueError(f"bits: {bits} holds no guard bit")
-
-
-@dataclass(frozen=True)
-class GuardConfig:
-    """Guard thresholds (SI units) and how often the slower checks run.
-
-    max_speed (m/s): the root's linear speed; free fall from 10 m reaches 14 m/s.
-    max_spin (rad/s): the root's spin and every joint rate; motors alone top out at
-        build.MAX_JOINT_SPEED = 20 rad/s.
-    max_kinetic (J/kg): kinetic energy per unit mass of a creature (an rms speed of 30 m/s).
-    passive_tolerance (J/kg): relaxation energy slack (1 mm of height is 0.0098 J/kg).
-    balance_tolerance (J/kg) and balance_fraction: contest energy-balance slack (honest creatures'
-        balance rose at most 0.01 J/kg with their brains, 0.6 J/kg with saturated oscillators;
-        a lift of 1.05 x weight adds about 2.5 J/kg a second: benchmarks/PHYSICS.md).
-    max_penetration (m): how deep a part may be in the ground or the cube at two slow checks in a
-        row (impacts sink deeper for a few steps; held loads stay within 7 mm: benchmarks/PHYSICS.md).
-    interval (steps): how often the slower checks run.
-    """
-
-    max_speed: float = bounded(50.0, 1e-3, 1e6)
-    max_spin: float = bounded(500.0, 1e-3, 1e6)
-    max_kinetic: float = bounded(450.0, 1e-3, 1e9)
-    passive_tolerance: float = bounded(0.05, 0.0, 1e6)
-    balance_tolerance: float = bounded(1.0, 0.0, 1e6)
-    balance_fraction: float = bounded(0.0, 0.0, 1.0)
-    max_penetration: float = bounded(0.02, 0.0, 10.0)
-    interval: int = bounded(25, 1, 1000, integer=True)
-
-    def __post_init__(self) -> None:
-        checks.enforce(self)
 
 
 def warning_reason(data: mujoco.MjData) -> tuple[str, int, int] | None:

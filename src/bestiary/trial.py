@@ -1,0 +1,101 @@
+"""What decides a trial and how it came out: `ContestConfig`, `Ended`, `ContestResult`.
+
+Plain data with no MuJoCo behind it, so that what only configures, stores or reports trials (the
+run configuration, the CLI) loads without the simulator. The trials themselves are
+bestiary.contest (which re-exports these three, their usual import).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from enum import StrEnum
+
+from bestiary import checks, tasks
+from bestiary.checks import bounded
+from bestiary.genome import bounds
+from bestiary.world.guard_config import GuardConfig
+
+
+@dataclass(frozen=True)
+class ContestConfig:
+    """Everything that decides a contest (SI units); bad values raise checks.Invalid naming
+    every field. The guards' thresholds are the nested `guard` (world.guards.GuardConfig)."""
+
+    seconds: float = bounded(8.0, 0.0, 600.0, open_low=True)  # simulated contest time
+    timestep: float = bounded(0.003, 1e-4, 0.02)  # physics step, s (benchmarks/PHYSICS.md)
+    still_seconds: float = bounded(1.0, 0.0, 600.0)  # end early after this long without movement
+    still_distance: float = bounded(0.01, 0.0, 1.0)  # m: "movement" is any box corner moving further
+    repel_seconds: float = bounded(0.2, 0.0, 10.0)  # viability: passive simulation pushing parts apart
+    interpenetration: float = bounded(0.02, 0.0, 1.0)  # m: deepest own-part overlap tolerated after that
+    relax_seconds: float = bounded(3.0, 0.0, 60.0)  # cap on the relaxation
+    relax_rest: float = bounded(1e-3, 0.0, 100.0)  # J/kg: kinetic energy per unit mass counted as at rest
+    relax_settle: float = bounded(0.2, 0.0, 60.0)  # s the creature must stay at rest to end relaxation
+    max_parts: int = bounded(bounds.MAX_PARTS, 1, 1000, integer=True)
+    max_cost: int | None = bounded(None, 0, None, integer=True, optional=True)  # None: unlimited
+    # None: the paper's exact start; else a seeded jitter of it
+    placement_seed: int | None = bounded(None, 0, None, integer=True, optional=True)
+    guard: GuardConfig = GuardConfig()  # the guards' thresholds (world.guards)
+    task: str = tasks.DEFAULT  # what the trial asks (bestiary.tasks.NAMES)
+
+    def __post_init__(self) -> None:
+        task = tasks.problem(self.task)
+        checks.enforce(self, checks.nested("guard", self.guard, GuardConfig) + ([("task", task)] if task else []))
+
+
+class Ended(StrEnum):
+    """How a trial ended (str-valued, so run.db and JSON keep the words).
+
+    Scored (`scored`): TIME, the whole trial ran; STILL, it ended early after `still_seconds`
+    without movement. Truncated: CUT, the cost budget ran out (or the straggler rule cut it), so
+    nothing was scored. Invalid: NOT_VIABLE, a creature failed before relaxation (development,
+    part bound, persistent interpenetration); DISQUALIFIED, a guard tripped (or the simulator
+    crashed). The creatures' reasons are `ContestResult.disqualified`."""
+
+    TIME = "time"
+    STILL = "still"
+    CUT = "cut"
+    NOT_VIABLE = "not-viable"
+    DISQUALIFIED = "disqualified"
+
+    @property
+    def scored(self) -> bool:
+        """The trial ran to an end of its own and its creatures were scored."""
+        return self in (Ended.TIME, Ended.STILL)
+
+
+@dataclass(frozen=True)
+class ContestResult:
+    """The outcome of a contest (or of `solo`, whose second entries are placeholders).
+
+    distance: each creature's score in the task's unit (`tasks.get(task).score_kind`; the cube:
+    distance to the cube, m, after the control credit; inf if never scored); reach: the cube's
+    plain shortest distances (the score itself for other tasks); control: the credit
+    subtracted; sim_time: simulated contest seconds; steps: contest physics steps; cost: see the
+    module docstring; task: the task's name; ended: an `Ended` (a plain string naming one is
+    converted).
+    """
+
+    fitness: tuple[float, float]
+    distance: tuple[float, float]
+    disqualified: tuple[str | None, str | None]
+    sim_time: float
+    steps: int
+    ended: Ended
+    cost: int
+    reach: tuple[float, float] = (math.inf, math.inf)
+    control: tuple[float, float] = (0.0, 0.0)
+    solo: bool = False
+    task: str = tasks.DEFAULT
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "ended", Ended(self.ended))
+
+    def to_dict(self) -> dict:
+        """JSON-ready: tuples become lists, infinite distances None."""
+        d = asdict(self)
+        for key in ("distance", "reach"):
+            d[key] = [x if math.isfinite(x) else None for x in d[key]]
+        for key in ("fitness", "disqualified", "control"):
+            d[key] = list(d[key])
+        return d
