@@ -31,7 +31,7 @@ _API = {
     "validate": ("bestiary.genome.validate", "validate"),
     "GenomeError": ("bestiary.genome.validate", "GenomeError"),
     "Brain": ("bestiary.brain", "Brain"),
-    "ContestConfig": ("bestiary.contest", "ContestConfig"),
+    "ContestConfig": ("bestiary.trial", "ContestConfig"),
     "compete": ("bestiary.contest", "contest"),
     "solo": ("bestiary.contest", "solo"),
     "RunConfig": ("bestiary.evolution.config", "RunConfig"),

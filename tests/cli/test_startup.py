@@ -24,10 +24,12 @@ def _loaded_after(code: str) -> list[str]:
     return json.loads(done.stdout.splitlines()[-1])
 
 
-@pytest.mark.parametrize("module", ["bestiary.cli", "bestiary.trial", "bestiary.evolution.config"])
-def test_importing_the_cli_does_not_import_mujoco(module):
-    """The CLI, and what its modules load at import: a trial's and a run's configuration."""
-    assert _loaded_after(f"import {module}") == []
+@pytest.mark.parametrize("code", ["import bestiary.cli", "import bestiary.trial", "import bestiary.evolution.config",
+                                  "import bestiary; bestiary.ContestConfig; bestiary.RunConfig"])
+def test_importing_the_cli_does_not_import_mujoco(code):
+    """The CLI, and what its modules load at import: a trial's and a run's configuration (also
+    through the package's API)."""
+    assert _loaded_after(code) == []
 
 
 @pytest.mark.parametrize("args", [["--help"], ["evolve", "--help"], ["status", "--help"], ["contest", "--help"]])
