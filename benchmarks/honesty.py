@@ -7,9 +7,10 @@
    and without it (what MuJoCo's integrator alone does).
 2. Energy: full contests of honest creatures (random pairs; evolved pairs of a stored run with
    --run; oscillator-driven random pairs): how many the energy guard disqualifies (false
-   positives) and the largest rise of the energy balance (J/kg); then the same contests with a
-   lift of 1.05 x creature a's weight injected at its root: the share caught (disqualified, by
-   whichever guard) within 1 s.
+   positives, by pair index and creature; the passive guard of relaxation apart) and the largest
+   rise of the energy balance (J/kg); then the same contests with a lift of 1.05 x creature a's
+   weight injected at its root: the share caught (disqualified, by whichever guard) within 1 s,
+   and the pairs caught later or never.
 3. Airborne phases of ordinary contests (gravity, ground, cube; the same random pairs, by
    their brains and by oscillators): every stretch of at least 0.1 s in which a creature touches
    nothing but itself, and over it how far its centre-of-mass velocity strays from what gravity
@@ -94,6 +95,11 @@ def momentum(creatures: list) -> None:
                   f" | over 1 cm/s or 0.01 rad/s: {over}/{len(rows)}", flush=True)
 
 
+def _listed(items: list) -> str:
+    """A count and what it counts: '2 [3a, 7b]', or '0'."""
+    return f"{len(items)} [{', '.join(items)}]" if items else "0"
+
+
 def energy(sets: dict, config: C.ContestConfig) -> None:
     print(f"2. energy: the balance guard (tolerance {config.guard.balance_tolerance:g} J/kg), timestep {config.timestep * 1e3:g} ms")
     worlds = []
@@ -107,24 +113,30 @@ def energy(sets: dict, config: C.ContestConfig) -> None:
         c = worlds[-1].creatures[0]
         d.xfrc_applied[c.root, 2] = 1.05 * c.mass * 9.81
 
+    balance, relaxation = guards.reason(guards.ENERGY_LEAK), guards.reason(guards.PASSIVE_LEAK)
     C.Arena.of = of
     try:
         for name, pairs in sets.items():
             t = time.perf_counter()
-            false, peaks, caught, how = 0, [], [], {}
-            for a, b in pairs:
+            false, passive, peaks, caught, how, late = [], [], [], [], {}, []
+            for i, (a, b) in enumerate(pairs):
                 r = C.run_contest(a, b, config)
                 peaks.append(worlds[-1].ticker.balance_peak())
-                false += sum((x or "").startswith("energy") for x in r.disqualified)
+                # the balance guard, and apart from it the passive guard of relaxation (no contest)
+                false += [f"{i}{'ab'[k]}" for k, x in enumerate(r.disqualified) if x == balance]
+                passive += [f"{i}{'ab'[k]}" for k, x in enumerate(r.disqualified) if x == relaxation]
                 r = C.run_contest(a, b, config, on_step=lift)
                 caught.append(r.sim_time if r.disqualified[0] else np.inf)
                 if r.disqualified[0]:
                     how[r.disqualified[0]] = how.get(r.disqualified[0], 0) + 1
+                if caught[-1] > 1.0:
+                    late.append(f"{i}: {caught[-1]:.2f} s")
             caught = np.array(caught)
-            print(f"   {name:18s} {len(pairs):4d} contests: honest creatures disqualified by the energy guard {false}; "
+            print(f"   {name:18s} {len(pairs):4d} contests: honest creatures disqualified by the energy balance "
+                  f"{_listed(false)} (by the passive guard in relaxation {_listed(passive)}); "
                   f"largest balance rise {max(peaks):.3f} J/kg | lift caught within 1 s: {np.mean(caught <= 1.0):.0%} "
-                  f"(median {np.median(caught):.2f} s, worst {caught.max():.2f} s; by {how}) [{time.perf_counter() - t:.0f} s]",
-                  flush=True)
+                  f"(median {np.median(caught):.2f} s, worst {caught.max():.2f} s; by {how}; later: {_listed(late)}) "
+                  f"[{time.perf_counter() - t:.0f} s]", flush=True)
     finally:
         C.Arena.of = saved
 
