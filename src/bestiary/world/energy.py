@@ -99,13 +99,24 @@ def energy(buf, I, F, S):
 
 
 @numba.njit(nogil=True)
-def work(buf, I, F, S):
+def start_velocities(buf, I, vel):
+    """Before mj_step2: each creature's velocities at the step's start, for `work`."""
+    cre, qvel = I[_O_CRE], I[_B_QVEL]
+    for c in range(I[_NCRE]):
+        row = cre + _KCOLS * c
+        for i in range(I[row + _K_V0], I[row + _K_V1]):
+            vel[i] = buf[qvel + i]
+
+
+@numba.njit(nogil=True)
+def work(buf, I, F, S, vel):
     """After mj_step2: the work of every honest force over the step just taken, each force
     times the velocity it produced (the energy balance's budget, module docstring of guards).
 
     Per creature: motors, passive forces, joint damping as the implicit integrator applies it
     (-b v at the new velocity) and constraints (contacts, joint limits). Applied forces (qfrc_applied, xfrc_applied) are not
-    honest sources and are left out: an energy leak through them is what the guard finds."""
+    honest sources and are left out: an energy leak through them is what the guard finds.
+    vel: the velocities at the step's start (`start_velocities`)."""
     cre, qvel, act, qpas, qdmp, qcon = I[_O_CRE], I[_B_QVEL], I[_B_QFRC], I[_B_QPAS], I[_B_QDMP], I[_B_QCON]
     work, motor, damping, dt = I[_S_WORK], I[_S_MOTOR], I[_F_DAMPING], F[_DT]
     for c in range(I[_NCRE]):
@@ -114,9 +125,10 @@ def work(buf, I, F, S):
         total, motors = 0.0, 0.0
         for i in range(v0, v1):
             v = buf[qvel + i]
-            m = buf[act + i] * v
+            u = vel[i]
+            w = 0.5 * (u + v) if u * v < 0.0 else v
+            m = buf[act + i] * w
             motors += m
-            total += m + (buf[qpas + i] - buf[qdmp + i] + buf[qcon + i]) * v - F[damping + i] * v * v
+            total += m + (buf[qpas + i] - buf[qdmp + i] + buf[qcon + i] - F[damping + i] * v) * w
         S[work + c] += total * dt
         S[motor + c] += motors * dt
-

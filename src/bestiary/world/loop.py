@@ -86,7 +86,7 @@ def _make_entries(tag: str):
     docstring; referencing `tag` makes it a closure variable of each)."""
 
     @numba.njit(cache=True)
-    def advance(step1, step2, model, data, ncon, warn, buf, cf, ci, I, F, S, tmp, fa, ia, fb, ib,
+    def advance(step1, step2, model, data, ncon, warn, buf, cf, ci, I, F, S, tmp, vel, fa, ia, fb, ib,
                 mode, step0, n, stop, final):  # fmt: skip
         if len(tag) == 0:
             return 0, 0
@@ -110,12 +110,13 @@ def _make_entries(tag: str):
                     a0, eff = I[row + _K_A0], I[row + _K_EFF]
                     for j in range(I[row + _K_A1] - a0):
                         buf[ctrl + a0 + j] = f[eff + j]
+                energy.start_velocities(buf, I, vel)
             step2(model, data)
             if mjdata.warned(warn):
                 return WARNED, k + 1
             momentum.external(buf, I, F, S)
             if mode == ACTIVE:
-                energy.work(buf, I, F, S)
+                energy.work(buf, I, F, S, vel)
         if final:
             step1(model, data)  # the final state's kinematics, for its guards
             if mjdata.warned(warn):
@@ -207,6 +208,7 @@ class Ticker:
             model, creatures, [(a[2], a[3]) for a in arrays[: len(creatures)]], cube_body, guard, offsets, columns,
             still_distance, still_seconds, relax_rest, relax_settle, conserve_momentum)  # fmt: skip
         self._tmp = np.zeros(15)  # scratch of the momentum projection
+        self._vel = np.zeros(model.nv)  # the joint velocities at a step's start (world.energy.work)
 
     def start(self) -> None:
         """Begin a phase: zero the motor work, energies, anchors and momentum references (the
@@ -223,7 +225,7 @@ class Ticker:
         """Run up to n physics steps (class docstring); (result, steps taken)."""
         ncon, warn = self._struct
         result, done = _advance(mjdata.STEPS[0], mjdata.STEPS[1], self.model._address, self.data._address, ncon, warn,
-                                self.buf, self.cf, self.ci, self.I, self.F, self.S, self._tmp, self.fa, self.ia,
+                                self.buf, self.cf, self.ci, self.I, self.F, self.S, self._tmp, self._vel, self.fa, self.ia,
                                 self.fb, self.ib, mode, step0, n, stop, final)  # fmt: skip
         return int(result), int(done)
 
