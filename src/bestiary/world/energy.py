@@ -118,7 +118,7 @@ def work(buf, I, F, S, vel):
     honest sources and are left out: an energy leak through them is what the guard finds.
     vel: the velocities at the step's start (`start_velocities`)."""
     cre, qvel, act, qpas, qdmp, qcon = I[_O_CRE], I[_B_QVEL], I[_B_QFRC], I[_B_QPAS], I[_B_QDMP], I[_B_QCON]
-    work, motor, damping, dt = I[_S_WORK], I[_S_MOTOR], I[_F_DAMPING], F[_DT]
+    work, motor, damping, dt, armature = I[_S_WORK], I[_S_MOTOR], I[_F_DAMPING], F[_DT], I[_F_ARMATURE]
     for c in range(I[_NCRE]):
         row = cre + _KCOLS * c
         v0, v1 = I[row + _K_V0], I[row + _K_V1]
@@ -130,5 +130,7 @@ def work(buf, I, F, S, vel):
             m = buf[act + i] * w
             motors += m
             total += m + (buf[qpas + i] - buf[qdmp + i] + buf[qcon + i] - F[damping + i] * v) * w
+            if u * v >= 0.0:
+                total -= 0.5 * F[armature + i] * (v - u) * (v - u) / dt
         S[work + c] += total * dt
         S[motor + c] += motors * dt
