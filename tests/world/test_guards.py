@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -198,3 +199,40 @@ def test_a_part_below_the_speed_guard_is_not_caught(kit):
     world.ticker.start()
     result, steps = world.ticker.advance(PASSIVE, 0, 10)
     assert Ticker.bits(result, 0) == 0 and steps == 10
+
+
+# --- the chattering joint (benchmarks/PHYSICS.md, section 2) ---
+
+
+def _chatterer_pair():
+    """The random creature whose chattering joint hid a lift of 1.05 x its weight from the
+    balance when every DOF was credited at its new velocity (it flew to 29 m), and the opponent
+    it met then (honesty.py's random pair 17)."""
+    from bestiary.genome import io
+
+    data = Path(__file__).resolve().parents[1] / "data"
+    return io.load(data / "chatterer.json"), io.load(data / "chatterer-opponent.json")
+
+
+def test_a_lift_hidden_by_a_chattering_joint_is_caught_within_a_second():
+    a, b = _chatterer_pair()
+    honest = run_contest(a, b, ContestConfig())
+    assert honest.disqualified == (None, None) and honest.ended.scored
+    worlds, saved, height = [], C.Arena.of, [0.0]
+
+    def of(phenotypes, cfg):
+        worlds.append(saved(phenotypes, cfg))
+        return worlds[-1]
+
+    def lift(m, d, step):
+        c = worlds[-1].creatures[0]
+        d.xfrc_applied[c.root, 2] = 1.05 * c.mass * 9.81
+        height[0] = max(height[0], float(d.xpos[c.root, 2]))
+
+    C.Arena.of = of
+    try:
+        lifted = run_contest(a, b, ContestConfig(), on_step=lift)
+    finally:
+        C.Arena.of = saved
+    assert lifted.disqualified[0] == guards.reason(guards.ENERGY_LEAK)
+    assert lifted.sim_time <= 1.0 and height[0] < 2.0

@@ -110,13 +110,19 @@ def start_velocities(buf, I, vel):
 
 @numba.njit(nogil=True)
 def work(buf, I, F, S, vel):
-    """After mj_step2: the work of every honest force over the step just taken, each force
-    times the velocity it produced (the energy balance's budget, module docstring of guards).
+    """After mj_step2: the work of every honest force over the step just taken (the energy
+    balance's budget, module docstring of guards), per creature: motors, passive forces, joint
+    damping as the implicit integrator applies it (-b v at the new velocity) and constraints
+    (contacts, joint limits). Applied forces (qfrc_applied, xfrc_applied) are not honest
+    sources and are left out: an energy leak through them is what the guard finds.
 
-    Per creature: motors, passive forces, joint damping as the implicit integrator applies it
-    (-b v at the new velocity) and constraints (contacts, joint limits). Applied forces (qfrc_applied, xfrc_applied) are not
-    honest sources and are left out: an energy leak through them is what the guard finds.
-    vel: the velocities at the step's start (`start_velocities`)."""
+    Each DOF's forces are credited at its new velocity v, less its rotor's share of the
+    integrator's own dissipation, 1/2 a (v - u)^2 / dt with u the velocity at the step's start
+    (`vel`, from `start_velocities`; a lower bound of 1/2 du M du, since M >= diag(armature)).
+    A DOF whose velocity changes sign within the step (a joint chattering from step to step) is
+    credited at the mean velocity (u + v) / 2 instead, which is exact for a constant mass
+    matrix: credit at v there would grow by about a v^2 a step and hide a leak
+    (benchmarks/PHYSICS.md, section 2)."""
     cre, qvel, act, qpas, qdmp, qcon = I[_O_CRE], I[_B_QVEL], I[_B_QFRC], I[_B_QPAS], I[_B_QDMP], I[_B_QCON]
     work, motor, damping, dt, armature = I[_S_WORK], I[_S_MOTOR], I[_F_DAMPING], F[_DT], I[_F_ARMATURE]
     for c in range(I[_NCRE]):

@@ -19,8 +19,9 @@ class GuardConfig:
     max_kinetic (J/kg): kinetic energy per unit mass of a creature (an rms speed of 30 m/s).
     passive_tolerance (J/kg): relaxation energy slack (1 mm of height is 0.0098 J/kg).
     balance_tolerance (J/kg) and balance_fraction: contest energy-balance slack (honest creatures'
-        balance rose at most 0.01 J/kg with their brains, 0.6 J/kg with saturated oscillators;
-        a lift of 1.05 x weight adds about 2.5 J/kg a second: benchmarks/PHYSICS.md).
+        balance rose at most 0.1 J/kg with their brains and 0.3 J/kg evolved, 4 J/kg for a few
+        with every motor a saturated square wave; a lift of 1.05 x weight adds about 2.5 J/kg a
+        second: benchmarks/PHYSICS.md, section 2).
     max_penetration (m): how deep a part may be in the ground or the cube at two slow checks in a
         row (impacts sink deeper for a few steps; held loads stay within 7 mm: benchmarks/PHYSICS.md).
     interval (steps): how often the slower checks run.
@@ -30,7 +31,7 @@ class GuardConfig:
     max_spin: float = bounded(500.0, 1e-3, 1e6)
     max_kinetic: float = bounded(450.0, 1e-3, 1e9)
     passive_tolerance: float = bounded(0.05, 0.0, 1e6)
-    balance_tolerance: float = bounded(1.0, 0.0, 1e6)
+    balance_tolerance: float = bounded(2.0, 0.0, 1e6)
     balance_fraction: float = bounded(0.0, 0.0, 1.0)
     max_penetration: float = bounded(0.02, 0.0, 10.0)
     interval: int = bounded(25, 1, 1000, integer=True)
