@@ -64,7 +64,12 @@ def test_the_passive_energy_guard_catches_a_leak(kit):
 def _contest_with(kit, creature: int, change, config=SHORT):
     """A contest of an arm against a box in which, from step 10 on, `change(data, c)` tampers with
     one creature (c: its CreatureIndex) after every step."""
-    a, b = develop(kit.limb(effector=0.3)), develop(kit.box())
+    return _tampered(develop(kit.limb(effector=0.3)), develop(kit.box()), creature, change, config, start=10)
+
+
+def _tampered(a, b, creature: int, change, config, start: int = 1):
+    """The contest of a and b in which, from step `start` on, `change(data, c)` tampers with
+    one creature (c: its CreatureIndex) after every step."""
     worlds = []
     saved = C.Arena.of
 
@@ -73,7 +78,7 @@ def _contest_with(kit, creature: int, change, config=SHORT):
         return worlds[-1]
 
     def on_step(model, data, step):
-        if step >= 10:
+        if step >= start:
             change(data, worlds[-1].creatures[creature])
 
     C.Arena.of = of
@@ -218,21 +223,12 @@ def test_a_lift_hidden_by_a_chattering_joint_is_caught_within_a_second():
     a, b = _chatterer_pair()
     honest = run_contest(a, b, ContestConfig())
     assert honest.disqualified == (None, None) and honest.ended.scored
-    worlds, saved, height = [], C.Arena.of, [0.0]
+    height = [0.0]
 
-    def of(phenotypes, cfg):
-        worlds.append(saved(phenotypes, cfg))
-        return worlds[-1]
+    def lift(data, c):
+        _lift(data, c)
+        height[0] = max(height[0], float(data.xpos[c.root, 2]))
 
-    def lift(m, d, step):
-        c = worlds[-1].creatures[0]
-        d.xfrc_applied[c.root, 2] = 1.05 * c.mass * 9.81
-        height[0] = max(height[0], float(d.xpos[c.root, 2]))
-
-    C.Arena.of = of
-    try:
-        lifted = run_contest(a, b, ContestConfig(), on_step=lift)
-    finally:
-        C.Arena.of = saved
+    lifted = _tampered(a, b, 0, lift, ContestConfig())
     assert lifted.disqualified[0] == guards.reason(guards.ENERGY_LEAK)
     assert lifted.sim_time <= 1.0 and height[0] < 2.0
