@@ -199,14 +199,14 @@ def main() -> None:
         print(f"  {name:<42} {seconds * 1e3:8.2f}")
 
 
-def evolved_pairs(run_dir: str, n: int) -> list[tuple]:
-    """Up to n pairs of viable evolved creatures of a stored run: the last generation's
-    members of species 0 against those of species 1 (best first), or of one species among
-    themselves."""
+def evolved_pairs(run_dir: str, n: int, back: int = 0) -> list[tuple]:
+    """Up to n pairs of viable evolved creatures of a stored run: generation `back` before its
+    last, members of species 0 against those of species 1 (best first), or of one species
+    among themselves."""
     from bestiary.evolution.run import open_run
 
     run = open_run(run_dir)
-    last = run.generations - 1
+    last = run.generations - 1 - back
     rows = [r for r in run.individuals(last) if r["viable"]]
     by_species: dict[int, list] = {}
     for r in sorted(rows, key=lambda r: -r["fitness"]):

@@ -18,7 +18,8 @@
    enforces at every step (its reference), and of the state as read after a step, before the
    next step's projection removes that step's integrator error.
 
-    python benchmarks/honesty.py [--creatures 30] [--pairs 40] [--run RUN] [--timestep 0.002]
+    python benchmarks/honesty.py [--creatures 30] [--pairs 40] [--run RUN [--generations 1]] [--timestep 0.002]
+        [--skip-momentum] [--skip-airborne]
 """
 
 from __future__ import annotations
@@ -121,10 +122,13 @@ def energy(sets: dict, config: C.ContestConfig) -> None:
             false, passive, peaks, caught, how, late = [], [], [], [], {}, []
             for i, (a, b) in enumerate(pairs):
                 r = C.run_contest(a, b, config)
-                peaks.append(worlds[-1].ticker.balance_peak())
                 # the balance guard, and apart from it the passive guard of relaxation (no contest)
                 false += [f"{i}{'ab'[k]}" for k, x in enumerate(r.disqualified) if x == balance]
-                passive += [f"{i}{'ab'[k]}" for k, x in enumerate(r.disqualified) if x == relaxation]
+                failed = [f"{i}{'ab'[k]}" for k, x in enumerate(r.disqualified) if x == relaxation]
+                passive += failed
+                if failed:
+                    continue  # no contest was played: no balance, and no lift to catch
+                peaks.append(worlds[-1].ticker.balance_peak())
                 r = C.run_contest(a, b, config, on_step=lift)
                 caught.append(r.sim_time if r.disqualified[0] else np.inf)
                 if r.disqualified[0]:
@@ -133,7 +137,7 @@ def energy(sets: dict, config: C.ContestConfig) -> None:
                     late.append(f"{i}: {caught[-1]:.2f} s")
             caught = np.array(caught)
             print(f"   {name:18s} {len(pairs):4d} contests: honest creatures disqualified by the energy balance "
-                  f"{_listed(false)} (by the passive guard in relaxation {_listed(passive)}); "
+                  f"{_listed(false)} (by the passive guard in relaxation, no contest and no lift {_listed(passive)}); "
                   f"largest balance rise {max(peaks):.3f} J/kg | lift caught within 1 s: {np.mean(caught <= 1.0):.0%} "
                   f"(median {np.median(caught):.2f} s, worst {caught.max():.2f} s; by {how}; later: {_listed(late)}) "
                   f"[{time.perf_counter() - t:.0f} s]", flush=True)
@@ -206,9 +210,12 @@ def main() -> None:
     parser.add_argument("--creatures", type=int, default=30)
     parser.add_argument("--pairs", type=int, default=40)
     parser.add_argument("--run", help="a stored run whose last generation supplies evolved pairs")
+    parser.add_argument("--generations", type=int, default=1,
+                        help="with --run: evolved pairs (up to --pairs each) from this many last generations")
     parser.add_argument("--timestep", type=float, default=C.ContestConfig().timestep)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--skip-momentum", action="store_true")
+    parser.add_argument("--skip-airborne", action="store_true")
     args = parser.parse_args()
     if not args.skip_momentum:
         momentum(viable(args.creatures, args.seed))
@@ -219,9 +226,10 @@ def main() -> None:
     if args.run:
         from contest import evolved_pairs
 
-        sets["evolved"] = evolved_pairs(args.run, args.pairs)
+        sets["evolved"] = [p for back in range(args.generations) for p in evolved_pairs(args.run, args.pairs, back)]
     energy(sets, C.ContestConfig(timestep=args.timestep))
-    airborne(sets, C.ContestConfig(timestep=args.timestep))
+    if not args.skip_airborne:
+        airborne(sets, C.ContestConfig(timestep=args.timestep))
 
 
 if __name__ == "__main__":

@@ -14,7 +14,7 @@ from bestiary.contest import ContestConfig, run_contest
 from bestiary.develop import develop
 from bestiary.develop.phenotype import Body, Phenotype
 from bestiary.genome.model import JointType
-from bestiary.world import guards
+from bestiary.world import guards, tables
 from bestiary.world.guards import GuardConfig
 from bestiary.world.loop import PASSIVE, REST, Ticker
 
@@ -67,10 +67,10 @@ def _contest_with(kit, creature: int, change, config=SHORT):
     return _tampered(develop(kit.limb(effector=0.3)), develop(kit.box()), creature, change, config, start=10)
 
 
-def _tampered(a, b, creature: int, change, config, start: int = 1):
+def _tampered(a, b, creature: int, change, config, start: int = 1, worlds: list | None = None):
     """The contest of a and b in which, from step `start` on, `change(data, c)` tampers with
-    one creature (c: its CreatureIndex) after every step."""
-    worlds = []
+    one creature (c: its CreatureIndex) after every step; `worlds` collects the arenas made."""
+    worlds = [] if worlds is None else worlds
     saved = C.Arena.of
 
     def of(phenotypes, cfg):
@@ -232,3 +232,60 @@ def test_a_lift_hidden_by_a_chattering_joint_is_caught_within_a_second():
     lifted = _tampered(a, b, 0, lift, ContestConfig())
     assert lifted.disqualified[0] == guards.reason(guards.ENERGY_LEAK)
     assert lifted.sim_time <= 1.0 and height[0] < 2.0
+
+
+def test_the_balance_credits_each_step_with_exactly_the_work_it_did():
+    # the semi-implicit step changes 1/2 v.M v (M the step's mass matrix) by the work of every
+    # force at the step's mean velocity; the honest ones are credited, so the credit is that
+    # change plus the bias forces' work, step by step: no slack (crediting at the new velocity
+    # gained 1/2 dv.M dv a step, the most on the chatterer's joints)
+    a, b = _chatterer_pair()
+    worlds: list = []
+    gaps = {0: [], 1: []}
+    booked = {}
+
+    def watch(data, _c):
+        world = worlds[-1]
+        m, ticker = world.model, world.ticker
+        u, v = ticker._vel, data.qvel  # the velocities at the step's start and end
+        for k, c in enumerate(world.creatures):
+            s = slice(c.dofs.start, c.dofs.stop)
+            mu, mv = np.zeros(m.nv), np.zeros(m.nv)
+            x = np.zeros(m.nv)
+            x[s] = u[s]
+            mujoco.mj_mulM(m, data, mu, x)
+            kinetic0 = 0.5 * x @ mu
+            x[s] = v[s]
+            mujoco.mj_mulM(m, data, mv, x)
+            kinetic1 = 0.5 * x @ mv
+            bias = m.opt.timestep * data.qfrc_bias[s] @ (0.5 * (u[s] + v[s]))
+            work = ticker.S[ticker.I[tables._S_WORK] + k]
+            if k in booked:
+                gaps[k].append((work - booked[k], kinetic1 - kinetic0 + bias))
+            booked[k] = work
+
+    honest = _tampered(a, b, 0, watch, ContestConfig(seconds=1.0), worlds=worlds)
+    assert honest.disqualified == (None, None)
+    for k in (0, 1):
+        credit, change = np.array(gaps[k]).T
+        assert len(credit) > 300
+        assert np.abs(credit - change).sum() <= 1e-9 * np.abs(credit).sum()
+
+
+def _slack_pair():
+    """A random creature whose lift of 1.05 x its weight hid for 2.2 s in the slack of a balance
+    crediting each force at its DOF's new velocity (it rose 3 m), and its opponent then
+    (honesty.py's random pair 213 of 500)."""
+    from bestiary.genome import io
+
+    data = Path(__file__).resolve().parents[1] / "data"
+    return io.load(data / "slack.json"), io.load(data / "slack-opponent.json")
+
+
+def test_a_lift_is_caught_within_a_second_with_no_slack_to_hide_in():
+    a, b = _slack_pair()
+    honest = run_contest(a, b, ContestConfig())
+    assert honest.disqualified == (None, None) and honest.ended.scored
+    lifted = _tampered(a, b, 0, _lift, ContestConfig())
+    assert lifted.disqualified[0] == guards.reason(guards.ENERGY_LEAK)
+    assert lifted.sim_time <= 1.0

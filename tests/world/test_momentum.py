@@ -9,6 +9,8 @@ saturated square-wave motors in space (no gravity, no ground) and in the air.
 
 from __future__ import annotations
 
+import dataclasses
+
 import mujoco
 import numpy as np
 import pytest
@@ -33,9 +35,11 @@ def _flail(world: Arena, seconds: float, conserve: bool = True) -> tuple[float, 
     """Run creature 0 for `seconds`; (largest centre-of-mass velocity change m/s, largest spin
     change rad/s, centre-of-mass displacement beyond its initial velocity's, m)."""
     m, d = world.model, world.data
-    config = ContestConfig()
-    ticker = Ticker(m, d, world.creatures, world.brains, world.cube_body, config.guard,
-                    conserve_momentum=conserve)  # fmt: skip
+    # every guard but the energy balance: these drives make the first-order integrator's own
+    # energy error, several J/kg in 8 s, which the balance shows (benchmarks/PHYSICS.md, sections
+    # 2 and 4); what is tested here is momentum
+    guard = dataclasses.replace(ContestConfig().guard, balance_tolerance=1e6)
+    ticker = Ticker(m, d, world.creatures, world.brains, world.cube_body, guard, conserve_momentum=conserve)
     c = world.creatures[0]
     mujoco.mj_forward(m, d)
     mujoco.mj_subtreeVel(m, d)

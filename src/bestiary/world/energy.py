@@ -116,27 +116,24 @@ def work(buf, I, F, S, vel):
     (contacts, joint limits). Applied forces (qfrc_applied, xfrc_applied) are not honest
     sources and are left out: an energy leak through them is what the guard finds.
 
-    Each DOF's forces are credited at its new velocity v, less its rotor's share of the
-    integrator's own dissipation, 1/2 a (v - u)^2 / dt with u the velocity at the step's start
-    (`vel`, from `start_velocities`; a lower bound of 1/2 du M du, since M >= diag(armature)).
-    A DOF whose velocity changes sign within the step (a joint chattering from step to step) is
-    credited at the mean velocity (u + v) / 2 instead, which is exact for a constant mass
-    matrix: credit at v there would grow by about a v^2 a step and hide a leak
-    (benchmarks/PHYSICS.md, section 2)."""
+    Each DOF's forces are credited at the step's mean velocity (u + v) / 2, u from
+    `start_velocities`: the semi-implicit step changes 1/2 v.M v (M the step's mass matrix) by
+    exactly that work, less the work of the bias forces (gravity, Coriolis), so the balance has
+    no slack. What it still shows of an honest creature is the integrator's own energy error,
+    from M(q) and the bias forces changing within the step (benchmarks/PHYSICS.md, section 2).
+    Crediting at the new velocity v instead gains 1/2 (v - u).M(v - u) a step: slack that hid a
+    lift of 1.05 x weight for seconds (physics versions 2 to 5)."""
     cre, qvel, act, qpas, qdmp, qcon = I[_O_CRE], I[_B_QVEL], I[_B_QFRC], I[_B_QPAS], I[_B_QDMP], I[_B_QCON]
-    work, motor, damping, dt, armature = I[_S_WORK], I[_S_MOTOR], I[_F_DAMPING], F[_DT], I[_F_ARMATURE]
+    work, motor, damping, dt = I[_S_WORK], I[_S_MOTOR], I[_F_DAMPING], F[_DT]
     for c in range(I[_NCRE]):
         row = cre + _KCOLS * c
         v0, v1 = I[row + _K_V0], I[row + _K_V1]
         total, motors = 0.0, 0.0
         for i in range(v0, v1):
             v = buf[qvel + i]
-            u = vel[i]
-            w = 0.5 * (u + v) if u * v < 0.0 else v
+            w = 0.5 * (vel[i] + v)
             m = buf[act + i] * w
             motors += m
             total += m + (buf[qpas + i] - buf[qdmp + i] + buf[qcon + i] - F[damping + i] * v) * w
-            if u * v >= 0.0:
-                total -= 0.5 * F[armature + i] * (v - u) * (v - u) / dt
         S[work + c] += total * dt
         S[motor + c] += motors * dt

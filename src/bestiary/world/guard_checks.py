@@ -157,8 +157,8 @@ def _slow_checks(buf, I, F, S, mode, step):
         # the energy balance: what the creature gained beyond the work of the honest forces
         # acting on it (motors, damping, contacts, limits: `work`), per kg of its own mass
         surplus = (S[kin + c] + S[pot + c] - S[own0 + c] - S[work + c]) / F[cmass + c]
-        # measured from its lowest value so far: the integrator's own dissipation (the balance
-        # only ever drifts down on its own) must not hide a later gain
+        # measured from its lowest value so far: the integrator's own energy error drifts both
+        # ways, and an earlier loss must not hide a later gain
         S[low + c] = min(S[low + c], surplus)
         rise = surplus - S[low + c]
         S[_PEAK] = max(S[_PEAK], rise)

@@ -17,9 +17,11 @@ Every `interval` steps:
   start plus the work of every honest force on it (motors, passive forces, joint damping as the
   implicit integrator applies it, constraints: contacts and joint limits; world.energy `work`)
   by more than `balance_tolerance` J per kg of its own mass (plus `balance_fraction` of its
-  motors' work per kg, 0 by default), measured from the balance's lowest value so far: the
-  integrator on its own only dissipates, and that must not hide a later gain. Applied forces
-  (xfrc_applied, qfrc_applied) are no honest source: energy through them is a leak;
+  motors' work per kg, 0 by default), measured from the balance's lowest value so far: an
+  earlier loss must not hide a later gain. Each force is credited with the work the step
+  really did (world.energy `work`), so what the balance shows beyond it is the integrator's own
+  energy error, and energy from any other source. Applied forces (xfrc_applied, qfrc_applied)
+  are no honest source: energy through them is a leak;
 - contest: held interpenetration. A part deeper than `max_penetration` into the ground or the
   cube at two slow checks in a row. MuJoCo's contacts are soft: an impact sinks a part by up to
   v x 4 ms for a few steps, which is allowed; a part held that deep is not.
