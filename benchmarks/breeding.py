@@ -42,7 +42,7 @@ def extract(run_path: Path, generation: int, cache: Path) -> None:
     with Store.open(run_path) as store:  # read-only
         rows = {g: [{k: row[k] for k in FIELDS} for row in store.table("individuals", g)]
                 for g in (generation, generation + 1)}
-    for g, stored in rows.items():
+    for stored in rows.values():
         for row in stored:  # schema 1 stored compressed bytes: keep text
             row["genome"] = encode_genome(decode_genome(row["genome"]))
     cache.parent.mkdir(parents=True, exist_ok=True)
