@@ -11,14 +11,13 @@ the reproduction code at the reduced rate MutationConfig.mating_scale.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import replace
 
 import numpy as np
 
 from bestiary.evolution.mutate import tidy
 from bestiary.evolution.prune import prune, reachable_nodes
 from bestiary.genome import bounds
-from bestiary.genome.model import Genome, Node
+from bestiary.genome.model import Genome, Node, replace
 from bestiary.genome.random import random_connection
 
 

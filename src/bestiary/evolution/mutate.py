@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import TypeVar
 
 import numpy as np
@@ -50,7 +50,18 @@ from bestiary.checks import bounded
 from bestiary.evolution.prune import prune, prune_nodes
 from bestiary.genome import bounds
 from bestiary.genome.bounds import Range
-from bestiary.genome.model import FACES, Connection, Genome, Input, JointType, Neuron, NeuronFn, Node, Where
+from bestiary.genome.model import (
+    FACES,
+    Connection,
+    Genome,
+    Input,
+    JointType,
+    Neuron,
+    NeuronFn,
+    Node,
+    Where,
+    replace,
+)
 from bestiary.genome.random import (
     RandomSize,
     random_connection,

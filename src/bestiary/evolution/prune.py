@@ -25,9 +25,8 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import replace
 
-from bestiary.genome.model import Genome, Input, Neuron, Node, Source, Where
+from bestiary.genome.model import Genome, Input, Neuron, Node, Source, Where, replace
 
 # What an input that reads nothing is rewritten to: same value (0), canonical form.
 ZERO_INPUT = Input(Source.CONSTANT, weight=0.0)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import StrEnum
+from typing import Any, TypeVar
 
 FORMAT_VERSION = 1
 
@@ -209,3 +210,24 @@ class Genome:
     @property
     def root(self) -> Node:
         return self.nodes[0]
+
+
+_D = TypeVar("_D", Input, Neuron, Connection, Node, Genome)
+
+
+def replace(obj: _D, **changes: Any) -> _D:
+    """`dataclasses.replace` for the classes above, at about a quarter of its cost (the genetic
+    operators call it tens of thousands of times a generation).
+
+    The same result: these classes have no __post_init__, no init=False fields and no slots, so
+    the field values with `changes` applied are exactly what their __init__ would store (no
+    field is converted or checked there). An unknown field is a TypeError, as in
+    dataclasses.replace. `tests/evolution/test_model_replace.py` holds the classes to that.
+    """
+    fields = obj.__dict__
+    if not fields.keys() >= changes.keys():
+        raise TypeError(f"{type(obj).__name__} has no field {sorted(changes.keys() - fields.keys())[0]!r}")
+    new = object.__new__(type(obj))
+    new.__dict__.update(fields)
+    new.__dict__.update(changes)
+    return new

@@ -17,9 +17,11 @@ possible parents and the other nodes have.
 
 from __future__ import annotations
 
+import bisect
+import functools
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any, TypeVar
 
 import numpy as np
@@ -40,6 +42,7 @@ from bestiary.genome.model import (
     Node,
     Source,
     Where,
+    replace,
 )
 
 # Sub-ranges that random values are drawn from, inside the legal bounds: moderate weights so
@@ -342,7 +345,23 @@ def _log_uniform(rng: np.random.Generator, r: Range) -> float:
 
 
 def _weighted(rng: np.random.Generator, chances: dict[_K, float]) -> _K:
-    """One key of `chances`, drawn with probability proportional to its value."""
-    keys = [k for k, p in chances.items() if p > 0]
-    weights = np.array([chances[k] for k in keys])
-    return keys[int(rng.choice(len(keys), p=weights / weights.sum()))]
+    """One key of `chances`, drawn with probability proportional to its value.
+
+    Draws exactly what `rng.choice(len(keys), p=weights / weights.sum())` draws (one uniform,
+    compared with the same cumulative distribution), without numpy's per-call overhead: the
+    distributions here are few, so each is computed once (`_cdf`).
+    """
+    keys, cdf = _cdf(tuple(chances.items()))
+    return keys[bisect.bisect_right(cdf, rng.random())]
+
+
+@functools.lru_cache(maxsize=256)
+def _cdf(chances: tuple[tuple[Any, float], ...]) -> tuple[tuple[Any, ...], tuple[float, ...]]:
+    """The keys of positive chance and their cumulative distribution, computed as
+    `Generator.choice` computes it from p = weights / weights.sum() (p.cumsum(), divided by
+    its last element), so that bisecting it with a uniform draw picks what choice picks."""
+    keys = tuple(k for k, p in chances if p > 0)
+    weights = np.array([p for _, p in chances if p > 0])
+    cdf = (weights / weights.sum()).cumsum()
+    cdf /= cdf[-1]
+    return keys, tuple(float(c) for c in cdf)

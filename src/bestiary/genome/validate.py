@@ -94,7 +94,7 @@ def input_problems(inp: Input, nodes: Sequence[Node], node_index: int | None, n_
                          f"(there are {len(nodes)} node(s)); None means a global neuron")
     errors: list[str] = []
     checker = _Checker(errors)
-    checker.nodes = tuple(nodes)
+    checker.nodes = nodes
     checker.n_global = n_global
     checker.input_rules(inp, None if node_index is None else nodes[node_index])
     return errors
@@ -132,7 +132,7 @@ class _Checker:
 
     def __init__(self, errors: list[str]) -> None:
         self.errors = errors
-        self.nodes: tuple[Any, ...] = ()
+        self.nodes: Sequence[Any] = ()
         self.n_global = 0
 
     def error(self, path: str, message: str) -> None:
@@ -304,12 +304,11 @@ class _Checker:
                            f"allowed here: {allowed}")
                 return
         relevant = input_fields(inp.source, inp.where)
-        kind = input_kind(inp.source, inp.where)
         for name, default in INPUT_DEFAULTS.items():
             value = getattr(inp, name)
             if name not in relevant and not (value == default and type(value) is type(default)):
-                self.error(name, f"{_show(value)} must be left at its default "
-                           f"{_show(default)}: the field does not apply to {kind}")
+                self.error(name, f"{_show(value)} must be left at its default {_show(default)}: "
+                           f"the field does not apply to {input_kind(inp.source, inp.where)}")
         if inp.source is Source.GLOBAL:
             self.integer("index", inp.index, 0, self.n_global - 1,
                          f"global neuron index; the genome has {self.n_global} global neuron(s)")
