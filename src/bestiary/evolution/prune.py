@@ -25,8 +25,9 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Callable, Iterable, Sequence
+from typing import TypeVar
 
-from bestiary.genome.model import Genome, Input, Neuron, Node, Source, Where, replace
+from bestiary.genome.model import Connection, Genome, Input, Neuron, Node, Source, Where, replace
 
 # What an input that reads nothing is rewritten to: same value (0), canonical form.
 ZERO_INPUT = Input(Source.CONSTANT, weight=0.0)
@@ -80,10 +81,15 @@ def renumber_nodes(genome: Genome, kept: list[int]) -> Genome:
             return inp
         if inp.node not in new_index:
             return ZERO_INPUT
-        return replace(inp, node=new_index[inp.node])
+        new = new_index[inp.node]
+        return inp if new == inp.node else replace(inp, node=new)
+
+    def renumber_connection(c: Connection) -> Connection:
+        new = new_index[c.child]
+        return c if new == c.child else replace(c, child=new)
 
     nodes = tuple(
-        replace(node, connections=tuple(replace(c, child=new_index[c.child]) for c in node.connections))
+        _with(node, connections=_same_or(node.connections, tuple(map(renumber_connection, node.connections))))
         for node in (genome.nodes[old] for old in kept)
     )
     return Genome(nodes=nodes, global_neurons=_map_neurons(genome.global_neurons, renumber))
@@ -108,20 +114,20 @@ def prune_neurons(genome: Genome) -> Genome:
             else:
                 return inp
             # A name of a neuron that does not exist reads 0 (only in genomes that fail validation).
-            return ZERO_INPUT if index is None else replace(inp, index=index)
+            if index is None:
+                return ZERO_INPUT
+            return inp if index == inp.index else replace(inp, index=index)
 
         return renumber_input
 
-    nodes = tuple(
-        replace(
-            node,
-            neurons=_map_neurons((node.neurons[i] for i in sorted(keep[n])), renumber(n)),
-            effectors=tuple(renumber(n)(e) for e in node.effectors),
-        )
-        for n, node in enumerate(genome.nodes)
-    )
+    nodes = []
+    for n, node in enumerate(genome.nodes):
+        f = renumber(n)
+        neurons = node.neurons if len(keep[n]) == len(node.neurons) else tuple(node.neurons[i] for i in sorted(keep[n]))
+        nodes.append(_with(node, neurons=_same_or(node.neurons, _map_neurons(neurons, f)),
+                           effectors=_same_or(node.effectors, tuple(map(f, node.effectors)))))
     global_neurons = _map_neurons((genome.global_neurons[i] for i in sorted(keep[-1])), renumber(None))
-    return Genome(nodes=nodes, global_neurons=global_neurons)
+    return Genome(nodes=tuple(nodes), global_neurons=global_neurons)
 
 
 def live_neurons(genome: Genome) -> list[set[int]]:
@@ -179,4 +185,30 @@ def _target_node(genome: Genome, reader: int | None, inp: Input) -> int | None:
 
 
 def _map_neurons(neurons: Iterable[Neuron], f: Callable[[Input], Input]) -> tuple[Neuron, ...]:
-    return tuple(replace(neuron, inputs=tuple(f(i) for i in neuron.inputs)) for neuron in neurons)
+    """The neurons with `f` applied to their inputs (a neuron `f` leaves alone is kept as it is)."""
+    out = []
+    for neuron in neurons:
+        inputs = tuple(map(f, neuron.inputs))
+        out.append(neuron if _same(inputs, neuron.inputs) else Neuron(neuron.function, inputs))
+    return tuple(out)
+
+
+_T = TypeVar("_T")
+_N = TypeVar("_N", Node, Neuron)
+
+
+def _same(new: tuple[object, ...], old: tuple[object, ...]) -> bool:
+    """Whether `new` holds the very objects of `old` (then it is equal to it)."""
+    return len(new) == len(old) and all(a is b for a, b in zip(new, old))
+
+
+def _same_or(old: tuple[_T, ...], new: tuple[_T, ...]) -> tuple[_T, ...]:
+    """`old` if `new` holds the same objects, else `new`: equal either way, fewer copies."""
+    return old if _same(new, old) else new
+
+
+def _with(element: _N, **fields: tuple[object, ...]) -> _N:
+    """`element` with these tuple fields, a copy only if one of them is another object."""
+    if all(getattr(element, name) is value for name, value in fields.items()):
+        return element
+    return replace(element, **fields)
