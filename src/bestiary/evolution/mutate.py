@@ -262,10 +262,15 @@ class _Mutator:
         self.rate = rate
         self.changes = 0
         self.elements = 1  # N of the graph being mutated
+        self._chances: dict[tuple[float, int], float] = {}
 
     def happens(self, frequency: float) -> bool:
         """Whether a mutation of this frequency applies to one parameter of the current graph."""
-        return bool(self.rng.random() < min(1.0, self.rate * frequency / self.elements))
+        key = (frequency, self.elements)
+        chance = self._chances.get(key)
+        if chance is None:  # the same few frequencies, a quarter of a million times a generation
+            chance = self._chances[key] = min(1.0, self.rate * frequency / self.elements)
+        return self.rng.random() < chance
 
     def count(self, old: object, new: object) -> None:
         self.changes += old != new

@@ -23,6 +23,7 @@ never changes the developed creature or its behaviour, and it is idempotent.
 
 from __future__ import annotations
 
+import operator
 from collections import deque
 from collections.abc import Callable, Iterable, Sequence
 from typing import TypeVar
@@ -199,7 +200,7 @@ _N = TypeVar("_N", Node, Neuron)
 
 def _same(new: tuple[object, ...], old: tuple[object, ...]) -> bool:
     """Whether `new` holds the very objects of `old` (then it is equal to it)."""
-    return len(new) == len(old) and all(a is b for a, b in zip(new, old))
+    return len(new) == len(old) and all(map(operator.is_, new, old))
 
 
 def _same_or(old: tuple[_T, ...], new: tuple[_T, ...]) -> tuple[_T, ...]:

@@ -221,7 +221,7 @@ def _scope(nodes: Sequence[Node], node_index: int | None, n_global: int) -> _Sco
 
 def _node_scope(nodes: Sequence[Node], node_index: int, n_global: int) -> _Scope:
     node = nodes[node_index]
-    parents = tuple(len(p.neurons) for p in nodes if any(c.child == node_index for c in p.connections))
+    parents = tuple(len(p.neurons) for p in nodes if node_index in [c.child for c in p.connections])
     return _Scope(own_neurons=len(node.neurons),
                   child_neurons=tuple(len(nodes[c.child].neurons) for c in node.connections),
                   parent_neurons=parents, n_global=n_global)
