@@ -7,8 +7,9 @@
 
 from __future__ import annotations
 
+import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from enum import Enum
 from typing import Any
 
@@ -65,6 +66,17 @@ def input_fields(source: Source, where: Where) -> tuple[str, ...]:
     if where is Where.NODE:
         return ("source", "where", "node", "instance", "index", "weight")
     return ("source", "where", "index", "weight")
+
+
+_PART_SOURCES = (Source.SENSOR, Source.NEURON)  # the sources whose fields depend on `where`
+
+
+@functools.cache
+def _unused_fields(source: Source, where: Where | None) -> tuple[tuple[str, Any], ...]:
+    """(name, default) of the INPUT_DEFAULTS fields that do not matter for this source and
+    where (`where` None for the sources whose fields do not depend on it)."""
+    relevant = input_fields(source, where)  # type: ignore[arg-type]
+    return tuple((name, default) for name, default in INPUT_DEFAULTS.items() if name not in relevant)
 
 
 def input_kind(source: Source, where: Where) -> str:
@@ -140,12 +152,15 @@ class _Checker:
 
     # --- primitive checks; each returns whether the value is usable for further checks ---
 
-    def integer(self, path: str, value: object, low: int, high: int, what: str = "") -> bool:
-        """An int in [low, high] (inclusive); `what` explains the range in the message."""
+    def integer(self, path: str, value: object, low: int, high: int,
+                what: str | Callable[[], str] = "") -> bool:
+        """An int in [low, high] (inclusive); `what` explains the range in the message (a
+        function making it, where it costs a format that a valid value does not need)."""
         if not _is_int(value):
             self.error(path, f"{_show(value)} is not an integer ({_type_name(value)})")
             return False
         if not low <= value <= high:  # type: ignore[operator]
+            what = what if isinstance(what, str) else what()
             suffix = f" ({what})" if what else ""
             if high < low:  # nothing to refer to
                 self.error(path, f"{value} is invalid{suffix}")
@@ -303,15 +318,14 @@ class _Checker:
                 self.error("where", f"{_show(inp.where)} is only for global neurons; "
                            f"allowed here: {allowed}")
                 return
-        relevant = input_fields(inp.source, inp.where)
-        for name, default in INPUT_DEFAULTS.items():
+        for name, default in _unused_fields(inp.source, inp.where if inp.source in _PART_SOURCES else None):
             value = getattr(inp, name)
-            if name not in relevant and not (value == default and type(value) is type(default)):
+            if not (value == default and type(value) is type(default)):
                 self.error(name, f"{_show(value)} must be left at its default {_show(default)}: "
                            f"the field does not apply to {input_kind(inp.source, inp.where)}")
         if inp.source is Source.GLOBAL:
             self.integer("index", inp.index, 0, self.n_global - 1,
-                         f"global neuron index; the genome has {self.n_global} global neuron(s)")
+                         lambda: f"global neuron index; the genome has {self.n_global} global neuron(s)")
         elif inp.source is Source.SENSOR:
             self.integer("index", inp.index, 0, SENSORS_PER_PART - 1, "sensor index")
             self.part_reference(inp, node)
@@ -323,7 +337,7 @@ class _Checker:
             elif target is not None and isinstance(target[1].neurons, tuple):
                 n_neurons = len(target[1].neurons)
                 self.integer("index", inp.index, 0, n_neurons - 1,
-                             f"neuron index; {target[0]} has {n_neurons} neuron(s)")
+                             lambda: f"neuron index; {target[0]} has {n_neurons} neuron(s)")
             elif not _is_int(inp.index):  # the target is broken (reported elsewhere); check the type
                 self.error("index", f"{_show(inp.index)} is not an integer ({_type_name(inp.index)})")
 
@@ -338,7 +352,7 @@ class _Checker:
         if inp.where is Where.CHILD and node is not None:
             n = len(node.connections)
             if not self.integer("connection", inp.connection, 0, n - 1,
-                                f"connection index; this node has {n} connection(s)"):
+                                lambda: f"connection index; this node has {n} connection(s)"):
                 return None
             child = node.connections[inp.connection].child
             if _is_int(child) and 0 <= child < len(self.nodes):
@@ -346,7 +360,7 @@ class _Checker:
             return None
         if inp.where is Where.NODE:
             n = len(self.nodes)
-            node_ok = self.integer("node", inp.node, 0, n - 1, f"the genome has {n} node(s)")
+            node_ok = self.integer("node", inp.node, 0, n - 1, lambda: f"the genome has {n} node(s)")
             self.integer("instance", inp.instance, 0, bounds.MAX_INSTANCE)
             return (f"node {inp.node}", self.nodes[inp.node]) if node_ok else None
         return None  # PARENT: known only after development
