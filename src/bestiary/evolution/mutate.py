@@ -261,15 +261,18 @@ class _Mutator:
         self.config = config
         self.rate = rate
         self.changes = 0
-        self.elements = 1  # N of the graph being mutated
-        self._chances: dict[tuple[float, int], float] = {}
+        self.graph(1)
+
+    def graph(self, elements: int) -> None:
+        """Start mutating a graph of `elements` elements (N in the module doc)."""
+        self.elements = elements
+        self._chances: dict[float, float] = {}  # frequency -> chance, for this graph
 
     def happens(self, frequency: float) -> bool:
         """Whether a mutation of this frequency applies to one parameter of the current graph."""
-        key = (frequency, self.elements)
-        chance = self._chances.get(key)
+        chance = self._chances.get(frequency)
         if chance is None:  # the same few frequencies, a quarter of a million times a generation
-            chance = self._chances[key] = min(1.0, self.rate * frequency / self.elements)
+            chance = self._chances[frequency] = min(1.0, self.rate * frequency / self.elements)
         return self.rng.random() < chance
 
     def count(self, old: object, new: object) -> None:
@@ -296,7 +299,7 @@ class _Mutator:
         return new
 
     def scalars(self, values: _V, frequency: float, allowed: Range, negatable: bool) -> _V:
-        return tuple(self.scalar(v, frequency, allowed, negatable) for v in values)  # type: ignore[return-value]
+        return tuple([self.scalar(v, frequency, allowed, negatable) for v in values])  # type: ignore[return-value]
 
     def flip(self, value: bool, frequency: float) -> bool:
         if not self.happens(frequency):
@@ -318,7 +321,7 @@ class _Mutator:
         config, rng = self.config, self.rng
         n = len(genome.nodes)
         n_global = len(genome.global_neurons)
-        self.elements = n + sum(len(node.connections) for node in genome.nodes)
+        self.graph(n + sum(len(node.connections) for node in genome.nodes))
         nodes = list(genome.nodes)
         for i in range(n):  # step 1
             nodes[i] = self.node(nodes, i, n_global)
@@ -403,7 +406,7 @@ class _Mutator:
         rng = self.rng
         counts = [len(node.neurons) for node in genome.nodes]
         n_global = len(genome.global_neurons)
-        self.elements = sum(counts) + sum(len(node.effectors) for node in genome.nodes) + n_global
+        self.graph(sum(counts) + sum(len(node.effectors) for node in genome.nodes) + n_global)
         if self.elements == 0:
             return genome
         nodes = list(genome.nodes)

@@ -22,7 +22,7 @@ import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, TypeVar
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -58,7 +58,6 @@ REFLECTION_P = 0.25
 TERMINAL_ONLY_P = 0.15
 MAX_DRAWN_INSTANCE = 2  # global neurons read one of the first few instances of a node
 
-_K = TypeVar("_K")
 _JOINTS = tuple(JointType)
 _FUNCTIONS = tuple(NeuronFn)
 
@@ -197,8 +196,7 @@ def random_dimensions(rng: np.random.Generator) -> tuple[float, float, float]:
 # --- internals ---
 
 
-@dataclass(frozen=True)
-class _Scope:
+class _Scope(NamedTuple):
     """What an input may refer to, seen from the element that reads it.
 
     own_neurons: neurons of the reading node (None for a global neuron).
@@ -244,13 +242,7 @@ def _draw_input(rng: np.random.Generator, scope: _Scope, effector: bool = False)
         neuron_targets = [(n, k) for n, k in enumerate(scope.node_neurons) if k > 0]
     else:
         neuron_targets = _neuron_targets(scope)
-    chances = {
-        Source.CONSTANT: 0.05 if effector else 0.15,
-        Source.SENSOR: 0.3 if effector else 0.35,
-        Source.NEURON: (0.6 if effector else 0.4) if neuron_targets else 0.0,
-        Source.GLOBAL: (0.05 if effector else 0.1) if scope.n_global else 0.0,
-    }
-    source = _weighted(rng, chances)
+    source = _pick(rng, _source_chances(effector, bool(neuron_targets), bool(scope.n_global)))
     if source is Source.CONSTANT:
         return Input(Source.CONSTANT, weight=weight)
     if source is Source.GLOBAL:
@@ -264,14 +256,31 @@ def _draw_input(rng: np.random.Generator, scope: _Scope, effector: bool = False)
         return Input(source, weight=weight, where=Where.NODE, node=node,
                      instance=int(rng.integers(MAX_DRAWN_INSTANCE + 1)), index=index)
     if source is Source.SENSOR:
-        wheres = {Where.SELF: 0.6, Where.PARENT: 0.2, Where.CHILD: 0.2 if scope.child_neurons else 0.0}
-        sensed = _weighted(rng, wheres)
+        sensed = _pick(rng, _sensed_chances(bool(scope.child_neurons)))
         index = int(rng.integers(SENSORS_PER_PART))
         connection = int(rng.integers(len(scope.child_neurons))) if sensed is Where.CHILD else 0
         return Input(Source.SENSOR, weight=weight, where=sensed, index=index, connection=connection)
     where, connection, count = neuron_targets[int(rng.integers(len(neuron_targets)))]
     return Input(Source.NEURON, weight=weight, where=where, connection=connection,
                  index=int(rng.integers(count)))
+
+
+@functools.cache
+def _source_chances(effector: bool, neurons: bool, globals_: bool) -> _Table:
+    """The distribution of an input's source (see `_draw_input`), given whether there are
+    neurons and global neurons to read."""
+    return _cdf(tuple({
+        Source.CONSTANT: 0.05 if effector else 0.15,
+        Source.SENSOR: 0.3 if effector else 0.35,
+        Source.NEURON: (0.6 if effector else 0.4) if neurons else 0.0,
+        Source.GLOBAL: (0.05 if effector else 0.1) if globals_ else 0.0,
+    }.items()))
+
+
+@functools.cache
+def _sensed_chances(children: bool) -> _Table:
+    """The distribution of the part a node's sensor input reads, given whether it has children."""
+    return _cdf(((Where.SELF, 0.6), (Where.PARENT, 0.2), (Where.CHILD, 0.2 if children else 0.0)))
 
 
 def _neuron_targets(scope: _Scope) -> list[tuple[Where, int, int]]:
@@ -344,21 +353,19 @@ def _log_uniform(rng: np.random.Generator, r: Range) -> float:
     return r.clamp(math.exp(float(rng.uniform(math.log(r.low), math.log(r.high)))))
 
 
-def _weighted(rng: np.random.Generator, chances: dict[_K, float]) -> _K:
-    """One key of `chances`, drawn with probability proportional to its value.
+# Keys of positive chance and their cumulative distribution (see `_cdf`).
+_Table = tuple[tuple[Any, ...], tuple[float, ...]]
 
-    Draws exactly what `rng.choice(len(keys), p=weights / weights.sum())` draws (one uniform,
-    compared with the same cumulative distribution), without numpy's per-call overhead: the
-    distributions here are few, so each is computed once (`_cdf`).
-    """
-    keys, cdf = _cdf(tuple(chances.items()))
+
+def _pick(rng: np.random.Generator, table: _Table) -> Any:
+    """One key of a `_cdf` table: one uniform draw, as Generator.choice draws it."""
+    keys, cdf = table
     return keys[bisect.bisect_right(cdf, rng.random())]
 
 
-@functools.lru_cache(maxsize=256)
-def _cdf(chances: tuple[tuple[Any, float], ...]) -> tuple[tuple[Any, ...], tuple[float, ...]]:
-    """The keys of positive chance and their cumulative distribution, computed as
-    `Generator.choice` computes it from p = weights / weights.sum() (p.cumsum(), divided by
+def _cdf(chances: tuple[tuple[Any, float], ...]) -> _Table:
+    """The keys of positive chance and their cumulative distribution (computed once per
+    distribution by the cached callers), as `Generator.choice` computes it from p = weights / weights.sum() (p.cumsum(), divided by
     its last element), so that bisecting it with a uniform draw picks what choice picks."""
     keys = tuple(k for k, p in chances if p > 0)
     weights = np.array([p for _, p in chances if p > 0])
