@@ -78,6 +78,7 @@ _T = TypeVar("_T")
 _V = TypeVar("_V", bound=tuple[float, ...])
 _JOINTS = tuple(JointType)
 _FUNCTIONS = tuple(NeuronFn)
+_FACE_INDICES = tuple(range(len(FACES)))
 
 
 @dataclass(frozen=True)
@@ -376,7 +377,7 @@ class _Mutator:
             self.changes += 1
         return Connection(
             child=child,
-            face=self.choice(c.face, tuple(range(len(FACES))), config.face),
+            face=self.choice(c.face, _FACE_INDICES, config.face),
             position=self.scalars(c.position, config.position, bounds.FACE_POSITION, True),
             orientation=self.scalars(c.orientation, config.orientation, bounds.ORIENTATION, True),
             scale=self.scalar(c.scale, config.scale, bounds.SCALE, negatable=False),
@@ -429,10 +430,12 @@ class _Mutator:
 
     def neuron(self, nodes: list[Node], i: int | None, n_global: int, neuron: Neuron) -> Neuron:
         function = self.choice(neuron.function, _FUNCTIONS, self.config.function)
-        inputs = neuron.inputs[:function.arity]
-        missing = function.arity - len(inputs)
-        inputs += tuple(random_input(self.rng, nodes, i, n_global) for _ in range(missing))
-        return Neuron(function, tuple(self.input(nodes, i, n_global, inp) for inp in inputs))
+        inputs = neuron.inputs
+        arity = function.arity
+        if len(inputs) != arity:
+            inputs = inputs[:arity]
+            inputs += tuple([random_input(self.rng, nodes, i, n_global) for _ in range(arity - len(inputs))])
+        return Neuron(function, tuple([self.input(nodes, i, n_global, inp) for inp in inputs]))
 
     def input(self, nodes: list[Node], i: int | None, n_global: int, inp: Input,
               effector: bool = False) -> Input:
