@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import TypeVar
 
 import numpy as np
@@ -50,7 +50,18 @@ from bestiary.checks import bounded
 from bestiary.evolution.prune import prune, prune_nodes
 from bestiary.genome import bounds
 from bestiary.genome.bounds import Range
-from bestiary.genome.model import FACES, Connection, Genome, Input, JointType, Neuron, NeuronFn, Node, Where
+from bestiary.genome.model import (
+    FACES,
+    Connection,
+    Genome,
+    Input,
+    JointType,
+    Neuron,
+    NeuronFn,
+    Node,
+    Where,
+    replace,
+)
 from bestiary.genome.random import (
     RandomSize,
     random_connection,
@@ -67,6 +78,7 @@ _T = TypeVar("_T")
 _V = TypeVar("_V", bound=tuple[float, ...])
 _JOINTS = tuple(JointType)
 _FUNCTIONS = tuple(NeuronFn)
+_FACE_INDICES = tuple(range(len(FACES)))
 
 
 @dataclass(frozen=True)
@@ -250,11 +262,19 @@ class _Mutator:
         self.config = config
         self.rate = rate
         self.changes = 0
-        self.elements = 1  # N of the graph being mutated
+        self.graph(1)
+
+    def graph(self, elements: int) -> None:
+        """Start mutating a graph of `elements` elements (N in the module doc)."""
+        self.elements = elements
+        self._chances: dict[float, float] = {}  # frequency -> chance, for this graph
 
     def happens(self, frequency: float) -> bool:
         """Whether a mutation of this frequency applies to one parameter of the current graph."""
-        return bool(self.rng.random() < min(1.0, self.rate * frequency / self.elements))
+        chance = self._chances.get(frequency)
+        if chance is None:  # the same few frequencies, a quarter of a million times a generation
+            chance = self._chances[frequency] = min(1.0, self.rate * frequency / self.elements)
+        return self.rng.random() < chance
 
     def count(self, old: object, new: object) -> None:
         self.changes += old != new
@@ -280,7 +300,7 @@ class _Mutator:
         return new
 
     def scalars(self, values: _V, frequency: float, allowed: Range, negatable: bool) -> _V:
-        return tuple(self.scalar(v, frequency, allowed, negatable) for v in values)  # type: ignore[return-value]
+        return tuple([self.scalar(v, frequency, allowed, negatable) for v in values])  # type: ignore[return-value]
 
     def flip(self, value: bool, frequency: float) -> bool:
         if not self.happens(frequency):
@@ -302,7 +322,7 @@ class _Mutator:
         config, rng = self.config, self.rng
         n = len(genome.nodes)
         n_global = len(genome.global_neurons)
-        self.elements = n + sum(len(node.connections) for node in genome.nodes)
+        self.graph(n + sum(len(node.connections) for node in genome.nodes))
         nodes = list(genome.nodes)
         for i in range(n):  # step 1
             nodes[i] = self.node(nodes, i, n_global)
@@ -357,7 +377,7 @@ class _Mutator:
             self.changes += 1
         return Connection(
             child=child,
-            face=self.choice(c.face, tuple(range(len(FACES))), config.face),
+            face=self.choice(c.face, _FACE_INDICES, config.face),
             position=self.scalars(c.position, config.position, bounds.FACE_POSITION, True),
             orientation=self.scalars(c.orientation, config.orientation, bounds.ORIENTATION, True),
             scale=self.scalar(c.scale, config.scale, bounds.SCALE, negatable=False),
@@ -387,7 +407,7 @@ class _Mutator:
         rng = self.rng
         counts = [len(node.neurons) for node in genome.nodes]
         n_global = len(genome.global_neurons)
-        self.elements = sum(counts) + sum(len(node.effectors) for node in genome.nodes) + n_global
+        self.graph(sum(counts) + sum(len(node.effectors) for node in genome.nodes) + n_global)
         if self.elements == 0:
             return genome
         nodes = list(genome.nodes)
@@ -410,10 +430,12 @@ class _Mutator:
 
     def neuron(self, nodes: list[Node], i: int | None, n_global: int, neuron: Neuron) -> Neuron:
         function = self.choice(neuron.function, _FUNCTIONS, self.config.function)
-        inputs = neuron.inputs[:function.arity]
-        missing = function.arity - len(inputs)
-        inputs += tuple(random_input(self.rng, nodes, i, n_global) for _ in range(missing))
-        return Neuron(function, tuple(self.input(nodes, i, n_global, inp) for inp in inputs))
+        inputs = neuron.inputs
+        arity = function.arity
+        if len(inputs) != arity:
+            inputs = inputs[:arity]
+            inputs += tuple([random_input(self.rng, nodes, i, n_global) for _ in range(arity - len(inputs))])
+        return Neuron(function, tuple([self.input(nodes, i, n_global, inp) for inp in inputs]))
 
     def input(self, nodes: list[Node], i: int | None, n_global: int, inp: Input,
               effector: bool = False) -> Input:
