@@ -209,14 +209,19 @@ def test_a_part_below_the_speed_guard_is_not_caught(kit):
 # --- the chattering joint (benchmarks/PHYSICS.md, section 2) ---
 
 
+def _stored_pair(name: str):
+    """tests/data/NAME.json and the opponent it met, NAME-opponent.json."""
+    from bestiary.genome import io
+
+    data = Path(__file__).resolve().parents[1] / "data"
+    return io.load(data / f"{name}.json"), io.load(data / f"{name}-opponent.json")
+
+
 def _chatterer_pair():
     """The random creature whose chattering joint hid a lift of 1.05 x its weight from the
     balance when every DOF was credited at its new velocity (it flew to 29 m), and the opponent
     it met then (honesty.py's random pair 17)."""
-    from bestiary.genome import io
-
-    data = Path(__file__).resolve().parents[1] / "data"
-    return io.load(data / "chatterer.json"), io.load(data / "chatterer-opponent.json")
+    return _stored_pair("chatterer")
 
 
 def test_a_lift_hidden_by_a_chattering_joint_is_caught_within_a_second():
@@ -276,10 +281,7 @@ def _slack_pair():
     """A random creature whose lift of 1.05 x its weight hid for 2.2 s in the slack of a balance
     crediting each force at its DOF's new velocity (it rose 3 m), and its opponent then
     (honesty.py's random pair 213 of 500)."""
-    from bestiary.genome import io
-
-    data = Path(__file__).resolve().parents[1] / "data"
-    return io.load(data / "slack.json"), io.load(data / "slack-opponent.json")
+    return _stored_pair("slack")
 
 
 def test_a_lift_is_caught_within_a_second_with_no_slack_to_hide_in():

@@ -18,10 +18,11 @@ class GuardConfig:
         build.MAX_JOINT_SPEED = 20 rad/s.
     max_kinetic (J/kg): kinetic energy per unit mass of a creature (an rms speed of 30 m/s).
     passive_tolerance (J/kg): relaxation energy slack (1 mm of height is 0.0098 J/kg).
-    balance_tolerance (J/kg) and balance_fraction: contest energy-balance slack (honest creatures'
-        balance rose at most 0.1 J/kg with their brains and 0.3 J/kg evolved, 4 J/kg for a few
-        with every motor a saturated square wave; a lift of 1.05 x weight adds about 2.5 J/kg a
-        second: benchmarks/PHYSICS.md, section 2).
+    balance_tolerance (J/kg) and balance_fraction: contest energy-balance slack (the balance of
+        honest creatures shows the integrator's own energy error: at most 1.5 J/kg with their
+        brains and 0.6 J/kg evolved, but more than 2 J/kg for 9 % of creatures with every motor
+        a saturated square wave; a lift of 1.05 x weight adds about 2.5 J/kg a second:
+        benchmarks/PHYSICS.md, section 2).
     max_penetration (m): how deep a part may be in the ground or the cube at two slow checks in a
         row (impacts sink deeper for a few steps; held loads stay within 7 mm: benchmarks/PHYSICS.md).
     interval (steps): how often the slower checks run.
