@@ -11,7 +11,7 @@ result is caught here too.
 The stored run is only read: the generation it needs (and the next one, for the check) is
 extracted once into `--cache` (a small JSON file) and read from there afterwards.
 
-    python benchmarks/breeding.py                          # /work/notes/fullrun5, generation 90
+    python benchmarks/breeding.py --run runs/fullrun        # generation 90 of a full run
     python benchmarks/breeding.py --run runs/x --generation 5 --repeats 3 --profile
 """
 
@@ -71,7 +71,8 @@ def breed(config: RunConfig, parents: list[list[Individual]], generation: int) -
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--run", type=Path, default=Path("/work/notes/fullrun5"), help="a stored run (only read)")
+    parser.add_argument("--run", type=Path, required=True,
+                        help="a stored run (only read), e.g. one of benchmarks/fullrun.py")
     parser.add_argument("--generation", type=int, default=90, help="breed from this stored generation")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--cache", type=Path, default=None,

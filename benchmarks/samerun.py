@@ -11,20 +11,18 @@ from __future__ import annotations
 
 import argparse
 import collections
-import sqlite3
 from pathlib import Path
 
-from bestiary.store import DB_NAME
+from bestiary.store import Store, StoreError
+
+_GENERATIONS = "SELECT generation, contests, cost FROM generations WHERE complete = 1"
+_MEMBERS = "SELECT species, idx, genome, fitness FROM individuals WHERE generation = ? ORDER BY species, idx"
 
 
-def _open(run: Path) -> sqlite3.Connection:
-    return sqlite3.connect(f"file:{run / DB_NAME}?mode=ro", uri=True)  # read-only: never touches the run
-
-
-def _reasons(db: sqlite3.Connection) -> collections.Counter:
+def _reasons(store: Store) -> collections.Counter:
     counted: collections.Counter = collections.Counter()
-    for pair in db.execute("select disqualified_a, disqualified_b from contests"):
-        counted.update(x for x in pair if x)
+    for row in store.query("SELECT disqualified_a, disqualified_b FROM contests"):
+        counted.update(x for x in row.values() if x)
     return counted
 
 
@@ -33,32 +31,29 @@ def main() -> None:
     parser.add_argument("a", type=Path)
     parser.add_argument("b", type=Path)
     args = parser.parse_args()
-    for run in (args.a, args.b):
-        if not (run / DB_NAME).is_file():
-            parser.error(f"{run}: no {DB_NAME} there (a run directory made by `bestiary run` or benchmarks/fullrun.py)")
-    a, b = _open(args.a), _open(args.b)
-    query = "select generation, contests, cost from generations where complete = 1 order by generation"
-    ga = {g: rest for g, *rest in a.execute(query)}
-    gb = {g: rest for g, *rest in b.execute(query)}
+    try:
+        a, b = Store.open(args.a), Store.open(args.b)  # read-only: never touches the runs
+    except StoreError as e:
+        parser.error(str(e))
+    ga = {r["generation"]: (r["contests"], r["cost"]) for r in a.query(_GENERATIONS)}
+    gb = {r["generation"]: (r["contests"], r["cost"]) for r in b.query(_GENERATIONS)}
     both = sorted(ga.keys() & gb.keys())
-    rows = "select species, idx, genome, fitness from individuals where generation = ? order by species, idx"
-    same_play = same_genomes = 0
-    fitness_diff = total = 0
+    same_play = same_genomes = fitness_diff = total = 0
     differing = []
     for g in both:
-        ia, ib = a.execute(rows, (g,)).fetchall(), b.execute(rows, (g,)).fetchall()
-        genomes = [r[:3] for r in ia] == [r[:3] for r in ib]
+        ma, mb = a.query(_MEMBERS, (g,)), b.query(_MEMBERS, (g,))
+        genomes = [(r["species"], r["idx"], r["genome"]) for r in ma] == [(r["species"], r["idx"], r["genome"]) for r in mb]
         same_genomes += genomes
         same_play += ga[g] == gb[g]
-        fitness_diff += sum(x[3] != y[3] for x, y in zip(ia, ib))
-        total += len(ia)
+        fitness_diff += sum(x["fitness"] != y["fitness"] for x, y in zip(ma, mb))
+        total += len(ma)
         if ga[g] != gb[g] or not genomes:
             differing.append(g)
     print(f"{len(both)} generations complete in both ({len(ga)} in A, {len(gb)} in B)")
     print(f"  same contests and cost: {same_play}; same genomes: {same_genomes}; fitnesses that differ: {fitness_diff} of {total}")
     print(f"  generations that differ: {differing[:20]}{' ...' if len(differing) > 20 else ''}")
-    for name, db in (("A", a), ("B", b)):
-        counted = _reasons(db)
+    for name, store in (("A", a), ("B", b)):
+        counted = _reasons(store)
         print(f"disqualifications in contests, {name}: {sum(counted.values())}")
         for reason, n in counted.most_common():
             print(f"  {n:6d}  {reason}")

@@ -253,20 +253,19 @@ def test_the_balance_credits_each_step_with_exactly_the_work_it_did():
         world = worlds[-1]
         m, ticker = world.model, world.ticker
         u, v = ticker._vel, data.qvel  # the velocities at the step's start and end
+        def kinetic(vel, s):
+            """1/2 x.M x, x: one creature's velocities in `vel` (zero elsewhere)."""
+            x, mx = np.zeros(m.nv), np.zeros(m.nv)
+            x[s] = vel[s]
+            mujoco.mj_mulM(m, data, mx, x)
+            return 0.5 * x @ mx
+
         for k, c in enumerate(world.creatures):
             s = slice(c.dofs.start, c.dofs.stop)
-            mu, mv = np.zeros(m.nv), np.zeros(m.nv)
-            x = np.zeros(m.nv)
-            x[s] = u[s]
-            mujoco.mj_mulM(m, data, mu, x)
-            kinetic0 = 0.5 * x @ mu
-            x[s] = v[s]
-            mujoco.mj_mulM(m, data, mv, x)
-            kinetic1 = 0.5 * x @ mv
             bias = m.opt.timestep * data.qfrc_bias[s] @ (0.5 * (u[s] + v[s]))
             work = ticker.S[ticker.I[tables._S_WORK] + k]
             if k in booked:
-                gaps[k].append((work - booked[k], kinetic1 - kinetic0 + bias))
+                gaps[k].append((work - booked[k], kinetic(v, s) - kinetic(u, s) + bias))
             booked[k] = work
 
     honest = _tampered(a, b, 0, watch, ContestConfig(seconds=1.0), worlds=worlds)

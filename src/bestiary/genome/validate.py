@@ -68,7 +68,7 @@ def input_fields(source: Source, where: Where) -> tuple[str, ...]:
     return ("source", "where", "index", "weight")
 
 
-_PART_SOURCES = (Source.SENSOR, Source.NEURON)  # the sources whose fields depend on `where`
+_PART_SOURCES = (Source.SENSOR, Source.NEURON)  # the sources with a `where`, whose fields depend on it
 
 
 @functools.cache
@@ -306,7 +306,7 @@ class _Checker:
         self.real("weight", inp.weight, bounds.WEIGHT)
         if not self.member("source", inp.source, Source):
             return
-        if inp.source in (Source.SENSOR, Source.NEURON):
+        if inp.source in _PART_SOURCES:
             if not self.member("where", inp.where, Where):
                 return
             if node is None and inp.where is not GLOBAL_WHERE:
