@@ -7,8 +7,9 @@
    and without it (what MuJoCo's integrator alone does).
 2. Energy: full contests of honest creatures (random pairs; evolved pairs of a stored run with
    --run; oscillator-driven random pairs): how many the energy guard disqualifies (false
-   positives, by pair index and creature; the passive guard of relaxation apart) and the largest
-   rise of the energy balance (J/kg); then the same contests with a lift of 1.05 x creature a's
+   positives, by pair index and creature; the passive guard of relaxation apart), the largest
+   rise of the energy balance (J/kg) and how much of the integrator's own energy error the
+   energy projection took back (world.drift, J/kg per creature); then the same contests with a lift of 1.05 x creature a's
    weight injected at its root: the share caught (disqualified, by whichever guard) within 1 s,
    and the pairs caught later or never.
 3. Airborne phases of ordinary contests (gravity, ground, cube; the same random pairs, by
@@ -119,7 +120,7 @@ def energy(sets: dict, config: C.ContestConfig) -> None:
     try:
         for name, pairs in sets.items():
             t = time.perf_counter()
-            false, passive, peaks, caught, how, late = [], [], [], [], {}, []
+            false, passive, peaks, caught, how, late, shed = [], [], [], [], {}, [], []
             for i, (a, b) in enumerate(pairs):
                 r = C.run_contest(a, b, config)
                 # the balance guard, and apart from it the passive guard of relaxation (no contest)
@@ -128,7 +129,12 @@ def energy(sets: dict, config: C.ContestConfig) -> None:
                 passive += failed
                 if failed:
                     continue  # no contest was played: no balance, and no lift to catch
-                peaks.append(worlds[-1].ticker.balance_peak())
+                ticker = worlds[-1].ticker
+                peaks.append(ticker.balance_peak())
+                masses = [c.mass for c in worlds[-1].creatures]
+                shed += [float(j) / mass for j, mass in zip(ticker.drift_shed(), masses)]
+                if ticker.S[tables._OUTSIDE]:
+                    raise RuntimeError(f"pair {i}: the state changed outside the loop in an honest contest")
                 r = C.run_contest(a, b, config, on_step=lift)
                 caught.append(r.sim_time if r.disqualified[0] else np.inf)
                 if r.disqualified[0]:
@@ -138,7 +144,9 @@ def energy(sets: dict, config: C.ContestConfig) -> None:
             caught = np.array(caught)
             print(f"   {name:18s} {len(pairs):4d} contests: honest creatures disqualified by the energy balance "
                   f"{_listed(false)} (by the passive guard in relaxation, no contest and no lift {_listed(passive)}); "
-                  f"largest balance rise {max(peaks):.3f} J/kg | lift caught within 1 s: {np.mean(caught <= 1.0):.0%} "
+                  f"largest balance rise {max(peaks):.3f} J/kg; the integrator's energy taken back (world.drift) from "
+                  f"{int(np.count_nonzero(shed))} of {len(shed)} creatures, median {np.median(shed):.2f} max {max(shed):.2f} J/kg"
+                  f" | lift caught within 1 s: {np.mean(caught <= 1.0):.0%} "
                   f"(median {np.median(caught):.2f} s, worst {caught.max():.2f} s; by {how}; later: {_listed(late)}) "
                   f"[{time.perf_counter() - t:.0f} s]", flush=True)
     finally:

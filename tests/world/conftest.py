@@ -8,9 +8,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from bestiary.contest import Arena, ContestConfig
+from bestiary.contest import Arena, ContestConfig, ContestResult, run_contest
 from bestiary.develop import develop
 from bestiary.develop.phenotype import Phenotype
+from bestiary.genome.drive import oscillating
 from bestiary.genome.model import FACES, Connection, Genome, Input, JointType, Node, Source
 
 
@@ -68,7 +69,42 @@ def quat(axis, angle: float) -> np.ndarray:
     return q
 
 
+def in_space(world: Arena) -> None:
+    """No gravity and no ground: the creatures float free."""
+    m = world.model
+    m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_GRAVITY)
+    ground = m.geom("ground").id
+    m.geom_contype[ground] = m.geom_conaffinity[ground] = 0
+
+
+def flailer() -> Arena:
+    """A heavy block swinging a long arm on a spherical joint, every motor a saturated 3 Hz square
+    wave, 2 m up: the harshest drive of the momentum and energy tests."""
+    genome = limb(joint=JointType.SPHERICAL, limit=2.0, root=(0.3, 0.3, 0.3), child=(0.8, 0.15, 0.1))
+    world = scene(develop(oscillating(genome, frequency=3.0)))
+    set_root(world, 0, (-3.0, 0.0, 2.0))
+    return world
+
+
+def played(a, b, config: ContestConfig, on_step=None, worlds: list | None = None) -> tuple[ContestResult, list]:
+    """run_contest(a, b, config, on_step) and the arenas it made, appended to `worlds` as they are
+    made (an on_step reads the contest's own as worlds[-1])."""
+    worlds = [] if worlds is None else worlds
+    saved = Arena.of
+
+    def of(phenotypes, cfg):
+        worlds.append(saved(phenotypes, cfg))
+        return worlds[-1]
+
+    Arena.of = of  # type: ignore[method-assign]
+    try:
+        return run_contest(a, b, config, on_step=on_step), worlds
+    finally:
+        Arena.of = saved  # type: ignore[method-assign]
+
+
 @pytest.fixture(scope="session")
 def kit() -> SimpleNamespace:
     return SimpleNamespace(box=box, limb=limb, scene=scene, set_root=set_root, set_cube=set_cube, quat=quat,
-                           lower_onto_ground=lower_onto_ground)
+                           lower_onto_ground=lower_onto_ground, in_space=in_space, flailer=flailer,
+                           played=played)

@@ -23,22 +23,14 @@ from bestiary.world import guards
 from bestiary.world.loop import ACTIVE, Ticker
 
 
-def _in_space(world: Arena) -> None:
-    """No gravity and no ground: the creature floats free."""
-    m = world.model
-    m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_GRAVITY)
-    ground = m.geom("ground").id
-    m.geom_contype[ground] = m.geom_conaffinity[ground] = 0
-
-
 def _flail(world: Arena, seconds: float, conserve: bool = True) -> tuple[float, float, float]:
     """Run creature 0 for `seconds`; (largest centre-of-mass velocity change m/s, largest spin
     change rad/s, centre-of-mass displacement beyond its initial velocity's, m)."""
     m, d = world.model, world.data
-    # every guard but the energy balance: these drives make the first-order integrator's own
-    # energy error, several J/kg in 8 s, which the balance shows (benchmarks/PHYSICS.md, sections
-    # 2 and 4); what is tested here is momentum
-    guard = dataclasses.replace(ContestConfig().guard, balance_tolerance=1e6)
+    # with the projections every guard holds, the energy balance too (the integrator's own energy
+    # error, several J/kg in 8 s under these drives, is removed: world.drift); without the
+    # momentum projection the balance is left out, to show what momentum alone does
+    guard = ContestConfig().guard if conserve else dataclasses.replace(ContestConfig().guard, balance_tolerance=1e6)
     ticker = Ticker(m, d, world.creatures, world.brains, world.cube_body, guard, conserve_momentum=conserve)
     c = world.creatures[0]
     mujoco.mj_forward(m, d)
@@ -61,19 +53,10 @@ def _flail(world: Arena, seconds: float, conserve: bool = True) -> tuple[float, 
     return worst_v, worst_w, moved
 
 
-def _flailer(kit):
-    """A heavy block swinging a long arm on a spherical joint, every motor saturated."""
-    genome = kit.limb(joint=JointType.SPHERICAL, limit=2.0, root=(0.3, 0.3, 0.3), child=(0.8, 0.15, 0.1),
-                      grandchild=None)  # fmt: skip
-    world = kit.scene(develop(oscillating(genome, frequency=3.0)))
-    kit.set_root(world, 0, (-3.0, 0.0, 2.0))
-    return world
-
-
 def test_without_the_projection_a_flailing_creature_propels_itself(kit):
     # the cheat the projection exists for: the integrator alone lets internal forces move it
-    world = _flailer(kit)
-    _in_space(world)
+    world = kit.flailer()
+    kit.in_space(world)
     worst_v, _, moved = _flail(world, 4.0, conserve=False)
     assert worst_v > 0.01 or moved > 0.02
 
@@ -83,7 +66,7 @@ def test_internal_forces_cannot_move_a_centre_of_mass_in_space(kit, frequency):
     genome = kit.limb(joint=JointType.SPHERICAL, limit=2.0, root=(0.3, 0.3, 0.3), child=(0.8, 0.15, 0.1))
     world = kit.scene(develop(oscillating(genome, frequency=frequency)))
     kit.set_root(world, 0, (-3.0, 0.0, 2.0))
-    _in_space(world)
+    kit.in_space(world)
     worst_v, worst_w, moved = _flail(world, 8.0)
     assert worst_v <= 0.01  # m/s, issue 7's bound
     assert worst_w <= 0.01  # rad/s
@@ -92,7 +75,7 @@ def test_internal_forces_cannot_move_a_centre_of_mass_in_space(kit, frequency):
 
 def test_a_creature_in_free_fall_keeps_the_momentum_gravity_gives_it(kit):
     # airborne with gravity: the centre of mass falls exactly as g says, whatever the motors do
-    world = _flailer(kit)
+    world = kit.flailer()
     world.model.geom_contype[world.model.geom("ground").id] = 0
     world.model.geom_conaffinity[world.model.geom("ground").id] = 0
     m, d = world.model, world.data

@@ -18,11 +18,13 @@ class GuardConfig:
         build.MAX_JOINT_SPEED = 20 rad/s.
     max_kinetic (J/kg): kinetic energy per unit mass of a creature (an rms speed of 30 m/s).
     passive_tolerance (J/kg): relaxation energy slack (1 mm of height is 0.0098 J/kg).
-    balance_tolerance (J/kg) and balance_fraction: contest energy-balance slack (the balance of
-        honest creatures shows the integrator's own energy error: at most 1.5 J/kg with their
-        brains and 0.6 J/kg evolved, but more than 2 J/kg for 9 % of creatures with every motor
-        a saturated square wave; a lift of 1.05 x weight adds about 2.5 J/kg a second:
+    balance_tolerance (J/kg) and balance_fraction: contest energy-balance slack (the integrator's
+        own energy error, which the balance of honest creatures would show, is kept within
+        integrator_drift by world.drift; a lift of 1.05 x weight adds about 2.5 J/kg a second:
         benchmarks/PHYSICS.md, section 2).
+    integrator_drift (J/kg): how much of the integrator's own energy error a creature keeps; more
+        is taken back out of its internal motion at each slow check (world.drift). Below
+        balance_tolerance, so that the balance never sees it.
     max_penetration (m): how deep a part may be in the ground or the cube at two slow checks in a
         row (impacts sink deeper for a few steps; held loads stay within 7 mm: benchmarks/PHYSICS.md).
     interval (steps): how often the slower checks run.
@@ -34,6 +36,7 @@ class GuardConfig:
     passive_tolerance: float = bounded(0.05, 0.0, 1e6)
     balance_tolerance: float = bounded(2.0, 0.0, 1e6)
     balance_fraction: float = bounded(0.0, 0.0, 1.0)
+    integrator_drift: float = bounded(0.5, 0.0, 1e6)
     max_penetration: float = bounded(0.02, 0.0, 10.0)
     interval: int = bounded(25, 1, 1000, integer=True)
 

@@ -20,8 +20,10 @@ Every `interval` steps:
   motors' work per kg, 0 by default), measured from the balance's lowest value so far: an
   earlier loss must not hide a later gain. Each force is credited with the work the step
   really did (world.energy `work`), so what the balance shows beyond it is the integrator's own
-  energy error, and energy from any other source. Applied forces (xfrc_applied, qfrc_applied)
-  are no honest source: energy through them is a leak;
+  energy error, and energy from any other source. The first is kept within
+  `integrator_drift` by the energy projection (world.drift), so the balance catches the
+  others. Applied forces (xfrc_applied, qfrc_applied) are no honest source: energy through
+  them is a leak;
 - contest: held interpenetration. A part deeper than `max_penetration` into the ground or the
   cube at two slow checks in a row. MuJoCo's contacts are soft: an impact sinks a part by up to
   v x 4 ms for a few steps, which is allowed; a part held that deep is not.

@@ -2,12 +2,13 @@
 
 `Ticker` runs the physics steps of a phase for the creatures (and cube) of one model. One
 physics step is: mj_step1 (kinematics and collisions of the current state), the momentum
-projection (world.momentum), the guards (world.guard_checks), and in ACTIVE mode the sensors
-(world.sensors), each brain's step (two substeps) and effectors -> data.ctrl (MuJoCo clamps them
-to [-1, 1], so the torque never exceeds the motor's strength); then mj_step2 (forces,
-constraint solver, integration), the step's external impulses (world.momentum) and the work of
-its honest forces (world.energy) are booked. Apart from the projection, mj_step1 and mj_step2
-are exactly mj_step; the split lets the brain sense the current state and act on it within the
+projection (world.momentum), the guards (world.guard_checks), and in ACTIVE mode the energy
+projection (world.drift), the sensors (world.sensors), each brain's step (two
+substeps) and effectors -> data.ctrl (MuJoCo clamps them to [-1, 1], so the torque never exceeds
+the motor's strength); then mj_step2 (forces, constraint solver, integration), the step's
+external impulses (world.momentum), the work of its honest forces (world.energy) and of all its
+forces (world.drift) are booked. Apart from the projections, mj_step1 and mj_step2 are exactly
+mj_step; the split lets the brain sense the current state and act on it within the
 same step. MuJoCo's warning counters are read after each of them.
 
 Speed (the headline figure of benchmarks/contest.py): the whole loop runs compiled. numba
@@ -43,12 +44,13 @@ from bestiary import brain as _brain_module
 from bestiary.brain import Brain
 from bestiary.brain import step_kernel as _brain_step  # the brain's compiled kernel
 from bestiary.genome.model import SENSORS_PER_PART
-from bestiary.world import energy, guard_checks, guards, mjdata, momentum, sensors, tables
+from bestiary.world import drift, energy, guard_checks, guards, mjdata, momentum, sensors, tables
 from bestiary.world.build import CreatureIndex
 from bestiary.world.guards import ALL_BITS, BITS_PER_CREATURE, GuardConfig
 from bestiary.world.tables import (
     _B_CTRL,
     _DT,
+    _INTERVAL,
     _K_A0,
     _K_A1,
     _K_EFF,
@@ -58,6 +60,7 @@ from bestiary.world.tables import (
     _PEAK,
     _S_KIN,
     _S_POT,
+    _S_SHED,
     ACTIVE,
     PASSIVE,
     REPEL,
@@ -69,7 +72,8 @@ from bestiary.world.tables import (
 __all__ = ["ACTIVE", "PASSIVE", "REPEL", "REST", "STILL", "WARNED", "Ticker"]
 
 # every module whose compiled code or constants the entries hold (this one is numba's own key)
-COMPILED_MODULES: tuple[ModuleType, ...] = (_brain_module, guards, tables, mjdata, sensors, energy, momentum, guard_checks)
+COMPILED_MODULES: tuple[ModuleType, ...] = (_brain_module, guards, tables, mjdata, sensors, energy, momentum, drift,
+                                            guard_checks)
 
 
 def source_tag(modules: Sequence[ModuleType]) -> str:
@@ -86,22 +90,28 @@ def _make_entries(tag: str):
     docstring; referencing `tag` makes it a closure variable of each)."""
 
     @numba.njit(cache=True)
-    def advance(step1, step2, model, data, ncon, warn, buf, cf, ci, I, F, S, tmp, vel, fa, ia, fb, ib,
+    def advance(step1, step2, mulM, model, data, ncon, warn, buf, cf, ci, I, F, S, tmp, vel, fa, ia, fb, ib,
                 mode, step0, n, stop, final):  # fmt: skip
         if len(tag) == 0:
             return 0, 0
         halt = ALL_BITS | stop
         dt = F[_DT]
         cre, ctrl = I[_O_CRE], I[_B_CTRL]
+        if mode == ACTIVE and step0 > 0:
+            drift.keep(buf, I, S, vel, True)  # the state as the last call left it, or the drift's books close
+        result, done = 0, n
         for k in range(n):
             step1(model, data)
             if mjdata.warned(warn):
-                return WARNED, k
+                result, done = WARNED, k
+                break
             momentum.conserve(buf, I, F, S, step0 + k, tmp)
             status = guard_checks.check(buf, I, F, S, mode, step0 + k)
             if status & halt:
-                return status, k
+                result, done = status, k
+                break
             if mode == ACTIVE:
+                drift.correct(buf, I, F, S, tmp, (step0 + k) % I[_INTERVAL] != 0)
                 sensors.sense(buf, cf, ci, ncon[0], I, S, fa, fb)
                 for c in range(I[_NCRE]):
                     f, ints = (fa, ia) if c == 0 else (fb, ib)
@@ -113,17 +123,22 @@ def _make_entries(tag: str):
                 energy.start_velocities(buf, I, vel)
             step2(model, data)
             if mjdata.warned(warn):
-                return WARNED, k + 1
+                result, done = WARNED, k + 1
+                break
             momentum.external(buf, I, F, S)
             if mode == ACTIVE:
                 energy.work(buf, I, F, S, vel)
-        if final:
+                drift.book(mulM, model, data, buf, I, F, S, vel)
+        if final and done == n and result == 0:
             step1(model, data)  # the final state's kinematics, for its guards
             if mjdata.warned(warn):
-                return WARNED, n
-            momentum.conserve(buf, I, F, S, step0 + n, tmp)
-            return guard_checks.check(buf, I, F, S, mode, step0 + n), n
-        return 0, n
+                result = WARNED
+            else:
+                momentum.conserve(buf, I, F, S, step0 + n, tmp)
+                result = guard_checks.check(buf, I, F, S, mode, step0 + n)
+        if mode == ACTIVE:
+            drift.keep(buf, I, S, vel, False)
+        return result, done
 
     @numba.njit(cache=True)
     def world_energy(buf, I, F, S):
@@ -163,7 +178,8 @@ class Ticker:
     (result, steps taken): the guard bits of each creature (`bits(result, c)`) and the REST,
     STILL and WARNED flags; it stops at the first guard bit or `stop` flag, before the step
     in which it was found. `final=True` then checks the final state too. `brains[c]` is
-    creature c's brain; it is stepped only in ACTIVE mode.
+    creature c's brain; it is stepped only in ACTIVE mode. `conserve_momentum` and
+    `conserve_energy` switch the two projections (world.momentum, world.drift) off, for audits.
     """
 
     def __init__(
@@ -179,6 +195,7 @@ class Ticker:
         relax_rest: float = 1e-3,
         relax_settle: float = 0.2,
         conserve_momentum: bool = True,
+        conserve_energy: bool = True,
     ) -> None:
         if not 1 <= len(creatures) <= 2 or len(brains) != len(creatures):
             raise ValueError("creatures: one or two, with one brain each")
@@ -206,9 +223,11 @@ class Ticker:
         (self.fa, self.ia, _, _), (self.fb, self.ib, _, _) = arrays[0], arrays[1]
         self.I, self.F, self.S = tables.pack(
             model, creatures, [(a[2], a[3]) for a in arrays[: len(creatures)]], cube_body, guard, offsets, columns,
-            still_distance, still_seconds, relax_rest, relax_settle, conserve_momentum)  # fmt: skip
+            still_distance, still_seconds, relax_rest, relax_settle, conserve_momentum, conserve_energy)  # fmt: skip
         self._tmp = np.zeros(15)  # scratch of the momentum projection
-        self._vel = np.zeros(model.nv)  # the joint velocities at a step's start (world.energy.work)
+        # the joint velocities at a step's start (world.energy.work), then world.drift's scratch
+        # and its copy of the state a call left
+        self._vel = np.zeros(4 * model.nv + model.nq)
 
     def start(self) -> None:
         """Begin a phase: zero the motor work, energies, anchors and momentum references (the
@@ -221,10 +240,16 @@ class Ticker:
         phase came to the guard."""
         return float(self.S[_PEAK])
 
+    def drift_shed(self) -> np.ndarray:
+        """The kinetic energy each creature's energy projection has removed in the phase so far, J
+        (world.drift): the integrator's own energy error, taken back."""
+        at = self.I[_S_SHED]
+        return self.S[at : at + len(self.creatures)].copy()
+
     def advance(self, mode: int, step0: int, n: int, stop: int = 0, final: bool = False) -> tuple[int, int]:
         """Run up to n physics steps (class docstring); (result, steps taken)."""
         ncon, warn = self._struct
-        result, done = _advance(mjdata.STEPS[0], mjdata.STEPS[1], self.model._address, self.data._address, ncon, warn,
+        result, done = _advance(*mjdata.STEPS, self.model._address, self.data._address, ncon, warn,
                                 self.buf, self.cf, self.ci, self.I, self.F, self.S, self._tmp, self._vel, self.fa, self.ia,
                                 self.fb, self.ib, mode, step0, n, stop, final)  # fmt: skip
         return int(result), int(done)

@@ -9,7 +9,8 @@ through views of its memory and calls MuJoCo's C step functions itself:
   them (d->contact = d->arena);
 - `struct_views`: ncon and the warning counters, through views of the mjData struct, located
   from the bindings' own arrays and verified by test writes;
-- `STEPS`: ctypes handles of mj_step1 and mj_step2, from the library the bindings loaded.
+- `STEPS`: ctypes handles of mj_step1, mj_step2 and mj_mulM (M v, for world.drift), from the
+  library the bindings loaded.
 
 This is why `mujoco` is pinned below 4.1 (pyproject.toml): the struct layout is checked at
 start-up (a `Ticker` refuses a layout it cannot verify), and moving the pin needs the tests of
@@ -48,7 +49,8 @@ def warned(warn):
 
 
 def _load_steps():
-    """ctypes handles of mj_step1 and mj_step2 from the MuJoCo library the bindings use, or None."""
+    """ctypes handles of mj_step1, mj_step2 and mj_mulM from the MuJoCo library the bindings
+    use, or None."""
     folder = os.path.dirname(mujoco.__file__)
     for pattern in ("libmujoco.so*", "libmujoco*.dylib", "mujoco.dll"):
         for path in sorted(glob.glob(os.path.join(folder, pattern))):
@@ -57,9 +59,9 @@ def _load_steps():
             except OSError:
                 continue
             steps = []
-            for name in ("mj_step1", "mj_step2"):
+            for name, n_args in (("mj_step1", 2), ("mj_step2", 2), ("mj_mulM", 4)):
                 fn = getattr(lib, name)
-                fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+                fn.argtypes = [ctypes.c_void_p] * n_args
                 fn.restype = None
                 steps.append(fn)
             return tuple(steps)

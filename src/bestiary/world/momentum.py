@@ -8,7 +8,8 @@ gains the external impulse (`external`: on the root's free joint the generalized
 internal pairs cancel, so those rows are the external force and torque), and at the next
 mj_step1 the root's velocity, then its position, are corrected onto the reference (`conserve`).
 The step's kinematics stay those computed before the correction (a shift well under a
-millimetre). `Ticker(conserve_momentum=False)` turns it off, for audits.
+millimetre). `Ticker(conserve_momentum=False)` turns it off, for audits. (world.drift does the
+same for the integrator's energy error.)
 
 Compiled code of the loop (world.loop: how it is compiled and cached).
 """
@@ -98,6 +99,16 @@ def _momenta(buf, I, F, c, out):
                            + (buf[r + 3 * a + 2] * F[i0 + 2] * (buf[r + 2] * wx + buf[r + 5] * wy + buf[r + 8] * wz)))  # fmt: skip
 
 
+@numba.njit(nogil=True, inline="always")
+def solve3(a, b, c, d, e, f, det, x, y, z):
+    """The solution w of the symmetric system [[a b c] [b d e] [c e f]] w = (x, y, z), det its
+    determinant (Cramer's rule)."""
+    wx = (x * (d * f - e * e) - b * (y * f - e * z) + c * (y * e - d * z)) / det
+    wy = (a * (y * f - e * z) - x * (b * f - e * c) + c * (b * z - y * c)) / det
+    wz = (a * (d * z - y * e) - b * (b * z - y * c) + x * (b * e - d * c)) / det
+    return wx, wy, wz
+
+
 @numba.njit(nogil=True)
 def conserve(buf, I, F, S, step, tmp):
     """Momentum projection, after mj_step1: internal forces cannot move a centre of mass.
@@ -108,7 +119,7 @@ def conserve(buf, I, F, S, step, tmp):
     equal the reference exactly: the first-order integrator's momentum error is removed at
     every step (module docstring)."""
     cre, qpos, qvel, xpos, xmat, subcom = I[_O_CRE], I[_B_QPOS], I[_B_QVEL], I[_B_XPOS], I[_B_XMAT], I[_B_SUBCOM]
-    if I[_PROJECT] == 0:
+    if I[_PROJECT] & 1 == 0:
         return
     mom = I[_S_MOM]
     for c in range(I[_NCRE]):
@@ -130,9 +141,7 @@ def conserve(buf, I, F, S, step, tmp):
         lx, ly, lz = S[ref + 3] - tmp[3], S[ref + 4] - tmp[4], S[ref + 5] - tmp[5]
         wx = wy = wz = 0.0
         if det > 1e-300:
-            wx = (lx * (d * f - e * e) - b_ * (ly * f - e * lz) + c_ * (ly * e - d * lz)) / det
-            wy = (a * (ly * f - e * lz) - lx * (b_ * f - e * c_) + c_ * (b_ * lz - ly * c_)) / det
-            wz = (a * (d * lz - ly * e) - b_ * (b_ * lz - ly * c_) + lx * (b_ * e - d * c_)) / det
+            wx, wy, wz = solve3(a, b_, c_, d, e, f, det, lx, ly, lz)
         r = xmat + 9 * root
         # the free joint's angular velocity is in the root's frame: add R^T dw
         buf[v0 + 3] += buf[r] * wx + buf[r + 3] * wy + buf[r + 6] * wz

@@ -35,14 +35,15 @@ WARNED = REST << 2  # MuJoCo raised a warning (see guards.warning_reason)
 
 # int table header: sizes, then offsets into mjData's buffer view, contact columns, and where
 # each sub-table starts in the int table (_O_), float table (_F_) and state array (_S_)
-(_NPARTS, _NCRE, _NBODY, _CUBE, _INTERVAL, _STILL_STEPS, _SETTLE,
+(_NPARTS, _NCRE, _NBODY, _NV, _CUBE, _INTERVAL, _STILL_STEPS, _SETTLE,
  _B_QPOS, _B_QVEL, _B_XPOS, _B_XMAT, _B_SUBCOM, _B_QFRC, _B_CTRL, _B_XIPOS, _B_XIMAT, _B_CVEL,
- _B_QCON, _B_QAPP, _B_XFRC, _B_QPAS, _B_QDMP,
+ _B_QCON, _B_QAPP, _B_XFRC, _B_QPAS, _B_QDMP, _B_QBIAS,
  _C_GEOM, _C_EXCLUDE, _C_FRAME,
  _O_PARTS, _O_GEOMPART, _O_CRE, _O_OWNER, _O_ROOTID,
  _F_BMASS, _F_BINERTIA, _F_HALF, _F_CMASS, _F_ARMATURE, _F_DAMPING, _F_REACH,
  _S_WORK, _S_MOTOR, _S_OWN0, _S_KIN, _S_POT, _S_QUIET, _S_ANCHOR, _S_TOUCH, _S_MOM, _S_LOW, _S_DEEP, _S_HELD,
- _PROJECT, _IHEADER) = range(51)  # fmt: skip
+ _S_INTEG, _S_XLOW, _S_SHED,
+ _PROJECT, _IHEADER) = range(56)  # fmt: skip
 _C_DIST = 0  # the contact view's column of `dist` (world.mjdata.contact_views starts at it)
 # part table columns
 _P_BODY, _P_CRE, _P_ROW, _P_MIRROR, _P_Q, _PCOLS = 0, 1, 2, 3, 4, 7
@@ -50,13 +51,14 @@ _P_BODY, _P_CRE, _P_ROW, _P_MIRROR, _P_Q, _PCOLS = 0, 1, 2, 3, 4, 7
 _K_Q0, _K_Q1, _K_V0, _K_V1, _K_A0, _K_A1, _K_OPP, _K_SENS, _K_EFF, _K_ROOT, _KCOLS = range(11)
 # float table header
 (_DT, _MAXSPEED, _MAXSPIN, _MAXKIN, _PASSIVE, _BALANCE, _FRACTION, _STILL, _REST, _GRAVITY,
- _GRAVITY_NOW, _MAXDEPTH, _FHEADER) = range(13)  # fmt: skip
+ _GRAVITY_NOW, _MAXDEPTH, _DRIFT, _FHEADER) = range(14)  # fmt: skip
 # state header
-_ANCHOR_STEP, _PEAK, _SHEADER = 0, 1, 2
+_ANCHOR_STEP, _PEAK, _OUTSIDE, _SHEADER = 0, 1, 2, 3  # _OUTSIDE: world.drift.compare
 
 # the mjData arrays of the flat buffer view, in the order of the _B_ slots
 BUFFER_FIELDS = ("qpos", "qvel", "xpos", "xmat", "subtree_com", "qfrc_actuator", "ctrl", "xipos",
-                 "ximat", "cvel", "qfrc_constraint", "qfrc_applied", "xfrc_applied", "qfrc_passive", "qfrc_damper")  # fmt: skip
+                 "ximat", "cvel", "qfrc_constraint", "qfrc_applied", "xfrc_applied", "qfrc_passive", "qfrc_damper",
+                 "qfrc_bias")  # fmt: skip
 
 
 def pack(
@@ -72,6 +74,7 @@ def pack(
     relax_rest: float,
     relax_settle: float,
     conserve_momentum: bool,
+    conserve_energy: bool,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The tables (I, F, S) of one model's creatures (one or two, checked by the caller).
 
@@ -102,13 +105,13 @@ def pack(
     sections_i = [np.array(parts, np.int64).ravel(), geom_part, np.array(table, np.int64).ravel(),
                   owner, model.body_rootid.astype(np.int64)]  # fmt: skip
     header = np.zeros(_IHEADER, np.int64)
-    header[_NPARTS], header[_NCRE], header[_NBODY] = n_parts, n_cre, model.nbody
+    header[_NPARTS], header[_NCRE], header[_NBODY], header[_NV] = n_parts, n_cre, model.nbody, model.nv
     header[_CUBE] = max(int(cube_body), -1)  # -1: no first photosensor target, it reads zeros
     header[_INTERVAL] = guard.interval
-    header[_PROJECT] = int(conserve_momentum)
+    header[_PROJECT] = int(conserve_momentum) | 2 * int(conserve_energy)  # world.momentum, world.drift
     header[_STILL_STEPS] = round(still_seconds / dt)
     header[_SETTLE] = max(1, int(np.ceil(relax_settle / (guard.interval * dt))))
-    for slot, name in zip(range(_B_QPOS, _B_QDMP + 1), BUFFER_FIELDS):
+    for slot, name in zip(range(_B_QPOS, _B_QBIAS + 1), BUFFER_FIELDS):
         header[slot] = offsets[name]
     header[_C_GEOM], header[_C_EXCLUDE], header[_C_FRAME] = columns["geom"], columns["exclude"], columns["frame"]
     at = _IHEADER
@@ -126,15 +129,16 @@ def pack(
     f_head[_BALANCE], f_head[_FRACTION] = guard.balance_tolerance, guard.balance_fraction
     f_head[_STILL], f_head[_REST] = still_distance, relax_rest
     f_head[_MAXDEPTH] = guard.max_penetration
+    f_head[_DRIFT] = guard.integrator_drift
     f_head[_GRAVITY] = f_head[_GRAVITY_NOW] = -float(model.opt.gravity[2])
     at_f = _FHEADER
     for slot, section in zip(range(_F_BMASS, _F_REACH + 1), sections_f):
         header[slot] = at_f
         at_f += len(section)
 
-    sizes = [n_cre, n_cre, n_cre, n_cre, n_cre, n_cre, 24 * n_parts, 6 * n_parts, 9 * n_cre, n_cre, n_cre, n_cre]
+    sizes = [n_cre] * 6 + [24 * n_parts, 6 * n_parts, 9 * n_cre] + [n_cre] * 6
     at_s = _SHEADER
-    for slot, size in zip(range(_S_WORK, _S_HELD + 1), sizes):
+    for slot, size in zip(range(_S_WORK, _S_SHED + 1), sizes):
         header[slot] = at_s
         at_s += size
     return np.concatenate([header, *sections_i]), np.concatenate([f_head, *sections_f]), np.zeros(at_s)
