@@ -1,0 +1,440 @@
+"""New levers on the cost of full contests between evolved creatures (issue 7, item 5).
+
+Each lever is a variant of the world, applied from outside the project's code (a patched
+`build.configure` for world options, a hook after `Arena.place` for per-contest changes of the
+compiled model); the defaults in src/ are untouched. For the same evolved pairs of a stored run
+(`contest.evolved_pairs`), full contests (no early stop, both creatures prepared, as
+`benchmarks/contest.py --run` times them) are played for every variant, interleaved
+(variant order rotated per pair), and CPU time (time.process_time) is summed per round:
+each round prints every variant's CPU ratio against the settings in use. A counting pass
+(untimed, one step at a time) gives constraint rows, contacts and Newton iterations per step,
+the contact census by kind, and whether the result (winner, fitness, final qpos) changes.
+
+    python benchmarks/costlevers.py --run RUN --pairs 8 [--rounds 2] [--levers euler,own-start]
+    python benchmarks/costlevers.py --run RUN --pairs 4 --profile   # MuJoCo's timers per stage
+
+Levers: euler (mjINT_EULER, damping implicit), own-start (own-part pairs touching when the
+contest starts never collide in it), own-all (no own-part pairs at all, for scale),
+nomulticcd / nonativeccd (convex-collision flags), nomidphase, nowarmstart.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import dataclasses
+import gc
+import shutil
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from contest import evolved_pairs  # noqa: E402  (benchmarks/contest.py)
+
+from bestiary import contest as C  # noqa: E402
+from bestiary import tasks  # noqa: E402
+from bestiary.brain import Brain  # noqa: E402
+from bestiary.world import arena, build  # noqa: E402
+from bestiary.world.loop import Ticker  # noqa: E402
+
+_OFF = -1e6  # a pair margin no contact can meet: the pair never collides (checked in the census)
+
+
+@dataclass(frozen=True)
+class Lever:
+    """A variant of the world: an extra option setter and/or a hook on the placed contest arena."""
+
+    name: str
+    option: Callable[[mujoco.MjSpec], None] | None = None
+    placed: Callable[[C.Arena], None] | None = None
+    prep_without_cube: bool = False  # the preparation arenas (one creature, parked) hold no cube
+
+
+def _disable(bit: str) -> Callable[[mujoco.MjSpec], None]:
+    def set_(spec: mujoco.MjSpec) -> None:
+        spec.option.disableflags |= int(getattr(mujoco.mjtDisableBit, bit))
+
+    return set_
+
+
+def _euler(spec: mujoco.MjSpec) -> None:
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
+
+
+def own_pairs_touching(world: C.Arena) -> np.ndarray:
+    """Ids of the explicit pairs (own parts, clipped proxies) with a contact in the current state."""
+    m, d = world.model, world.data
+    mujoco.mj_forward(m, d)
+    n = d.ncon
+    pairs = {(int(m.pair_geom1[i]), int(m.pair_geom2[i])): i for i in range(m.npair)}
+    found = set()
+    for g1, g2 in d.contact.geom[:n]:
+        key = (int(g1), int(g2)) if (int(g1), int(g2)) in pairs else (int(g2), int(g1))
+        if key in pairs:
+            found.add(pairs[key])
+    return np.array(sorted(found), dtype=int)
+
+
+def _own_start(world: C.Arena) -> None:
+    ids = own_pairs_touching(world)
+    world.model.pair_margin[ids] = _OFF
+    mujoco.mj_forward(world.model, world.data)
+
+
+def _own_all(world: C.Arena) -> None:
+    world.model.pair_margin[:] = _OFF
+    mujoco.mj_forward(world.model, world.data)
+
+
+def _own_start_gap(world: C.Arena) -> None:
+    """Own pairs touching at the start collide only once 2 mm deeper than they start: a negative
+    margin of their starting depth + 2 mm (MuJoCo's constraint is then zero at that depth)."""
+    m, d = world.model, world.data
+    ids = own_pairs_touching(world)
+    depth = {}
+    for c in range(d.ncon):
+        g1, g2 = (int(x) for x in d.contact.geom[c])
+        depth[frozenset((g1, g2))] = max(depth.get(frozenset((g1, g2)), 0.0), -float(d.contact.dist[c]))
+    for i in ids:
+        m.pair_margin[i] = -(depth.get(frozenset((int(m.pair_geom1[i]), int(m.pair_geom2[i]))), 0.0) + 0.002)
+    mujoco.mj_forward(m, d)
+
+
+def _of_without_cube(saved):
+    """Arena.of, except that an arena of one creature (preparation: repel, relaxation) has no cube."""
+
+    def of(cls, phenotypes, config):
+        if len(phenotypes) != 1:
+            return saved(phenotypes, config)
+        task = tasks.get(config.task)
+        spec = arena.arena_spec(phenotypes, config.timestep, dataclasses.replace(task.scene, cube=False))
+        model = spec.compile()
+        data = mujoco.MjData(model)
+        creatures = (build.index_creature(model, phenotypes[0].body, arena.PREFIXES[0]),)
+        brains = (Brain(phenotypes[0].wiring),)
+        world = cls(spec, model, data, creatures, phenotypes, -1, None, brains, task)
+        world.ticker = Ticker(model, data, creatures, brains, -1, config.guard, still_distance=config.still_distance,
+                              still_seconds=config.still_seconds, relax_rest=config.relax_rest,
+                              relax_settle=config.relax_settle)  # fmt: skip
+        return world
+
+    return classmethod(of)
+
+
+LEVERS = {
+    "base": Lever("base"),
+    "null": Lever("null", option=lambda spec: None, placed=lambda world: None),  # patched, changes nothing: the noise
+    "prep-nocube": Lever("prep-nocube", prep_without_cube=True),
+    "own-start-gap": Lever("own-start-gap", placed=_own_start_gap),
+    "euler+prep-nocube": Lever("euler+prep-nocube", option=_euler, prep_without_cube=True),
+    "euler": Lever("euler", option=_euler),
+    "own-start": Lever("own-start", placed=_own_start),
+    "own-all": Lever("own-all", placed=_own_all),
+    "nomulticcd": Lever("nomulticcd", option=_disable("mjDSBL_MULTICCD")),
+    "nonativeccd": Lever("nonativeccd", option=_disable("mjDSBL_NATIVECCD")),
+    "nomidphase": Lever("nomidphase", option=_disable("mjDSBL_MIDPHASE")),
+    "nowarmstart": Lever("nowarmstart", option=_disable("mjDSBL_WARMSTART")),
+}
+
+
+@contextlib.contextmanager
+def applied(lever: Lever, keep: list | None = None) -> Iterator[None]:
+    """The lever in force (and, with `keep`, the contest's arena appended to it after the contest)."""
+    saved_configure, saved_place, saved_contest = build.configure, C.Arena.place, C._contest
+    saved_of = C.Arena.__dict__["of"]
+
+    def configure(spec, dt):
+        saved_configure(spec, dt)
+        lever.option(spec)
+
+    def place(self, seed=None):
+        saved_place(self, seed)
+        if len(self.creatures) == 2:
+            lever.placed(self)
+
+    def contest_(world, *args):
+        out = saved_contest(world, *args)
+        keep.append(world)
+        return out
+
+    if lever.option:
+        build.configure = configure
+    if lever.placed:
+        C.Arena.place = place
+    if keep is not None:
+        C._contest = contest_
+    if lever.prep_without_cube:
+        C.Arena.of = _of_without_cube(C.Arena.of)
+    try:
+        yield
+    finally:
+        build.configure, C.Arena.place, C._contest = saved_configure, saved_place, saved_contest
+        C.Arena.of = saved_of
+
+
+def play(a, b, config: C.ContestConfig, lever: Lever, on_step=None) -> tuple[C.ContestResult, np.ndarray | None]:
+    """One full contest, both creatures prepared under the lever: (result, final qpos)."""
+    C._PREPARED.clear()
+    keep: list = []
+    with applied(lever, keep):
+        r = C.run_contest(a, b, config, on_step=on_step)
+    return r, (keep[0].data.qpos.copy() if keep else None)
+
+
+def winner(r: C.ContestResult) -> int:
+    return int(np.sign(r.fitness[0] - r.fitness[1]))
+
+
+# ---------------------------------------------------------------------------------------------
+# Counting pass
+
+
+@dataclass
+class Census:
+    steps: int = 0
+    nefc: int = 0
+    ncon: int = 0
+    niter: int = 0
+    rows: dict = field(default_factory=dict)  # kind -> constraint rows (summed over steps)
+    contacts: dict = field(default_factory=dict)  # kind -> contacts
+    pair_contacts: list = field(default_factory=list)  # contacts per touching geom pair, per step
+    persistent: int = 0  # own contacts whose geom pair already touched at the start
+    start_pairs: int = 0
+    own_pairs: int = 0
+
+    def add(self, other: Census) -> None:
+        for k in ("steps", "nefc", "ncon", "niter", "persistent", "start_pairs", "own_pairs"):
+            setattr(self, k, getattr(self, k) + getattr(other, k))
+        for mine, theirs in ((self.rows, other.rows), (self.contacts, other.contacts)):
+            for k, v in theirs.items():
+                mine[k] = mine.get(k, 0) + v
+        self.pair_contacts += other.pair_contacts
+
+
+_CONTACT_ROWS = (int(mujoco.mjtConstraint.mjCNSTR_CONTACT_FRICTIONLESS), int(mujoco.mjtConstraint.mjCNSTR_CONTACT_PYRAMIDAL),
+                 int(mujoco.mjtConstraint.mjCNSTR_CONTACT_ELLIPTIC))  # fmt: skip
+_LIMIT = int(mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT)
+
+
+def census(a, b, config: C.ContestConfig, lever: Lever) -> tuple[Census, C.ContestResult, np.ndarray | None]:
+    """Counts per step of one full contest under the lever (one step at a time, untimed)."""
+    cs = Census()
+    state: dict = {}
+
+    def kinds(m):
+        owner = np.full(m.ngeom, -1)  # -1 world static, 0/1 creature, 2 cube
+        for k, prefix in enumerate(arena.PREFIXES):
+            for g in range(m.ngeom):
+                name = m.geom(g).name
+                if name.startswith(prefix + "/"):
+                    owner[g] = k
+        owner[m.geom(arena.CUBE).id] = 2
+        return owner
+
+    def start(world: C.Arena) -> None:
+        state["owner"] = kinds(world.model)
+        touching = own_pairs_touching(world)
+        m = world.model
+        state["start"] = {frozenset((int(m.pair_geom1[i]), int(m.pair_geom2[i]))) for i in touching}
+        cs.start_pairs += len(touching)
+        cs.own_pairs += m.npair
+        if lever.placed:
+            lever.placed(world)
+
+    def kind(o1: int, o2: int) -> str:
+        s = sorted((o1, o2))
+        if s[0] == -1:
+            return "ground-cube" if s[1] == 2 else "ground-creature"
+        if s[1] == 2:
+            return "cube-creature"
+        return "own" if s[0] == s[1] else "opponent"
+
+    def on_step(m, d, step):
+        owner = state["owner"]
+        n = d.ncon
+        cs.steps += 1
+        cs.nefc += d.nefc
+        cs.ncon += n
+        cs.niter += int(d.solver_niter[0])
+        geoms = d.contact.geom[:n]
+        ck = [kind(owner[g1], owner[g2]) for g1, g2 in geoms]
+        per_pair: dict = {}
+        for (g1, g2), k in zip(geoms, ck):
+            cs.contacts[k] = cs.contacts.get(k, 0) + 1
+            key = frozenset((int(g1), int(g2)))
+            per_pair[key] = per_pair.get(key, 0) + 1
+            if k == "own" and key in state["start"]:
+                cs.persistent += 1
+        for key, v in per_pair.items():
+            g = sorted(key)
+            types = "-".join(sorted(mujoco.mjtGeom(int(m.geom_type[x])).name[7:].lower() for x in g))
+            cs.pair_contacts.append((types, v))
+        types, ids = d.efc_type[: d.nefc], d.efc_id[: d.nefc]
+        for t, i in zip(types, ids):
+            k = ck[i] if t in _CONTACT_ROWS else ("limit" if t == _LIMIT else f"other{t}")
+            cs.rows[k] = cs.rows.get(k, 0) + 1
+
+    lever2 = Lever(lever.name, lever.option, start, lever.prep_without_cube)
+    r, q = play(a, b, config, lever2, on_step=on_step)
+    return cs, r, q
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+def timed_rounds(pairs, config, levers: list[Lever], rounds: int) -> None:
+    print(f"CPU per variant, interleaved over {len(pairs)} pairs (order rotated per pair); ratio against base")
+    names = [lv.name for lv in levers]
+    print(f"{'round':>5} " + " ".join(f"{n:>12}" for n in names))
+    all_ratios = {n: [] for n in names}
+    for rnd in range(rounds):
+        cpu = dict.fromkeys(names, 0.0)
+        for i, (a, b) in enumerate(pairs):
+            k = (i + rnd) % len(levers)
+            for lv in levers[k:] + levers[:k]:
+                gc.collect()  # the previous variant's garbage is not this one's cost
+                t = time.process_time()
+                play(a, b, config, lv)
+                cpu[lv.name] += time.process_time() - t
+        ratios = {n: cpu[n] / cpu["base"] for n in names}
+        for n in names:
+            all_ratios[n].append(ratios[n])
+        print(f"{rnd:>5} " + " ".join(f"{ratios[n]:>12.3f}" for n in names) + f"   (base {cpu['base'] / len(pairs) * 1e3:.0f} ms/contest)")
+    print("all rounds: " + ", ".join(f"{n} " + "/".join(f"{x:.3f}" for x in all_ratios[n]) for n in names if n != "base"))
+
+
+def counts(pairs, config, levers: list[Lever]) -> None:
+    print("counting pass (per step, summed over the contest phase of all pairs):")
+    base_results = []
+    for lv in levers:
+        total = Census()
+        same_winner = identical = 0
+        qdiff, fdiff = [], []
+        for i, (a, b) in enumerate(pairs):
+            cs, r, q = census(a, b, config, lv)
+            total.add(cs)
+            if lv.name == "base":
+                plain, q0 = play(a, b, config, lv)  # the uninstrumented run must be the same
+                if q is None or q0 is None or not np.array_equal(q, q0):
+                    print(f"  warning: pair {i}: the counting run differs from the plain run")
+                base_results.append((r, q))
+            r0, q0 = base_results[i]
+            same_winner += winner(r) == winner(r0)
+            fdiff += [abs(x - y) for x, y in zip(r.fitness, r0.fitness)]
+            if q is not None and q0 is not None and q.shape == q0.shape:
+                identical += bool(np.array_equal(q, q0))
+                qdiff.append(float(np.abs(q - q0).max()))
+            else:
+                qdiff.append(np.inf)
+        s = max(total.steps, 1)
+        rows = ", ".join(f"{k} {v / s:.1f}" for k, v in sorted(total.rows.items()))
+        cons = ", ".join(f"{k} {v / s:.1f}" for k, v in sorted(total.contacts.items()))
+        print(f"  {lv.name}: nefc {total.nefc / s:.1f}, ncon {total.ncon / s:.1f}, Newton iterations {total.niter / s:.2f}"
+              f" per step; same winner {same_winner}/{len(pairs)}, final qpos identical {identical}/{len(pairs)},"
+              f" max |dqpos| median {np.median(qdiff):.3g}, |dfitness| median {np.median(fdiff):.3g} max {max(fdiff):.3g}")
+        print(f"    rows by kind per step: {rows}")
+        print(f"    contacts by kind per step: {cons}")
+        if lv.name == "base":
+            own = total.contacts.get("own", 0)
+            print(f"    own-part pairs: {total.own_pairs} (all pairs), {total.start_pairs} touching at the start; "
+                  f"{total.persistent / max(own, 1):.0%} of own contacts are on pairs that touched at the start")
+            by: dict = {}
+            for types, v in total.pair_contacts:
+                by.setdefault(types, []).append(v)
+            for types, vs in sorted(by.items()):
+                vs = np.array(vs)
+                hist = np.bincount(vs)
+                print(f"    contacts per touching {types} pair: mean {vs.mean():.2f}, max {vs.max()}, "
+                      f"histogram {dict((j, int(c)) for j, c in enumerate(hist) if c)}")
+
+
+def profile(pairs, config) -> None:
+    """MuJoCo's timers per stage, over the contest phases replayed with plain mj_step calls."""
+    import contest as bench
+
+    mujoco.set_mjcb_time(time.perf_counter)
+    totals = np.zeros(int(mujoco.mjtTimer.mjNTIMER))
+    try:
+        for a, b in pairs:
+            C._PREPARED.clear()
+            with bench.Spy() as spy:
+                C.run_contest(a, b, config, on_step=lambda m, d, s: spy.phases[-1]["ctrl"].append(d.ctrl.copy()))
+            phase = spy.phases[-1]  # the contest
+            m = phase["model"]
+            d = mujoco.MjData(m)
+            mujoco.mj_setState(m, d, phase["state"], bench._STATE)
+            for u in phase["ctrl"]:
+                d.ctrl[:] = u
+                mujoco.mj_step(m, d)
+            totals += np.array([d.timer[i].duration for i in range(len(totals))])
+    finally:
+        mujoco.set_mjcb_time(None)
+    step = totals[int(mujoco.mjtTimer.mjTIMER_STEP)]
+    print(f"MuJoCo timers over {len(pairs)} contests (replayed; fractions of mjTIMER_STEP):")
+    print(f"  (mj_step: {step / len(pairs) * 1e3:.0f} ms per contest, callback overhead included)")
+    for name, t in mujoco.mjtTimer.__members__.items():
+        if name not in ("mjNTIMER", "mjTIMER_STEP"):
+            print(f"  {name[8:]:<16} {totals[int(t)] / step:6.1%}")
+
+
+def split(pairs, config) -> None:
+    """CPU of a whole contest against its two preparations (repel, relaxation) alone."""
+    whole = prep = 0.0
+    costs = [0, 0]
+    for a, b in pairs:
+        C._PREPARED.clear()
+        t = time.process_time()
+        r = C.contest(a, b, config)
+        whole += time.process_time() - t
+        C._PREPARED.clear()
+        t = time.process_time()
+        ready = [C.prepare(g, config) for g in (a, b)]
+        prep += time.process_time() - t
+        costs[0] += sum(x.cost for x in ready)
+        costs[1] += r.cost
+    print(f"preparation (repel + relaxation of both, cube included) is {prep / whole:.0%} of a whole contest's CPU "
+          f"and {costs[0] / costs[1]:.0%} of its body-steps ({whole / len(pairs) * 1e3:.0f} ms per contest)")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--run", required=True, help="a stored run (copied to a temporary directory first)")
+    parser.add_argument("--pairs", type=int, default=8)
+    parser.add_argument("--back", type=int, default=0, help="generations before the last")
+    parser.add_argument("--rounds", type=int, default=2)
+    parser.add_argument("--seconds", type=float, default=8.0)
+    parser.add_argument("--levers", default="euler,own-start,own-all")
+    parser.add_argument("--no-timing", action="store_true")
+    parser.add_argument("--no-counts", action="store_true")
+    parser.add_argument("--profile", action="store_true")
+    args = parser.parse_args()
+    unknown = [x for x in args.levers.split(",") if x not in LEVERS]
+    if unknown:
+        parser.error(f"--levers: unknown {unknown[0]!r}; known: {', '.join(LEVERS)}")
+    with tempfile.TemporaryDirectory() as tmp:  # the stored run stays untouched
+        copy = Path(tmp) / "run"
+        shutil.copytree(args.run, copy)
+        pairs = evolved_pairs(str(copy), args.pairs, args.back)
+    config = C.ContestConfig(seconds=args.seconds, still_seconds=args.seconds)  # full length, as contest.py --run
+    levers = [LEVERS["base"]] + [LEVERS[x] for x in args.levers.split(",") if x != "base"]
+    C.contest(*pairs[0], config)  # compile / load caches outside the timing
+    print(f"{len(pairs)} evolved pairs of {args.run} (generation last-{args.back}), full {args.seconds:g} s contests")
+    if args.profile:
+        profile(pairs, config)
+        split(pairs, config)
+    if not args.no_counts:
+        counts(pairs, config, levers)
+    if not args.no_timing:
+        timed_rounds(pairs, config, levers, args.rounds)
+
+
+if __name__ == "__main__":
+    main()
