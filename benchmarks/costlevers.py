@@ -13,9 +13,17 @@ the contact census by kind, and whether the result (winner, fitness, final qpos)
     python benchmarks/costlevers.py --run RUN --pairs 8 [--rounds 2] [--levers euler,own-start]
     python benchmarks/costlevers.py --run RUN --pairs 4 --profile   # MuJoCo's timers per stage
 
-Levers: euler (mjINT_EULER, damping implicit), own-start (own-part pairs touching when the
-contest starts never collide in it), own-all (no own-part pairs at all, for scale),
-nomulticcd / nonativeccd (convex-collision flags), nomidphase, nowarmstart.
+Levers (`LEVERS`): null (patched, changes nothing: the noise floor); euler (mjINT_EULER, joint
+damping implicit: the motors have no velocity terms, so the same equations as implicitfast);
+prep-nocube (the preparation arenas, one parked creature each, hold no cube: it sat on the ground
+with four contacts in every relaxation step); own-start (own-part pairs touching when the contest
+starts never collide in it); own-start-gap (they collide only 2 mm deeper than they start);
+own-all (no own-part pairs at all, for scale); cube-float (the cube never touches the ground, for
+scale: what its ground contacts cost); nomulticcd / nonativeccd / nomidphase (collision flags);
+nowarmstart; sleep / sleep1e-2 (MuJoCo's sleeping, for the cube's sleeping steps); prep-dt6,
+prep-rest1e-2 (preparation at 6 ms, or a looser rest criterion); euler+prep-nocube.
+
+Results on /work/notes/fullrun6 (2026-12-16): the report of issue 7, item 5 (branch cost7).
 """
 
 from __future__ import annotations
@@ -56,11 +64,20 @@ class Lever:
     option: Callable[[mujoco.MjSpec], None] | None = None
     placed: Callable[[C.Arena], None] | None = None
     prep_without_cube: bool = False  # the preparation arenas (one creature, parked) hold no cube
+    prep_config: Callable[[C.ContestConfig], C.ContestConfig] | None = None  # preparation's own settings
 
 
 def _disable(bit: str) -> Callable[[mujoco.MjSpec], None]:
     def set_(spec: mujoco.MjSpec) -> None:
         spec.option.disableflags |= int(getattr(mujoco.mjtDisableBit, bit))
+
+    return set_
+
+
+def _sleep(tolerance: float) -> Callable[[mujoco.MjSpec], None]:
+    def set_(spec: mujoco.MjSpec) -> None:
+        spec.option.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+        spec.option.sleep_tolerance = tolerance
 
     return set_
 
@@ -108,6 +125,17 @@ def _own_start_gap(world: C.Arena) -> None:
     mujoco.mj_forward(m, d)
 
 
+def _cube_float(world: C.Arena) -> None:
+    """For scale only: the cube floats where it stands (gravity compensated) and never touches
+    the ground; creatures still push it."""
+    m = world.model
+    cube = m.geom(arena.CUBE).id
+    m.body_gravcomp[m.body(arena.CUBE).id] = 1.0
+    m.geom_contype[cube] = 8  # no bit of the ground's conaffinity
+    m.geom_conaffinity[cube] = build.CREATURE_BITS[0] | build.CREATURE_BITS[1]
+    mujoco.mj_forward(m, world.data)
+
+
 def _of_without_cube(saved):
     """Arena.of, except that an arena of one creature (preparation: repel, relaxation) has no cube."""
 
@@ -134,6 +162,12 @@ LEVERS = {
     "null": Lever("null", option=lambda spec: None, placed=lambda world: None),  # patched, changes nothing: the noise
     "prep-nocube": Lever("prep-nocube", prep_without_cube=True),
     "own-start-gap": Lever("own-start-gap", placed=_own_start_gap),
+    "prep-dt6": Lever("prep-dt6", prep_config=lambda c: dataclasses.replace(c, timestep=0.006)),
+    "prep-rest1e-2": Lever("prep-rest1e-2", prep_config=lambda c: dataclasses.replace(c, relax_rest=1e-2)),
+    "nowarmstart": Lever("nowarmstart", option=_disable("mjDSBL_WARMSTART")),
+    "sleep": Lever("sleep", option=_sleep(1e-3)),  # measured before (x0.95): here for the cube's sleeping steps
+    "sleep1e-2": Lever("sleep1e-2", option=_sleep(1e-2)),
+    "cube-float": Lever("cube-float", placed=_cube_float),
     "euler+prep-nocube": Lever("euler+prep-nocube", option=_euler, prep_without_cube=True),
     "euler": Lever("euler", option=_euler),
     "own-start": Lever("own-start", placed=_own_start),
@@ -141,7 +175,6 @@ LEVERS = {
     "nomulticcd": Lever("nomulticcd", option=_disable("mjDSBL_MULTICCD")),
     "nonativeccd": Lever("nonativeccd", option=_disable("mjDSBL_NATIVECCD")),
     "nomidphase": Lever("nomidphase", option=_disable("mjDSBL_MIDPHASE")),
-    "nowarmstart": Lever("nowarmstart", option=_disable("mjDSBL_WARMSTART")),
 }
 
 
@@ -150,6 +183,7 @@ def applied(lever: Lever, keep: list | None = None) -> Iterator[None]:
     """The lever in force (and, with `keep`, the contest's arena appended to it after the contest)."""
     saved_configure, saved_place, saved_contest = build.configure, C.Arena.place, C._contest
     saved_of = C.Arena.__dict__["of"]
+    saved_prepare = C.prepare
 
     def configure(spec, dt):
         saved_configure(spec, dt)
@@ -173,11 +207,13 @@ def applied(lever: Lever, keep: list | None = None) -> Iterator[None]:
         C._contest = contest_
     if lever.prep_without_cube:
         C.Arena.of = _of_without_cube(C.Arena.of)
+    if lever.prep_config:
+        C.prepare = lambda creature, config: saved_prepare(creature, lever.prep_config(config))
     try:
         yield
     finally:
         build.configure, C.Arena.place, C._contest = saved_configure, saved_place, saved_contest
-        C.Arena.of = saved_of
+        C.Arena.of, C.prepare = saved_of, saved_prepare
 
 
 def play(a, b, config: C.ContestConfig, lever: Lever, on_step=None) -> tuple[C.ContestResult, np.ndarray | None]:
@@ -209,9 +245,10 @@ class Census:
     persistent: int = 0  # own contacts whose geom pair already touched at the start
     start_pairs: int = 0
     own_pairs: int = 0
+    asleep: int = 0  # steps with some body asleep (only the cube may sleep: creatures are actuated)
 
     def add(self, other: Census) -> None:
-        for k in ("steps", "nefc", "ncon", "niter", "persistent", "start_pairs", "own_pairs"):
+        for k in ("steps", "nefc", "ncon", "niter", "persistent", "start_pairs", "own_pairs", "asleep"):
             setattr(self, k, getattr(self, k) + getattr(other, k))
         for mine, theirs in ((self.rows, other.rows), (self.contacts, other.contacts)):
             for k, v in theirs.items():
@@ -237,6 +274,7 @@ def census(a, b, config: C.ContestConfig, lever: Lever) -> tuple[Census, C.Conte
                 if name.startswith(prefix + "/"):
                     owner[g] = k
         owner[m.geom(arena.CUBE).id] = 2
+        state["proxy"] = {g for g in range(m.ngeom) if "/clip" in m.geom(g).name}
         return owner
 
     def start(world: C.Arena) -> None:
@@ -264,14 +302,16 @@ def census(a, b, config: C.ContestConfig, lever: Lever) -> tuple[Census, C.Conte
         cs.nefc += d.nefc
         cs.ncon += n
         cs.niter += int(d.solver_niter[0])
+        cs.asleep += int(d.nbody_awake < m.nbody)
         geoms = d.contact.geom[:n]
-        ck = [kind(owner[g1], owner[g2]) for g1, g2 in geoms]
+        proxy = state["proxy"]
+        ck = [kind(owner[g1], owner[g2]) + ("-proxy" if g1 in proxy or g2 in proxy else "") for g1, g2 in geoms]
         per_pair: dict = {}
         for (g1, g2), k in zip(geoms, ck):
             cs.contacts[k] = cs.contacts.get(k, 0) + 1
             key = frozenset((int(g1), int(g2)))
             per_pair[key] = per_pair.get(key, 0) + 1
-            if k == "own" and key in state["start"]:
+            if k.startswith("own") and key in state["start"]:
                 cs.persistent += 1
         for key, v in per_pair.items():
             g = sorted(key)
@@ -282,7 +322,7 @@ def census(a, b, config: C.ContestConfig, lever: Lever) -> tuple[Census, C.Conte
             k = ck[i] if t in _CONTACT_ROWS else ("limit" if t == _LIMIT else f"other{t}")
             cs.rows[k] = cs.rows.get(k, 0) + 1
 
-    lever2 = Lever(lever.name, lever.option, start, lever.prep_without_cube)
+    lever2 = dataclasses.replace(lever, placed=start)
     r, q = play(a, b, config, lever2, on_step=on_step)
     return cs, r, q
 
@@ -297,17 +337,20 @@ def timed_rounds(pairs, config, levers: list[Lever], rounds: int) -> None:
     all_ratios = {n: [] for n in names}
     for rnd in range(rounds):
         cpu = dict.fromkeys(names, 0.0)
+        body = dict.fromkeys(names, 0.0)
         for i, (a, b) in enumerate(pairs):
             k = (i + rnd) % len(levers)
             for lv in levers[k:] + levers[:k]:
                 gc.collect()  # the previous variant's garbage is not this one's cost
                 t = time.process_time()
-                play(a, b, config, lv)
+                r, _ = play(a, b, config, lv)
                 cpu[lv.name] += time.process_time() - t
+                body[lv.name] += r.cost * config.timestep
         ratios = {n: cpu[n] / cpu["base"] for n in names}
         for n in names:
             all_ratios[n].append(ratios[n])
         print(f"{rnd:>5} " + " ".join(f"{ratios[n]:>12.3f}" for n in names) + f"   (base {cpu['base'] / len(pairs) * 1e3:.0f} ms/contest)")
+        print("      body-s/CPU-s: " + " ".join(f"{n} {body[n] / cpu[n]:,.0f}" for n in names))
     print("all rounds: " + ", ".join(f"{n} " + "/".join(f"{x:.3f}" for x in all_ratios[n]) for n in names if n != "base"))
 
 
@@ -318,6 +361,7 @@ def counts(pairs, config, levers: list[Lever]) -> None:
         total = Census()
         same_winner = identical = 0
         qdiff, fdiff = [], []
+        flips: list[str] = []
         for i, (a, b) in enumerate(pairs):
             cs, r, q = census(a, b, config, lv)
             total.add(cs)
@@ -328,6 +372,8 @@ def counts(pairs, config, levers: list[Lever]) -> None:
                 base_results.append((r, q))
             r0, q0 = base_results[i]
             same_winner += winner(r) == winner(r0)
+            if winner(r) != winner(r0):
+                flips.append(f"{i}: ({r0.fitness[0]:.3f}, {r0.fitness[1]:.3f}) -> ({r.fitness[0]:.3f}, {r.fitness[1]:.3f})")
             fdiff += [abs(x - y) for x, y in zip(r.fitness, r0.fitness)]
             if q is not None and q0 is not None and q.shape == q0.shape:
                 identical += bool(np.array_equal(q, q0))
@@ -338,12 +384,14 @@ def counts(pairs, config, levers: list[Lever]) -> None:
         rows = ", ".join(f"{k} {v / s:.1f}" for k, v in sorted(total.rows.items()))
         cons = ", ".join(f"{k} {v / s:.1f}" for k, v in sorted(total.contacts.items()))
         print(f"  {lv.name}: nefc {total.nefc / s:.1f}, ncon {total.ncon / s:.1f}, Newton iterations {total.niter / s:.2f}"
-              f" per step; same winner {same_winner}/{len(pairs)}, final qpos identical {identical}/{len(pairs)},"
+              f" per step; steps with the cube asleep {total.asleep / s:.0%}; same winner {same_winner}/{len(pairs)}, final qpos identical {identical}/{len(pairs)},"
               f" max |dqpos| median {np.median(qdiff):.3g}, |dfitness| median {np.median(fdiff):.3g} max {max(fdiff):.3g}")
+        if flips:
+            print(f"    winner changes, fitness base -> lever: {'; '.join(flips)}")
         print(f"    rows by kind per step: {rows}")
         print(f"    contacts by kind per step: {cons}")
         if lv.name == "base":
-            own = total.contacts.get("own", 0)
+            own = total.contacts.get("own", 0) + total.contacts.get("own-proxy", 0)
             print(f"    own-part pairs: {total.own_pairs} (all pairs), {total.start_pairs} touching at the start; "
                   f"{total.persistent / max(own, 1):.0%} of own contacts are on pairs that touched at the start")
             by: dict = {}
@@ -387,8 +435,11 @@ def profile(pairs, config) -> None:
 
 def split(pairs, config) -> None:
     """CPU of a whole contest against its two preparations (repel, relaxation) alone."""
-    whole = prep = 0.0
+    import contest as bench
+
+    whole = prep = bare = 0.0
     costs = [0, 0]
+    relax_steps: list[int] = []
     for a, b in pairs:
         C._PREPARED.clear()
         t = time.process_time()
@@ -398,10 +449,36 @@ def split(pairs, config) -> None:
         t = time.process_time()
         ready = [C.prepare(g, config) for g in (a, b)]
         prep += time.process_time() - t
+        C._PREPARED.clear()
+        bare += bench.bare_time(a, b, config)[0]  # every phase replayed with plain mj_step calls
         costs[0] += sum(x.cost for x in ready)
         costs[1] += r.cost
+        relax_steps += [x.cost // (len(x.phenotype.body.parts) + 1) - round(config.repel_seconds / config.timestep)
+                        for x in ready]
+    print(f"bare mj_step calls (replayed, wall time) are {bare / whole:.0%} of a whole contest's CPU")
     print(f"preparation (repel + relaxation of both, cube included) is {prep / whole:.0%} of a whole contest's CPU "
-          f"and {costs[0] / costs[1]:.0%} of its body-steps ({whole / len(pairs) * 1e3:.0f} ms per contest)")
+          f"and {costs[0] / costs[1]:.0%} of its body-steps ({whole / len(pairs) * 1e3:.0f} ms per contest); relaxation "
+          f"steps per creature: median {np.median(relax_steps):.0f}, max {max(relax_steps)} "
+          f"(cap {round(config.relax_seconds / config.timestep)})")
+
+
+def distinct_pairs(run: str, n: int, back: int) -> list[tuple]:
+    """Up to n evolved pairs (contest.evolved_pairs), without repeats: a population holds many
+    copies of one creature (genomes that differ only where development does not look), and a
+    repeated pair would count one contest several times."""
+    from bestiary.develop import develop
+
+    def physical(g) -> tuple[str, str]:  # the MuJoCo model and the brain, without names of genes
+        p = develop(g)
+        return arena.solo_spec(p, 0.003).to_xml(), repr(p.wiring)
+
+    seen, out = set(), []
+    for a, b in evolved_pairs(run, 30 * n, back):
+        key = (physical(a), physical(b))
+        if key not in seen:
+            seen.add(key)
+            out.append((a, b))
+    return out[:n]
 
 
 def main() -> None:
@@ -422,11 +499,11 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:  # the stored run stays untouched
         copy = Path(tmp) / "run"
         shutil.copytree(args.run, copy)
-        pairs = evolved_pairs(str(copy), args.pairs, args.back)
+        pairs = distinct_pairs(str(copy), args.pairs, args.back)
     config = C.ContestConfig(seconds=args.seconds, still_seconds=args.seconds)  # full length, as contest.py --run
     levers = [LEVERS["base"]] + [LEVERS[x] for x in args.levers.split(",") if x != "base"]
     C.contest(*pairs[0], config)  # compile / load caches outside the timing
-    print(f"{len(pairs)} evolved pairs of {args.run} (generation last-{args.back}), full {args.seconds:g} s contests")
+    print(f"{len(pairs)} distinct evolved pairs of {args.run} (generation last-{args.back}), full {args.seconds:g} s contests")
     if args.profile:
         profile(pairs, config)
         split(pairs, config)
