@@ -246,6 +246,8 @@ class Census:
     start_pairs: int = 0
     own_pairs: int = 0
     asleep: int = 0  # steps with some body asleep (only the cube may sleep: creatures are actuated)
+    depth0: list = field(default_factory=list)  # their starting overlaps, m
+    deeper: list = field(default_factory=list)  # per pair touching at the start: deepest overlap - starting overlap, m
 
     def add(self, other: Census) -> None:
         for k in ("steps", "nefc", "ncon", "niter", "persistent", "start_pairs", "own_pairs", "asleep"):
@@ -254,6 +256,8 @@ class Census:
             for k, v in theirs.items():
                 mine[k] = mine.get(k, 0) + v
         self.pair_contacts += other.pair_contacts
+        self.deeper += other.deeper
+        self.depth0 += other.depth0
 
 
 _CONTACT_ROWS = (int(mujoco.mjtConstraint.mjCNSTR_CONTACT_FRICTIONLESS), int(mujoco.mjtConstraint.mjCNSTR_CONTACT_PYRAMIDAL),
@@ -284,6 +288,9 @@ def census(a, b, config: C.ContestConfig, lever: Lever) -> tuple[Census, C.Conte
         state["start"] = {frozenset((int(m.pair_geom1[i]), int(m.pair_geom2[i]))) for i in touching}
         cs.start_pairs += len(touching)
         cs.own_pairs += m.npair
+        state["geoms"] = [(int(m.pair_geom1[i]), int(m.pair_geom2[i])) for i in touching]
+        state["depth0"] = [overlap(m, world.data, g) for g in state["geoms"]]
+        state["deepest"] = list(state["depth0"])
         if lever.placed:
             lever.placed(world)
 
@@ -296,6 +303,9 @@ def census(a, b, config: C.ContestConfig, lever: Lever) -> tuple[Census, C.Conte
         return "own" if s[0] == s[1] else "opponent"
 
     def on_step(m, d, step):
+        if step % 10 == 0:  # how deep the pairs that touched at the start overlap now
+            for k, g in enumerate(state["geoms"]):
+                state["deepest"][k] = max(state["deepest"][k], overlap(m, d, g))
         owner = state["owner"]
         n = d.ncon
         cs.steps += 1
@@ -324,7 +334,16 @@ def census(a, b, config: C.ContestConfig, lever: Lever) -> tuple[Census, C.Conte
 
     lever2 = dataclasses.replace(lever, placed=start)
     r, q = play(a, b, config, lever2, on_step=on_step)
+    cs.deeper += [x - y for x, y in zip(state["deepest"], state["depth0"])]
+    cs.depth0 += state["depth0"]
     return cs, r, q
+
+
+def overlap(m: mujoco.MjModel, d: mujoco.MjData, geoms: tuple[int, int]) -> float:
+    """Penetration depth of two box geoms now, m (separating axes, `build.box_overlap`)."""
+    g1, g2 = geoms
+    return build.box_overlap(d.geom_xpos[g1], d.geom_xmat[g1].reshape(3, 3), m.geom_size[g1],
+                             d.geom_xpos[g2], d.geom_xmat[g2].reshape(3, 3), m.geom_size[g2])  # fmt: skip
 
 
 # ---------------------------------------------------------------------------------------------
@@ -386,6 +405,11 @@ def counts(pairs, config, levers: list[Lever]) -> None:
         print(f"  {lv.name}: nefc {total.nefc / s:.1f}, ncon {total.ncon / s:.1f}, Newton iterations {total.niter / s:.2f}"
               f" per step; steps with the cube asleep {total.asleep / s:.0%}; same winner {same_winner}/{len(pairs)}, final qpos identical {identical}/{len(pairs)},"
               f" max |dqpos| median {np.median(qdiff):.3g}, |dfitness| median {np.median(fdiff):.3g} max {max(fdiff):.3g}")
+        if total.deeper:
+            deeper = np.array(total.deeper)
+            print(f"    pairs touching at the start: overlap beyond the starting one, median {np.median(deeper) * 1e3:.1f} mm, "
+                  f"90th pct {np.percentile(deeper, 90) * 1e3:.1f} mm, max {deeper.max() * 1e3:.1f} mm "
+                  f"(starting overlap median {np.median(total.depth0) * 1e3:.1f} mm)")
         if flips:
             print(f"    winner changes, fitness base -> lever: {'; '.join(flips)}")
         print(f"    rows by kind per step: {rows}")
