@@ -20,6 +20,7 @@ with four contacts in every relaxation step); own-start (own-part pairs touching
 starts never collide in it); own-start-gap (they collide only 2 mm deeper than they start);
 own-all (no own-part pairs at all, for scale); cube-float (the cube never touches the ground, for
 scale: what its ground contacts cost); nomulticcd / nonativeccd / nomidphase (collision flags);
+discrete (MuJoCo 4's discrete-time integrator: the constraint solve is the implicit step);
 nowarmstart; sleep / sleep1e-2 (MuJoCo's sleeping, for the cube's sleeping steps); prep-dt6,
 prep-rest1e-2 (preparation at 6 ms, or a looser rest criterion); euler+prep-nocube.
 
@@ -82,8 +83,14 @@ def _sleep(tolerance: float) -> Callable[[mujoco.MjSpec], None]:
     return set_
 
 
-def _euler(spec: mujoco.MjSpec) -> None:
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
+def _integrator(name: str) -> Callable[[mujoco.MjSpec], None]:
+    def set_(spec: mujoco.MjSpec) -> None:
+        spec.option.integrator = getattr(mujoco.mjtIntegrator, name)
+
+    return set_
+
+
+_euler = _integrator("mjINT_EULER")
 
 
 def own_pairs_touching(world: C.Arena) -> np.ndarray:
@@ -170,6 +177,7 @@ LEVERS = {
     "cube-float": Lever("cube-float", placed=_cube_float),
     "euler+prep-nocube": Lever("euler+prep-nocube", option=_euler, prep_without_cube=True),
     "euler": Lever("euler", option=_euler),
+    "discrete": Lever("discrete", option=_integrator("mjINT_DISCRETE")),  # MuJoCo 4's: one solve, no qH factorization
     "own-start": Lever("own-start", placed=_own_start),
     "own-all": Lever("own-all", placed=_own_all),
     "nomulticcd": Lever("nomulticcd", option=_disable("mjDSBL_MULTICCD")),
