@@ -24,7 +24,7 @@ discrete (MuJoCo 4's discrete-time integrator: the constraint solve is the impli
 nowarmstart; sleep / sleep1e-2 (MuJoCo's sleeping, for the cube's sleeping steps); prep-dt6,
 prep-rest1e-2 (preparation at 6 ms, or a looser rest criterion); euler+prep-nocube.
 
-Results on /work/notes/fullrun6 (2026-12-16): the report of issue 7, item 5 (branch cost7).
+Results on the v6 full run (2026-12-16): benchmarks/PHYSICS.md, the end of "Cost".
 """
 
 from __future__ import annotations
