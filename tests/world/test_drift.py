@@ -131,3 +131,13 @@ def test_shedding_removes_the_energy_asked_for_and_keeps_both_momenta(kit, conse
     assert l1 == pytest.approx(l0, rel=1e-9)
     scale = v1[6:] / v0[6:]  # every joint slowed by the same factor
     assert scale.min() > 0.7 and scale.max() - scale.min() < 1e-12
+
+
+def test_a_contest_watched_step_by_step_plays_as_one_unwatched(kit):
+    # watching (on_step, recording) splits the loop into calls; only a changed state stops the
+    # projection, so the fed creature is not caught and the contest ends the same
+    a, b = _fed_pair()
+    plain, _ = _contest(kit, a, b, ContestConfig())
+    watched, ticker = _contest(kit, a, b, ContestConfig(), on_step=lambda world, data: None)
+    assert ticker.S[tables._OUTSIDE] == 0.0
+    assert watched == plain
