@@ -76,10 +76,12 @@ def test_the_progress_bar_labels_elapsed_and_remaining_time() -> None:
     console = Console(file=io.StringIO(), width=160, color_system=None)
     console.print(bars.bar.make_tasks_table(bars.bar.tasks))
     line = console.file.getvalue().strip()
-    # the two times carry their own labels, in that order, after the count
+    # the two times carry their own labels, in that order, after the count (the labels are read,
+    # never a time)
+    labels = ("elapsed", "left")
     assert line.startswith("gen 19 contests") and "31/57" in line, line
-    assert [w for w in line.split() if w in ("elapsed", "left")] == ["elapsed", "left"], line
-    assert line.index("31/57") < line.index("elapsed") < line.index("left"), line
+    assert tuple(w for w in line.split() if w in labels) == labels, line
+    assert line.index("31/57") < line.index(labels[0]) < line.index(labels[1]), line
 
 
 def test_generation_lines_reach_a_redirected_stdout_while_the_bar_draws_on_a_terminal(tmp_path: Path) -> None:

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numba
 
 from bestiary.world.energy import energy
-from bestiary.world.momentum import _momenta, solve3
+from bestiary.world.momentum import momenta, solve3
 from bestiary.world.tables import (
     _B_QBIAS,
     _B_QDMP,
@@ -130,7 +130,7 @@ def shed(buf, I, F, S, c, joules, tmp):
     Reads the velocities of this step's mj_step1 (cvel, and _S_KIN from them) for the internal
     energy, and writes qvel (which the momentum projection may have corrected since: its momenta
     are then the projection's reference)."""
-    _momenta(buf, I, F, c, tmp)
+    momenta(buf, I, F, c, tmp)
     mass = F[I[_F_CMASS] + c]
     a, b_, c_, d, e, f = tmp[6], tmp[7], tmp[8], tmp[10], tmp[11], tmp[14]
     det = a * (d * f - e * e) - b_ * (b_ * f - e * c_) + c_ * (b_ * e - d * c_)

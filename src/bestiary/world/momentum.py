@@ -51,7 +51,7 @@ from bestiary.world.tables import (
 
 
 @numba.njit(nogil=True)
-def _momenta(buf, I, F, c, out):
+def momenta(buf, I, F, c, out):
     """Creature c's linear momentum (kg m/s), angular momentum about its centre of mass
     (kg m^2/s) and inertia tensor about it (row-major) into out[0:3], out[3:6], out[6:15];
     from the current kinematics and velocities (after mj_step1)."""
@@ -123,7 +123,7 @@ def conserve(buf, I, F, S, step, tmp):
         return
     mom = I[_S_MOM]
     for c in range(I[_NCRE]):
-        _momenta(buf, I, F, c, tmp)
+        momenta(buf, I, F, c, tmp)
         ref = mom + 9 * c
         if step == 0:
             for i in range(6):
