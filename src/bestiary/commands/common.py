@@ -155,6 +155,23 @@ Interval = Annotated[float, typer.Option(help="With --follow: seconds between lo
                                          callback=check_interval)]  # = DEFAULT_INTERVAL
 
 
+def leave_on_interrupt() -> None:
+    """Make Ctrl-C end a read-only watcher at once: print the error and exit with 130 from the
+    signal handler itself, so no KeyboardInterrupt can be swallowed on its way out (one raised
+    inside a finalizer is only reported, and the watcher would go on looking for ever)."""
+    import signal
+
+    def leave(signum: int, frame: Any) -> None:
+        try:
+            sys.stdout.flush()
+            error("interrupted")
+            sys.stderr.flush()
+        finally:
+            os._exit(EXIT_INTERRUPTED)
+
+    signal.signal(signal.SIGINT, leave)
+
+
 # --- files a command writes ---
 
 

@@ -217,6 +217,7 @@ def status_command(
             opened = open_run(run)
             out.print(_status_view(run, opened, opened.metrics))
             return
+        common.leave_on_interrupt()  # status only reads run.db: nothing to finish or undo
         _follow_status(run, follow_run(run, interval), out)
     except (StoreError, ValueError) as e:
         raise fail(str(e)) from None
