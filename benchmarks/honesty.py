@@ -102,6 +102,9 @@ def _listed(items: list) -> str:
     return f"{len(items)} [{', '.join(items)}]" if items else "0"
 
 
+UNVIABLE = "persistent interpenetration"  # a viability reason (contest.py): parts that repel could not separate
+
+
 def energy(sets: dict, config: C.ContestConfig) -> None:
     print(f"2. energy: the balance guard (tolerance {config.guard.balance_tolerance:g} J/kg), timestep {config.timestep * 1e3:g} ms")
     worlds = []
@@ -125,7 +128,8 @@ def energy(sets: dict, config: C.ContestConfig) -> None:
                 r = C.run_contest(a, b, config)
                 # the balance guard, and apart from it the passive guard of relaxation (no contest)
                 false += [f"{i}{'ab'[k]}" for k, x in enumerate(r.disqualified) if x == balance]
-                failed = [f"{i}{'ab'[k]}" for k, x in enumerate(r.disqualified) if x == relaxation]
+                failed = [f"{i}{'ab'[k]}" for k, x in enumerate(r.disqualified)  # before the contest
+                          if x == relaxation or (x or "").startswith(UNVIABLE)]
                 passive += failed
                 if failed:
                     continue  # no contest was played: no balance, and no lift to catch
@@ -143,7 +147,7 @@ def energy(sets: dict, config: C.ContestConfig) -> None:
                     late.append(f"{i}: {caught[-1]:.2f} s")
             caught = np.array(caught)
             print(f"   {name:18s} {len(pairs):4d} contests: honest creatures disqualified by the energy balance "
-                  f"{_listed(false)} (by the passive guard in relaxation, no contest and no lift {_listed(passive)}); "
+                  f"{_listed(false)} (by the passive guard in relaxation or not viable at this timestep, no contest and no lift {_listed(passive)}); "
                   f"largest balance rise {max(peaks):.3f} J/kg; the integrator's energy taken back (world.drift) from "
                   f"{int(np.count_nonzero(shed))} of {len(shed)} creatures, median {np.median(shed):.2f} max {max(shed):.2f} J/kg"
                   f" | lift caught within 1 s: {np.mean(caught <= 1.0):.0%} "

@@ -23,7 +23,7 @@ class ContestConfig:
     every field. The guards' thresholds are the nested `guard` (world.guards.GuardConfig)."""
 
     seconds: float = bounded(8.0, 0.0, 600.0, open_low=True)  # simulated contest time
-    timestep: float = bounded(0.003, 1e-4, 0.02)  # physics step, s (benchmarks/PHYSICS.md)
+    timestep: float = bounded(0.004, 1e-4, 0.02)  # physics step, s (benchmarks/PHYSICS.md, physics version 8)
     still_seconds: float = bounded(1.0, 0.0, 600.0)  # end early after this long without movement
     still_distance: float = bounded(0.01, 0.0, 1.0)  # m: "movement" is any box corner moving further
     repel_seconds: float = bounded(0.2, 0.0, 10.0)  # viability: passive simulation pushing parts apart

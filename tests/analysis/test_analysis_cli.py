@@ -84,6 +84,7 @@ def test_tournament_montage_tiles_the_contests_among_the_best_rated(tmp_path: Pa
     frame = np.asarray(reader.get_data(reader.count_frames() - 1))
     assert frame.shape[:2] == (480, 640)  # 3 contests among the top 3: 2 x 2 tiles of 320 x 240
     tiles = [frame[r:r + 240, c:c + 320] for r in (0, 240) for c in (0, 320)]
-    assert all(t.std() > 5 for t in tiles[:3]) and tiles[3].max() == 0  # three drawn, the fourth empty
+    assert all(t.std() > 5 for t in tiles[:3])  # three drawn
+    assert tiles[3].max() <= 8  # the fourth empty: black, but for the codec's bleeding at its edge
     bad = run("tournament", "example:reacher", "example:still", "-o", tmp_path / "t.png", "--montage", tmp_path / "x.avi")
     assert bad.exit_code == 2 and "--montage" in output(bad)

@@ -19,6 +19,8 @@ from bestiary.genome import io
 PINS = Path(__file__).resolve().parents[1] / "data" / "cube_pins.json"
 
 # name -> (genome a, genome b or None for a solo, ContestConfig fields)
+# Every case runs at 3 ms, the default timestep when the pins were written (physics version 8's
+# default is 4 ms: a configuration, not a change of the code the pins guard).
 CASES: dict[str, tuple[str, str | None, dict]] = {
     "reacher-still": ("reacher", "still", {"seconds": 3.0}),
     "reacher-worm": ("reacher", "worm", {"seconds": 3.0}),
@@ -33,7 +35,7 @@ CASES: dict[str, tuple[str, str | None, dict]] = {
 
 def _compute(name: str) -> dict:
     a, b, fields = CASES[name]
-    config = C.ContestConfig(**fields)
+    config = C.ContestConfig(**{"timestep": 0.003, **fields})
     ga = io.load(f"example:{a}")
     result = C.solo(ga, config) if b is None else C.contest(ga, io.load(f"example:{b}"), config)
     return result.to_dict()

@@ -145,7 +145,7 @@ def test_a_limb_at_full_strength_lifts_itself(kit):
     kit.set_root(world, 0, (-3.0, 0.0, 1.5))
     mujoco.mj_forward(m, d)
     world.ticker.start()
-    world.ticker.advance(ACTIVE, 0, 750)
+    world.ticker.advance(ACTIVE, 0, round(1.0 / m.opt.timestep))  # 1 s (later the root, turned by the arm, tips it)
     mujoco.mj_forward(m, d)
     arm = world.creatures[0].bodies[1]
     assert d.xpos[arm][2] > d.xpos[root][2]  # the arm's centre rose above the joint

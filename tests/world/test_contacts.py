@@ -17,7 +17,7 @@ import pytest
 from bestiary.contest import ContestConfig
 from bestiary.world import arena, build
 
-TIMESTEPS = tuple(sorted({0.002, ContestConfig().timestep, 0.004}))  # the default, and 2 and 4 ms
+TIMESTEPS = tuple(sorted({0.002, 0.003, ContestConfig().timestep, 0.004}))  # the default, and 2, 3 and 4 ms
 # The hardest a motor presses a part: its armature alone limits a joint to MAX_JOINT_ACCEL
 # (rad/s^2), i.e. this many m/s^2 half a metre from the joint.
 MOTOR_PRESS = 0.5 * build.MAX_JOINT_ACCEL

@@ -272,7 +272,7 @@ def test_the_balance_credits_each_step_with_exactly_the_work_it_did():
     assert honest.disqualified == (None, None)
     for k in (0, 1):
         credit, change = np.array(gaps[k]).T
-        assert len(credit) > 300
+        assert len(credit) >= round(1.0 / ContestConfig().timestep) - 10  # nearly every step of the 1 s contest
         assert np.abs(credit - change).sum() <= 1e-9 * np.abs(credit).sum()
 
 

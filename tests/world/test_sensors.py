@@ -160,9 +160,10 @@ def test_without_creatures_moving_the_loop_is_mujocos_step(kit):
     mujoco.mj_forward(m, d)
     twin = mujoco.MjData(m)
     twin.qpos[:], twin.qvel[:] = d.qpos, d.qvel
+    steps = round(0.6 / m.opt.timestep)  # 0.6 s: 1.8 m down, still falling
     world.ticker.start()
-    world.ticker.advance(ACTIVE, 0, 200)
-    for _ in range(200):
+    world.ticker.advance(ACTIVE, 0, steps)
+    for _ in range(steps):
         mujoco.mj_step(m, twin)
     np.testing.assert_allclose(d.qpos, twin.qpos, atol=1e-12)
     assert d.qpos[2] < 2.9
