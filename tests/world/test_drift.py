@@ -123,8 +123,10 @@ def test_shedding_removes_the_energy_asked_for_and_keeps_both_momenta(kit, conse
     assert kinetic0 > 3.0 * c.mass  # J: it is whipping
     joules = 1.0 * c.mass
     drift.shed(ticker.buf, ticker.I, ticker.F, ticker.S, 0, joules, np.zeros(15))
+    _, seen, _ = ticker.energies()  # from cvel as shed left it: what the guards after it see
     kinetic1, p1, l1, v1 = state()
     assert kinetic0 - kinetic1 == pytest.approx(joules, rel=1e-9)
+    assert seen[0] == pytest.approx(kinetic1, rel=1e-9)
     assert ticker.drift_shed()[0] == pytest.approx(joules, rel=1e-9)
     assert np.abs(p0).min() > 0.1 and np.abs(l0).min() > 0.1  # a scaling of every velocity would show
     assert p1 == pytest.approx(p0, rel=1e-9)

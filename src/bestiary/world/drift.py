@@ -8,7 +8,7 @@ harvest it, and the energy balance could not tell it from a lift.
 
 So each creature's drift, its energy change less what the step's forces did, whoever applied
 them, is booked every step (`book`: from MuJoCo's own mass matrix and bias forces, so it owes
-nothing to how the balance credits honest forces), and after every step's guards (`correct`) a drift
+nothing to how the balance credits honest forces), and every step before the guards (`correct`) a drift
 more than `GuardConfig.integrator_drift` J/kg above its lowest value so far is taken back out of
 the creature's internal motion: its velocities relative to the rigid motion with its momenta are
 scaled down. Linear and angular momentum stay exactly as they were. Energy from outside the
@@ -26,6 +26,7 @@ import numba
 from bestiary.world.energy import energy
 from bestiary.world.momentum import momenta, solve3
 from bestiary.world.tables import (
+    _B_CVEL,
     _B_QBIAS,
     _B_QDMP,
     _B_QPAS,
@@ -43,9 +44,11 @@ from bestiary.world.tables import (
     _K_V0,
     _K_V1,
     _KCOLS,
+    _NBODY,
     _NCRE,
     _NV,
     _O_CRE,
+    _O_OWNER,
     _OUTSIDE,
     _PROJECT,
     _S_INTEG,
@@ -58,7 +61,7 @@ from bestiary.world.tables import (
 )  # fmt: skip
 
 # the least a correction may scale internal velocities by (what is left waits for the next check)
-_MIN_SCALE2 = 0.5
+_MIN_SCALE2 = 0.25
 
 
 @numba.njit(nogil=True)
@@ -85,14 +88,16 @@ def book(mulM, model, data, buf, I, F, S, vel):
 
 
 @numba.njit(nogil=True)
-def correct(buf, I, F, S, tmp, measure):
-    """After the guards, every step: take each creature's drift beyond `integrator_drift` J/kg
-    above its lowest so far out of its internal motion. `measure`: compute the energies (not yet
-    done at this step; the slow checks do, world.guard_checks)."""
-    if I[_PROJECT] & 2 == 0 or S[_OUTSIDE] != 0.0:
+def correct(buf, I, F, S, tmp, step):
+    """Every step after the first, before the guards: take each creature's drift beyond
+    `integrator_drift` J/kg above its lowest so far out of its internal motion. Before the guards,
+    so that the energy balance never sees a burst of the integrator's error that this step takes
+    back (after them, a burst falling on a slow check's step could disqualify an honest
+    creature: 1 of 1,000 oscillator-driven creatures at 4 ms). Step 0 is the phase's start, whose
+    energies the slow check books first."""
+    if step == 0 or I[_PROJECT] & 2 == 0 or S[_OUTSIDE] != 0.0:
         return
-    if measure:
-        energy(buf, I, F, S)
+    energy(buf, I, F, S)
     kin, pot, own0, integ, low, cmass = I[_S_KIN], I[_S_POT], I[_S_OWN0], I[_S_INTEG], I[_S_XLOW], I[_F_CMASS]
     for c in range(I[_NCRE]):
         mass = F[cmass + c]
@@ -129,7 +134,8 @@ def shed(buf, I, F, S, c, joules, tmp):
 
     Reads the velocities of this step's mj_step1 (cvel, and _S_KIN from them) for the internal
     energy, and writes qvel (which the momentum projection may have corrected since: its momenta
-    are then the projection's reference)."""
+    are then the projection's reference) and cvel alike, so that the guards after it see the
+    velocities kept."""
     momenta(buf, I, F, c, tmp)
     mass = F[I[_F_CMASS] + c]
     a, b_, c_, d, e, f = tmp[6], tmp[7], tmp[8], tmp[10], tmp[11], tmp[14]
@@ -175,4 +181,11 @@ def shed(buf, I, F, S, c, joules, tmp):
         damper = s * buf[qdmp + i]
         buf[qpas + i] += damper - buf[qdmp + i]
         buf[qdmp + i] = damper
+    # cvel is linear in qvel, and the rigid motion's is (w, P / mass) in every body of the tree
+    cvel, owner = I[_B_CVEL], I[_O_OWNER]
+    rigid = (wx, wy, wz, px / mass, py / mass, pz / mass)
+    for b in range(1, I[_NBODY]):
+        if I[owner + b] == c:
+            for j in range(6):
+                buf[cvel + 6 * b + j] = rigid[j] + s * (buf[cvel + 6 * b + j] - rigid[j])
     S[I[_S_SHED] + c] += (1.0 - s2) * internal

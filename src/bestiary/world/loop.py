@@ -50,7 +50,6 @@ from bestiary.world.guards import ALL_BITS, BITS_PER_CREATURE, GuardConfig
 from bestiary.world.tables import (
     _B_CTRL,
     _DT,
-    _INTERVAL,
     _K_A0,
     _K_A1,
     _K_EFF,
@@ -106,12 +105,13 @@ def _make_entries(tag: str):
                 result, done = WARNED, k
                 break
             momentum.conserve(buf, I, F, S, step0 + k, tmp)
+            if mode == ACTIVE:
+                drift.correct(buf, I, F, S, tmp, step0 + k)  # before the guards: they see what is kept
             status = guard_checks.check(buf, I, F, S, mode, step0 + k)
             if status & halt:
                 result, done = status, k
                 break
             if mode == ACTIVE:
-                drift.correct(buf, I, F, S, tmp, (step0 + k) % I[_INTERVAL] != 0)
                 sensors.sense(buf, cf, ci, ncon[0], I, S, fa, fb)
                 for c in range(I[_NCRE]):
                     f, ints = (fa, ia) if c == 0 else (fb, ib)
@@ -135,6 +135,8 @@ def _make_entries(tag: str):
                 result = WARNED
             else:
                 momentum.conserve(buf, I, F, S, step0 + n, tmp)
+                if mode == ACTIVE:
+                    drift.correct(buf, I, F, S, tmp, step0 + n)
                 result = guard_checks.check(buf, I, F, S, mode, step0 + n)
         if mode == ACTIVE:
             drift.keep(buf, I, S, vel, False)
