@@ -102,9 +102,6 @@ def _listed(items: list) -> str:
     return f"{len(items)} [{', '.join(items)}]" if items else "0"
 
 
-UNVIABLE = "persistent interpenetration"  # a viability reason (contest.py): parts that repel could not separate
-
-
 def energy(sets: dict, config: C.ContestConfig) -> None:
     print(f"2. energy: the balance guard (tolerance {config.guard.balance_tolerance:g} J/kg), timestep {config.timestep * 1e3:g} ms")
     worlds = []
@@ -129,7 +126,7 @@ def energy(sets: dict, config: C.ContestConfig) -> None:
                 # the balance guard, and apart from it the passive guard of relaxation (no contest)
                 false += [f"{i}{'ab'[k]}" for k, x in enumerate(r.disqualified) if x == balance]
                 failed = [f"{i}{'ab'[k]}" for k, x in enumerate(r.disqualified)  # before the contest
-                          if x == relaxation or (x or "").startswith(UNVIABLE)]
+                          if x == relaxation or (x or "").startswith(C.OVERLAP)]
                 passive += failed
                 if failed:
                     continue  # no contest was played: no balance, and no lift to catch

@@ -260,7 +260,7 @@ class Arena:
             for k, p in enumerate(self.phenotypes):
                 deepest = max(depth[k], build.welded_overlap(p.body))
                 if reasons[k] is None and deepest > config.interpenetration:
-                    reasons[k] = f"persistent interpenetration ({deepest:.3f} m)"
+                    reasons[k] = f"{OVERLAP} ({deepest:.3f} m)"
             return reasons
         finally:
             m.opt.disableflags &= ~gravity
@@ -315,6 +315,7 @@ class Arena:
         self.spec.add_key(name="start", qpos=d.qpos.copy())
 
 
+OVERLAP = "persistent interpenetration"  # the viability reason of own parts that repelling could not separate
 PARKING = 5.0  # m between the origin (the cube) and a parked creature, beyond twice its own reach
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import os
 import secrets
+import signal
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -159,7 +160,6 @@ def leave_on_interrupt() -> None:
     """Make Ctrl-C end a read-only watcher at once: print the error and exit with 130 from the
     signal handler itself, so no KeyboardInterrupt can be swallowed on its way out (one raised
     inside a finalizer is only reported, and the watcher would go on looking for ever)."""
-    import signal
 
     def leave(signum: int, frame: Any) -> None:
         try:
