@@ -16,6 +16,7 @@ is shared).
 
     python benchmarks/contest.py [--pairs 12] [--seed 0] [--seconds 8] [--repeat 3]
     python benchmarks/contest.py --physics [--pairs 12]   # evidence for benchmarks/PHYSICS.md
+    python benchmarks/contest.py --run RUN --evolved-ratio [--pairs 4]   # the ratio on its evolved pairs
 """
 
 from __future__ import annotations
@@ -154,17 +155,27 @@ def main() -> None:
     parser.add_argument("--physics", action="store_true", help="the integrator/timestep study instead")
     parser.add_argument("--run", help="a stored run: also time full contests between its evolved creatures")
     parser.add_argument("--evolved-pairs", type=int, default=20)
+    parser.add_argument("--evolved-ratio", action="store_true",
+                        help="with --run: the whole / mj_step table over --pairs of its evolved pairs (full contests)")
     args = parser.parse_args()
     if args.physics:
         physics_study(args.pairs, args.seed)
         return
-    if args.run:
+    if args.evolved_ratio and not args.run:
+        parser.error("--evolved-ratio needs --run")
+    if args.run and not args.evolved_ratio:
         body_seconds(args.run, args.evolved_pairs, args.seconds)
-    config = C.ContestConfig(seconds=args.seconds)
-    pairs = viable_pairs(args.pairs, args.seed, config)
+    if args.evolved_ratio:
+        config = C.ContestConfig(seconds=args.seconds, still_seconds=args.seconds)  # never "still": full length
+        pairs = evolved_pairs(args.run, args.pairs)
+        what = f"evolved creatures of {args.run} (full length)"
+    else:
+        config = C.ContestConfig(seconds=args.seconds)
+        pairs = viable_pairs(args.pairs, args.seed, config)
+        what = f"viable random creatures (seed {args.seed})"
     C.contest(*pairs[0], config)  # compile / load the numba caches outside the timings
 
-    print(f"{len(pairs)} contests of {args.seconds:g} s between viable random creatures (seed {args.seed})")
+    print(f"{len(pairs)} contests of {args.seconds:g} s between {what}")
     print(f"{'pair':>4} {'parts':>7} {'ended':>12} {'steps':>6} {'whole ms':>9} {'mj_step ms':>10} {'ratio':>6}")
     whole_sum = bare_sum = 0.0
     worst = None

@@ -22,7 +22,9 @@ own-all (no own-part pairs at all, for scale); cube-float (the cube never touche
 scale: what its ground contacts cost); nomulticcd / nonativeccd / nomidphase (collision flags);
 discrete (MuJoCo 4's discrete-time integrator: the constraint solve is the implicit step);
 nowarmstart; sleep / sleep1e-2 (MuJoCo's sleeping, for the cube's sleeping steps); prep-dt6,
-prep-rest1e-2 (preparation at 6 ms, or a looser rest criterion); euler+prep-nocube.
+prep-rest1e-2 (preparation at 6 ms, or a looser rest criterion); euler+prep-nocube; dense /
+sparse (the constraint Jacobian's form, forced; MuJoCo picks sparse from 60 DOFs); cg (the
+conjugate-gradient solver instead of Newton).
 
 Results on the v6 full run (2026-12-16): benchmarks/PHYSICS.md, the end of "Cost".
 """
@@ -91,6 +93,20 @@ def _integrator(name: str) -> Callable[[mujoco.MjSpec], None]:
 
 
 _euler = _integrator("mjINT_EULER")
+
+
+def _jacobian(name: str) -> Callable[[mujoco.MjSpec], None]:
+    def set_(spec: mujoco.MjSpec) -> None:
+        spec.option.jacobian = getattr(mujoco.mjtJacobian, name)
+
+    return set_
+
+
+def _solver(name: str) -> Callable[[mujoco.MjSpec], None]:
+    def set_(spec: mujoco.MjSpec) -> None:
+        spec.option.solver = getattr(mujoco.mjtSolver, name)
+
+    return set_
 
 
 def own_pairs_touching(world: C.Arena) -> np.ndarray:
@@ -179,6 +195,9 @@ LEVERS = {
     "euler": Lever("euler", option=_euler),
     "discrete": Lever("discrete", option=_integrator("mjINT_DISCRETE")),  # MuJoCo 4's: one solve, no qH factorization
     "own-start": Lever("own-start", placed=_own_start),
+    "dense": Lever("dense", option=_jacobian("mjJAC_DENSE")),
+    "sparse": Lever("sparse", option=_jacobian("mjJAC_SPARSE")),
+    "cg": Lever("cg", option=_solver("mjSOL_CG")),
     "own-all": Lever("own-all", placed=_own_all),
     "nomulticcd": Lever("nomulticcd", option=_disable("mjDSBL_MULTICCD")),
     "nonativeccd": Lever("nonativeccd", option=_disable("mjDSBL_NATIVECCD")),
