@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from types import SimpleNamespace
 
 import mujoco
@@ -11,6 +12,7 @@ import pytest
 from bestiary.contest import Arena, ContestConfig, ContestResult, run_contest
 from bestiary.develop import develop
 from bestiary.develop.phenotype import Phenotype
+from bestiary.genome import io
 from bestiary.genome.drive import oscillating
 from bestiary.genome.model import FACES, Connection, Genome, Input, JointType, Node, Source
 
@@ -103,8 +105,14 @@ def played(a, b, config: ContestConfig, on_step=None, worlds: list | None = None
         Arena.of = saved  # type: ignore[method-assign]
 
 
+def stored_pair(name: str) -> tuple[Genome, Genome]:
+    """tests/data/NAME.json and the opponent it met, NAME-opponent.json."""
+    data = Path(__file__).resolve().parents[1] / "data"
+    return io.load(data / f"{name}.json"), io.load(data / f"{name}-opponent.json")
+
+
 @pytest.fixture(scope="session")
 def kit() -> SimpleNamespace:
     return SimpleNamespace(box=box, limb=limb, scene=scene, set_root=set_root, set_cube=set_cube, quat=quat,
                            lower_onto_ground=lower_onto_ground, in_space=in_space, flailer=flailer,
-                           played=played)
+                           played=played, stored_pair=stored_pair)

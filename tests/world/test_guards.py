@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -209,23 +208,15 @@ def test_a_part_below_the_speed_guard_is_not_caught(kit):
 # --- the chattering joint (benchmarks/PHYSICS.md, section 2) ---
 
 
-def _stored_pair(name: str):
-    """tests/data/NAME.json and the opponent it met, NAME-opponent.json."""
-    from bestiary.genome import io
-
-    data = Path(__file__).resolve().parents[1] / "data"
-    return io.load(data / f"{name}.json"), io.load(data / f"{name}-opponent.json")
-
-
-def _chatterer_pair():
+def _chatterer_pair(kit):
     """The random creature whose chattering joint hid a lift of 1.05 x its weight from the
     balance when every DOF was credited at its new velocity (it flew to 29 m), and the opponent
     it met then (honesty.py's random pair 17)."""
-    return _stored_pair("chatterer")
+    return kit.stored_pair("chatterer")
 
 
-def test_a_lift_hidden_by_a_chattering_joint_is_caught_within_a_second():
-    a, b = _chatterer_pair()
+def test_a_lift_hidden_by_a_chattering_joint_is_caught_within_a_second(kit):
+    a, b = _chatterer_pair(kit)
     honest = run_contest(a, b, ContestConfig())
     assert honest.disqualified == (None, None) and honest.ended.scored
     height = [0.0]
@@ -239,12 +230,12 @@ def test_a_lift_hidden_by_a_chattering_joint_is_caught_within_a_second():
     assert lifted.sim_time <= 1.0 and height[0] < 2.0
 
 
-def test_the_balance_credits_each_step_with_exactly_the_work_it_did():
+def test_the_balance_credits_each_step_with_exactly_the_work_it_did(kit):
     # the semi-implicit step changes 1/2 v.M v (M the step's mass matrix) by the work of every
     # force at the step's mean velocity; the honest ones are credited, so the credit is that
     # change plus the bias forces' work, step by step: no slack (crediting at the new velocity
     # gained 1/2 dv.M dv a step, the most on the chatterer's joints)
-    a, b = _chatterer_pair()
+    a, b = _chatterer_pair(kit)
     worlds: list = []
     gaps = {0: [], 1: []}
     booked = {}
@@ -276,15 +267,15 @@ def test_the_balance_credits_each_step_with_exactly_the_work_it_did():
         assert np.abs(credit - change).sum() <= 1e-9 * np.abs(credit).sum()
 
 
-def _slack_pair():
+def _slack_pair(kit):
     """A random creature whose lift of 1.05 x its weight hid for 2.2 s in the slack of a balance
     crediting each force at its DOF's new velocity (it rose 3 m), and its opponent then
     (honesty.py's random pair 213 of 500)."""
-    return _stored_pair("slack")
+    return kit.stored_pair("slack")
 
 
-def test_a_lift_is_caught_within_a_second_with_no_slack_to_hide_in():
-    a, b = _slack_pair()
+def test_a_lift_is_caught_within_a_second_with_no_slack_to_hide_in(kit):
+    a, b = _slack_pair(kit)
     honest = run_contest(a, b, ContestConfig())
     assert honest.disqualified == (None, None) and honest.ended.scored
     lifted = _tampered(a, b, 0, _lift, ContestConfig())

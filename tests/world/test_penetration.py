@@ -65,3 +65,40 @@ def test_resting_and_honest_contacts_are_not_caught():
 def test_max_penetration_is_bounded(depth):
     with pytest.raises(ValueError, match="max_penetration"):
         GuardConfig(max_penetration=depth)
+
+
+class _PartDepths:
+    """Records, after every step, each part's deepest contact with the ground or the cube."""
+
+    def __init__(self) -> None:
+        self.depths: list[dict[str, float]] = []
+
+    def __call__(self, m, d, step: int) -> None:
+        world = {m.geom("ground").id, m.geom("cube").id}
+        deepest: dict[str, float] = {}
+        for i in range(d.ncon):
+            g1, g2 = int(d.contact.geom1[i]), int(d.contact.geom2[i])
+            if (g1 in world) != (g2 in world):
+                part = m.body(m.geom_bodyid[g2 if g1 in world else g1]).name
+                deepest[part] = max(deepest.get(part, 0.0), -float(d.contact.dist[i]))
+        self.depths.append(deepest)
+
+
+def test_two_parts_in_passing_impacts_at_two_checks_are_not_held(kit):
+    # An 8-part creature of a v8 full run (generation 65) that pounds the ground: at 7.0 s one
+    # part is 22 mm deep at a slow check, and 100 ms later another part 27 mm at the next. The
+    # guard of physics version 8 took the creature's deepest part at each check and disqualified
+    # it; neither part stayed that deep.
+    a, b = kit.stored_pair("pounder")
+    config = ContestConfig()
+    seen = _PartDepths()
+    result = run_contest(a, b, config, on_step=seen)
+    assert HELD not in result.disqualified
+
+    interval = config.guard.interval
+    limit = config.guard.max_penetration
+    # the premise: at two slow checks in a row, some part deeper than the limit, but never the same
+    deep_at = [{p for p, x in seen.depths[s - 1].items() if x > limit}
+               for s in range(interval, len(seen.depths) + 1, interval)]  # fmt: skip
+    passing = [k for k in range(1, len(deep_at)) if deep_at[k] and deep_at[k - 1]]
+    assert passing and all(not (deep_at[k] & deep_at[k - 1]) for k in passing)

@@ -164,14 +164,17 @@ def _slow_checks(buf, I, F, S, mode, step):
         S[_PEAK] = max(S[_PEAK], rise)
         if rise > F[_BALANCE] + F[_FRACTION] * abs(S[motor + c]) / F[cmass + c]:
             status |= ENERGY_LEAK << (8 * c)
-        # held interpenetration: deeper than max_penetration into the ground or the cube (as
-        # the last step's contacts had it, world.sensors) at two slow checks in a row
-        if S[I[_S_DEEP] + c] > F[_MAXDEPTH]:
-            if S[I[_S_HELD] + c] > 0.0:
-                status |= TOO_DEEP << (8 * c)
-            S[I[_S_HELD] + c] = 1.0
+    # held interpenetration: one part deeper than max_penetration into the ground or the cube
+    # (as the last step's contacts had it, world.sensors) at two slow checks in a row. By part:
+    # two parts each in a passing impact at the two checks hold nothing.
+    deep, held, parts = I[_S_DEEP], I[_S_HELD], I[_O_PARTS]
+    for p in range(I[_NPARTS]):
+        if S[deep + p] > F[_MAXDEPTH]:
+            if S[held + p] > 0.0:
+                status |= TOO_DEEP << (8 * I[parts + _PCOLS * p + _P_CRE])
+            S[held + p] = 1.0
         else:
-            S[I[_S_HELD] + c] = 0.0
+            S[held + p] = 0.0
     if _displacement(buf, I, F, S, False) > F[_STILL]:
         _displacement(buf, I, F, S, True)
         S[_ANCHOR_STEP] = step

@@ -24,9 +24,10 @@ Every `interval` steps:
   `integrator_drift` by the energy projection (world.drift), so the balance catches the
   others. Applied forces (xfrc_applied, qfrc_applied) are no honest source: energy through
   them is a leak;
-- contest: held interpenetration. A part deeper than `max_penetration` into the ground or the
-  cube at two slow checks in a row. MuJoCo's contacts are soft: an impact sinks a part by up to
-  v x 4 ms for a few steps, which is allowed; a part held that deep is not.
+- contest: held interpenetration. The same part deeper than `max_penetration` into the ground
+  or the cube at two slow checks in a row. MuJoCo's contacts are soft: an impact sinks a part by
+  up to v x 4 ms for a few steps, which is allowed, also when two parts of a pounding creature
+  happen to be in impacts at the two checks; a part held that deep is not.
 
 MuJoCo's warning counters (bad qacc etc.) are checked by the compiled loop after every
 mj_step1 and mj_step2; a raised warning stops the phase (`warning_reason` names it).

@@ -41,7 +41,6 @@ from bestiary.world.tables import (
     _K_OPP,
     _K_SENS,
     _KCOLS,
-    _NCRE,
     _NPARTS,
     _O_CRE,
     _O_GEOMPART,
@@ -118,8 +117,8 @@ def sense(buf, cf, ci, ncon, I, S, fa, fb):
     touch, deep = I[_S_TOUCH], I[_S_DEEP]
     for k in range(6 * n_parts):
         S[touch + k] = -1.0
-    for c in range(I[_NCRE]):
-        S[deep + c] = 0.0
+    for p in range(n_parts):
+        S[deep + p] = 0.0
     g_col, x_col, f_col = I[_C_GEOM], I[_C_EXCLUDE], I[_C_FRAME]
     for i in range(ncon):
         if ci[i, x_col] != 0:  # a contact MuJoCo does not turn into forces
@@ -135,8 +134,7 @@ def sense(buf, cf, ci, ncon, I, S, fa, fb):
             row = parts + _PCOLS * p
             other = ci[i, g_col + 1 - side]
             if other >= 0 and I[geom_part + other] < 0:  # the ground or the cube: how deep (guard_checks)
-                c = I[row + _P_CRE]
-                S[deep + c] = max(S[deep + c], -cf[i, _C_DIST])
+                S[deep + p] = max(S[deep + p], -cf[i, _C_DIST])
             sign = 1.0 if side == 0 else -1.0
             r = xmat + 9 * I[row + _P_BODY]
             face = _face(buf, r, sign * nx, sign * ny, sign * nz, I[row + _P_MIRROR] != 0)

@@ -136,7 +136,8 @@ def pack(
         header[slot] = at_f
         at_f += len(section)
 
-    sizes = [n_cre] * 6 + [24 * n_parts, 6 * n_parts, 9 * n_cre] + [n_cre] * 6
+    # LOW, then DEEP and HELD per part (the held-interpenetration guard follows parts), then INTEG, XLOW, SHED
+    sizes = [n_cre] * 6 + [24 * n_parts, 6 * n_parts, 9 * n_cre] + [n_cre] + [n_parts] * 2 + [n_cre] * 3
     at_s = _SHEADER
     for slot, size in zip(range(_S_WORK, _S_SHED + 1), sizes):
         header[slot] = at_s
