@@ -85,28 +85,16 @@ def _sleep(tolerance: float) -> Callable[[mujoco.MjSpec], None]:
     return set_
 
 
-def _integrator(name: str) -> Callable[[mujoco.MjSpec], None]:
+def _option(field: str, value: object) -> Callable[[mujoco.MjSpec], None]:
+    """Set one of the spec's options (an enum value of mujoco.mjtIntegrator, mjtJacobian, ...)."""
+
     def set_(spec: mujoco.MjSpec) -> None:
-        spec.option.integrator = getattr(mujoco.mjtIntegrator, name)
+        setattr(spec.option, field, value)
 
     return set_
 
 
-_euler = _integrator("mjINT_EULER")
-
-
-def _jacobian(name: str) -> Callable[[mujoco.MjSpec], None]:
-    def set_(spec: mujoco.MjSpec) -> None:
-        spec.option.jacobian = getattr(mujoco.mjtJacobian, name)
-
-    return set_
-
-
-def _solver(name: str) -> Callable[[mujoco.MjSpec], None]:
-    def set_(spec: mujoco.MjSpec) -> None:
-        spec.option.solver = getattr(mujoco.mjtSolver, name)
-
-    return set_
+_euler = _option("integrator", mujoco.mjtIntegrator.mjINT_EULER)
 
 
 def own_pairs_touching(world: C.Arena) -> np.ndarray:
@@ -193,11 +181,11 @@ LEVERS = {
     "cube-float": Lever("cube-float", placed=_cube_float),
     "euler+prep-nocube": Lever("euler+prep-nocube", option=_euler, prep_without_cube=True),
     "euler": Lever("euler", option=_euler),
-    "discrete": Lever("discrete", option=_integrator("mjINT_DISCRETE")),  # MuJoCo 4's: one solve, no qH factorization
+    "discrete": Lever("discrete", option=_option("integrator", mujoco.mjtIntegrator.mjINT_DISCRETE)),  # MuJoCo 4's: one solve, no qH factorization
     "own-start": Lever("own-start", placed=_own_start),
-    "dense": Lever("dense", option=_jacobian("mjJAC_DENSE")),
-    "sparse": Lever("sparse", option=_jacobian("mjJAC_SPARSE")),
-    "cg": Lever("cg", option=_solver("mjSOL_CG")),
+    "dense": Lever("dense", option=_option("jacobian", mujoco.mjtJacobian.mjJAC_DENSE)),
+    "sparse": Lever("sparse", option=_option("jacobian", mujoco.mjtJacobian.mjJAC_SPARSE)),
+    "cg": Lever("cg", option=_option("solver", mujoco.mjtSolver.mjSOL_CG)),
     "own-all": Lever("own-all", placed=_own_all),
     "nomulticcd": Lever("nomulticcd", option=_disable("mjDSBL_MULTICCD")),
     "nonativeccd": Lever("nonativeccd", option=_disable("mjDSBL_NATIVECCD")),
