@@ -490,8 +490,9 @@ def test_an_old_run_without_the_record_counts_as_another_environment(tmp_path):
 
     old = Path(shutil.copytree(Path(ROOT) / "tests" / "data" / "run-schema-1", tmp_path / "old"))
     config = replace(SMALL, population=4, generations=2)
-    # the timestep and energy-balance slack of Bestiary 0.1.0, stored in its config
-    config = replace(config, contest=replace(config.contest, timestep=0.002, guard=GuardConfig(balance_tolerance=0.5, balance_fraction=0.1)))
+    # the timestep and energy slacks of Bestiary 0.1.0, stored in its config
+    old_guard = GuardConfig(passive_tolerance=0.05, balance_tolerance=0.5, balance_fraction=0.1)
+    config = replace(config, contest=replace(config.contest, timestep=0.002, guard=old_guard))
     assert open_run(old).config == config and open_run(old).generations == 2
     with pytest.raises(StoreError, match=rf"\(physics unknown -> {PHYSICS_VERSION}, "
                                          rf"mujoco unknown -> {environment()['mujoco']}, "):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -12,6 +13,7 @@ from bestiary import contest as C
 from bestiary.contest import ContestConfig, run_contest
 from bestiary.develop import develop
 from bestiary.develop.phenotype import Body, Phenotype
+from bestiary.genome import io
 from bestiary.genome.model import JointType
 from bestiary.world import guards, tables
 from bestiary.world.guards import GuardConfig
@@ -58,6 +60,38 @@ def test_the_passive_energy_guard_catches_a_leak(kit):
             break
         d.qvel[c.dofs.start + 2] += 0.5  # an invisible hand lifts it a little more each time
     assert guards.reason(Ticker.bits(result, 0)) == "energy leak (passive creature gained energy)"
+
+
+def test_a_start_pose_pressing_on_soft_constraints_is_not_a_passive_leak():
+    """A genome of a full run (tests/data/spring-start.json) whose start pose presses on soft
+    constraints: relaxing, it gains more mechanical energy than the tolerance, all of it given back
+    by its contacts and joint limits. Before physics version 10 the passive guard disqualified it."""
+    genome = io.load(Path(__file__).resolve().parents[1] / "data" / "spring-start.json")
+    config = ContestConfig()
+    world = C.Arena.of((develop(genome),), config)
+    budget = C._Budget(None)
+    world.park()
+    assert world.repel(config, budget) == [None]
+    m, d = world.model, world.data
+    d.qvel[:] = 0.0
+    mujoco.mj_forward(m, d)
+    d.qpos[world.creatures[0].qpos.start + 2] -= world.corners(0)[..., 2].min()
+    mujoco.mj_forward(m, d)
+    ticker, mass = world.ticker, world.creatures[0].mass
+    _, kin0, pot0 = ticker.energies()
+    ticker.start()
+    gains = []
+    for chunk in range(40):
+        result, _ = ticker.advance(PASSIVE, 25 * chunk, 25, stop=REST)
+        mujoco.mj_forward(m, d)
+        _, kin, pot = ticker.energies()
+        gains.append((kin[0] + pot[0] - kin0[0] - pot0[0]) / mass)
+        if result:
+            break
+    assert max(gains) > 2 * config.guard.passive_tolerance  # the premise: it gains energy
+    assert result == REST  # at rest, no guard tripped
+    assert ticker.balance_peak() < config.guard.passive_tolerance / 2
+    assert C.prepare(genome, config).reason is None
 
 
 def _contest_with(kit, creature: int, change, config=SHORT):

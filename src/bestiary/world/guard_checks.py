@@ -146,7 +146,11 @@ def _slow_checks(buf, I, F, S, mode, step):
     if mode == PASSIVE:
         resting = True
         for c in range(n_cre):
-            if S[kin + c] + S[pot + c] - S[own0 + c] > F[_PASSIVE] * F[cmass + c]:
+            # energy beyond the honest forces' work: a soft contact or joint limit pressed at the
+            # start gives back the spring energy it holds, which is no leak
+            gain = (S[kin + c] + S[pot + c] - S[own0 + c] - S[work + c]) / F[cmass + c]
+            S[_PEAK] = max(S[_PEAK], gain)
+            if gain > F[_PASSIVE]:
                 status |= PASSIVE_LEAK << (8 * c)
             S[quiet + c] = S[quiet + c] + 1.0 if S[kin + c] < F[_REST] * F[cmass + c] else 0.0
             resting = resting and S[quiet + c] >= I[_SETTLE]

@@ -17,7 +17,9 @@ class GuardConfig:
     max_spin (rad/s): the root's spin and every joint rate; motors alone top out at
         build.MAX_JOINT_SPEED = 20 rad/s.
     max_kinetic (J/kg): kinetic energy per unit mass of a creature (an rms speed of 30 m/s).
-    passive_tolerance (J/kg): relaxation energy slack (1 mm of height is 0.0098 J/kg).
+    passive_tolerance (J/kg): relaxation energy slack beyond the honest forces' work (1 mm of
+        height is 0.0098 J/kg; honest creatures collapsing onto the ground reach 0.051:
+        benchmarks/PHYSICS.md, "Guards").
     balance_tolerance (J/kg) and balance_fraction: contest energy-balance slack (the integrator's
         own energy error, which the balance of honest creatures would show, is kept within
         integrator_drift by world.drift; a lift of 1.05 x weight adds about 2.5 J/kg a second:
@@ -33,7 +35,7 @@ class GuardConfig:
     max_speed: float = bounded(50.0, 1e-3, 1e6)
     max_spin: float = bounded(500.0, 1e-3, 1e6)
     max_kinetic: float = bounded(450.0, 1e-3, 1e9)
-    passive_tolerance: float = bounded(0.05, 0.0, 1e6)
+    passive_tolerance: float = bounded(0.1, 0.0, 1e6)
     balance_tolerance: float = bounded(2.0, 0.0, 1e6)
     balance_fraction: float = bounded(0.0, 0.0, 1.0)
     integrator_drift: float = bounded(0.5, 0.0, 1e6)

@@ -12,7 +12,11 @@ the root's spin and every joint rate below `max_spin`.
 Every `interval` steps:
 - kinetic energy per unit mass below `max_kinetic`;
 - relaxation (passive): the creature's mechanical energy (kinetic + gravitational) never
-  exceeds its value at the start by more than `passive_tolerance` per unit mass;
+  exceeds its value at the start plus the work of the honest forces on it (passive forces,
+  joint damping, constraints; as in the contest's balance below) by more than
+  `passive_tolerance` per unit mass. A start pose with a part pressed into the ground or a
+  joint past its soft limit holds spring energy that those constraints give back (physics
+  version 10; before, such creatures were disqualified);
 - contest: the energy balance, per creature. Its mechanical energy may not rise above its
   start plus the work of every honest force on it (motors, passive forces, joint damping as the
   implicit integrator applies it, constraints: contacts and joint limits; world.energy `work`)

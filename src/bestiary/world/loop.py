@@ -120,14 +120,16 @@ def _make_entries(tag: str):
                     a0, eff = I[row + _K_A0], I[row + _K_EFF]
                     for j in range(I[row + _K_A1] - a0):
                         buf[ctrl + a0 + j] = f[eff + j]
+            if mode != REPEL:
                 energy.start_velocities(buf, I, vel)
             step2(model, data)
             if mjdata.warned(warn):
                 result, done = WARNED, k + 1
                 break
             momentum.external(buf, I, F, S)
-            if mode == ACTIVE:
+            if mode != REPEL:
                 energy.work(buf, I, F, S, vel)
+            if mode == ACTIVE:
                 drift.book(mulM, model, data, buf, I, F, S, vel)
         if final and done == n and result == 0:
             step1(model, data)  # the final state's kinematics, for its guards
