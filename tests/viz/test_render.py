@@ -15,9 +15,9 @@ from bestiary import checks
 from bestiary.cli import app
 from bestiary.contest import ContestConfig, Recording, run_contest
 from bestiary.genome.io import load
+from bestiary.palette import CREATURE_RGBA
 from bestiary.viz import render
 from bestiary.viz.render import MAX_DISTANCE, MIN_DISTANCE, Framing, Scene, VideoOptions
-from bestiary.world.build import CREATURE_RGBA
 
 SWATCH = [tuple(int(255 * c) for c in rgba[:3]) for rgba in CREATURE_RGBA]  # the legend's exact colours
 

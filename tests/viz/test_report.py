@@ -34,10 +34,10 @@ from bestiary.contest import ContestConfig, Recording, run_contest
 from bestiary.develop import develop
 from bestiary.evolution.run import open_run
 from bestiary.genome.io import load
+from bestiary.palette import CREATURE_RGBA
 from bestiary.store import Store
 from bestiary.viz import report
 from bestiary.viz.render import Scene
-from bestiary.world.build import CREATURE_RGBA
 
 pytestmark = pytest.mark.xdist_group("report")  # one worker runs them all: the tiny run and its report are made once
 runner = CliRunner(env={"COLUMNS": "200"})

@@ -24,8 +24,8 @@ from typer.testing import CliRunner
 from bestiary.cli import app
 from bestiary.contest import ContestConfig, run_contest
 from bestiary.genome.io import load
+from bestiary.palette import CREATURE_RGBA
 from bestiary.viz import watch
-from bestiary.world.build import CREATURE_RGBA
 
 SCRIPT = Path(__file__).with_name("viewer_script.py")
 SPACE, RIGHT, BACKSPACE, MINUS, EQUAL = 32, 262, 259, 45, 61

@@ -16,6 +16,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
+from bestiary.palette import species_colour
+
 SPECIES_NAMES = "ABCDEFGHIJKLMNOP"
 
 
@@ -33,9 +35,11 @@ def fitness_figure(metrics: Sequence[Mapping[str, Any]], title: str | None = Non
     species = len(metrics[0]["best_fitness"]) if metrics else 0
     for s in range(species):
         name = f"species {SPECIES_NAMES[s]}"
-        top.plot(generations, [m["best_fitness"][s] for m in metrics], marker=".", label=name)
+        colour = species_colour(s)  # as the videos draw its creatures
+        top.plot(generations, [m["best_fitness"][s] for m in metrics], marker=".", label=name, color=colour)
         distance = [m["best_distance"][s] for m in metrics]
-        bottom.plot(generations, [float("nan") if d is None else d for d in distance], marker=".", label=name)
+        bottom.plot(generations, [float("nan") if d is None else d for d in distance], marker=".", label=name,
+                    color=colour)
     if kind.relative:  # 0 to 2, a tie at 1
         top.axhline(1.0, color="grey", linewidth=0.8, linestyle="--")
         top.set_ylim(0, 2)

@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from bestiary.palette import species_colour
 from bestiary.viz.plot import SPECIES_NAMES
 
 WEB = Path(__file__).parent / "web"
@@ -221,7 +222,8 @@ def sizes_figure(sizes: Mapping[str, Any], species: int):  # -> matplotlib.figur
 
     for s in range(species):
         for axes, key in ((top, "parts"), (bottom, "neurons")):
-            (line,) = axes.plot(gens, series(s, key), marker=".", label=f"species {SPECIES_NAMES[s]}, mean")
+            (line,) = axes.plot(gens, series(s, key), marker=".", label=f"species {SPECIES_NAMES[s]}, mean",
+                                color=species_colour(s))
             axes.plot(gens, series(s, "best_" + key), linestyle="--", color=line.get_color(),
                       label=f"species {SPECIES_NAMES[s]}, champion")
     top.set_ylabel("parts per creature")

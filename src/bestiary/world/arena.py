@@ -27,6 +27,7 @@ import mujoco
 import numpy as np
 
 from bestiary.develop.phenotype import Phenotype
+from bestiary.palette import CREATURE_RGBA
 from bestiary.world import build
 
 CUBE_EDGE = 0.5  # m
@@ -116,7 +117,7 @@ def arena_spec(phenotypes: Sequence[Phenotype], timestep: float, scene: Scene = 
     if scene.cube:
         add_cube(spec)
     for k, phenotype in enumerate(phenotypes):
-        build.add_creature(spec, phenotype, PREFIXES[k], rgba=build.CREATURE_RGBA[k], slot=k)
+        build.add_creature(spec, phenotype, PREFIXES[k], rgba=CREATURE_RGBA[k], slot=k)
     return spec
 
 

@@ -71,6 +71,7 @@ import numpy as np
 
 from bestiary.develop.phenotype import Body, PartInstance, Phenotype
 from bestiary.genome.model import JointType
+from bestiary.palette import CREATURE_RGBA
 
 DENSITY = 1000.0  # kg/m^3, every part
 STRENGTH_PER_AREA = 6000.0  # N m of motor torque per m^2 of the larger joined face area
@@ -90,7 +91,6 @@ _ALL = _WORLD | CREATURE_BITS[0] | CREATURE_BITS[1]
 _FRICTION3 = (FRICTION, 0.005, 0.0001)
 _FRICTION5 = (FRICTION, FRICTION, 0.005, 0.0001, 0.0001)
 
-CREATURE_RGBA = ((0.85, 0.35, 0.25, 1.0), (0.25, 0.45, 0.85, 1.0))
 
 
 def face_area(size: np.ndarray) -> float:
