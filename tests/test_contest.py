@@ -163,6 +163,18 @@ def test_recording_gives_qpos_at_30_frames_per_second():
     np.testing.assert_allclose(np.diff(rec.times), 1 / 30, atol=C.ContestConfig().timestep)
 
 
+def test_a_recording_ends_with_the_state_the_contest_ended_in():
+    """An early stop between two frame times still gives its final state as the last frame."""
+    config = C.ContestConfig(seconds=2.0, still_seconds=0.25)
+    rec = C.Recording(fps=7)
+    r = C.run_contest(develop(box()), develop(box()), config, record=rec)
+    assert r.ended == C.Ended.STILL and (r.sim_time * 7) % 1 > 1e-6  # the premise: between frames
+    final = []
+    C.run_contest(develop(box()), develop(box()), config, on_step=lambda m, d, step: final.append(d.qpos.copy()))
+    assert rec.times[-1] == pytest.approx(r.sim_time) and rec.times[-2] < rec.times[-1]
+    np.testing.assert_allclose(rec.frames[-1], final[-1], atol=1e-12)  # (the check's projection moves it 1e-17)
+
+
 def test_result_is_json_ready():
     r = C.contest(arm(), box(), SHORT)
     data = json.loads(json.dumps(r.to_dict(), allow_nan=False))

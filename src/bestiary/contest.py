@@ -74,7 +74,8 @@ from bestiary.world.loop import ACTIVE, PASSIVE, REPEL, REST, STILL, WARNED, Tic
 class Recording:
     """Filled by `run_contest(record=...)`: the arena and qpos at `fps` frames per second.
 
-    frames[0] is the starting state, then one frame each time simulated time reaches k / fps.
+    frames[0] is the starting state, then one frame each time simulated time reaches k / fps,
+    and the final state where the contest ended between two of those (an early stop, a guard).
     """
 
     fps: float = 30.0
@@ -556,6 +557,9 @@ def _contest(world: Arena, config: ContestConfig, budget: _Budget, reasons: list
             return max(1, math.ceil(frame[0] / (record.fps * dt) - 1e-9) - done)
 
     phase = _run(m, d, world.ticker, ACTIVE, round(config.seconds / config.timestep), budget, stop=STILL, hook=hook)
+    if record is not None and phase.steps * config.timestep > record.times[-1] + 1e-9:
+        record.frames.append(d.qpos.copy())  # the state the contest is scored in
+        record.times.append(phase.steps * config.timestep)
     found = _reasons(phase, len(world.creatures))
     if any(found):
         reasons[: len(found)] = found
