@@ -18,7 +18,9 @@ damping implicit: the motors have no velocity terms, so the same equations as im
 prep-nocube (the preparation arenas, one parked creature each, hold no cube: it sat on the ground
 with four contacts in every relaxation step); own-start (own-part pairs touching when the contest
 starts never collide in it); own-start-gap (they collide only 2 mm deeper than they start);
-own-all (no own-part pairs at all, for scale); cube-float (the cube never touches the ground, for
+own-all (no own-part pairs at all, for scale); near1-off / near2-off (own pairs one joint apart,
+i.e. the clipped proxies, or up to two apart, siblings and grandparents too, never collide: for
+scale, what that part of self-collision costs); cube-float (the cube never touches the ground, for
 scale: what its ground contacts cost); nomulticcd / nonativeccd / nomidphase (collision flags);
 discrete (MuJoCo 4's discrete-time integrator: the constraint solve is the implicit step);
 nowarmstart; sleep / sleep1e-2 (MuJoCo's sleeping, for the cube's sleeping steps); prep-dt6,
@@ -136,6 +138,35 @@ def _own_start_gap(world: C.Arena) -> None:
     mujoco.mj_forward(m, d)
 
 
+def tree_distance(m: mujoco.MjModel, b1: int, b2: int) -> int:
+    """Joints between two bodies of one creature along its tree (1: parent and child; 2: siblings,
+    or grandparent and grandchild)."""
+    chain = []
+    b = b1
+    while b:
+        chain.append(b)
+        b = int(m.body_parentid[b])
+    up = {x: k for k, x in enumerate(chain)}
+    steps, b = 0, b2
+    while b not in up:
+        b, steps = int(m.body_parentid[b]), steps + 1
+    return steps + up[b]
+
+
+def _near_off(most: int) -> Callable[[C.Arena], None]:
+    """Own pairs (clipped proxies included) at most `most` joints apart never collide: for scale."""
+
+    def set_(world: C.Arena) -> None:
+        m = world.model
+        for i in range(m.npair):
+            b1, b2 = int(m.geom_bodyid[m.pair_geom1[i]]), int(m.geom_bodyid[m.pair_geom2[i]])
+            if tree_distance(m, b1, b2) <= most:
+                m.pair_margin[i] = _OFF
+        mujoco.mj_forward(m, world.data)
+
+    return set_
+
+
 def _cube_float(world: C.Arena) -> None:
     """For scale only: the cube floats where it stands (gravity compensated) and never touches
     the ground; creatures still push it."""
@@ -187,6 +218,8 @@ LEVERS = {
     "sparse": Lever("sparse", option=_option("jacobian", mujoco.mjtJacobian.mjJAC_SPARSE)),
     "cg": Lever("cg", option=_option("solver", mujoco.mjtSolver.mjSOL_CG)),
     "own-all": Lever("own-all", placed=_own_all),
+    "near1-off": Lever("near1-off", placed=_near_off(1)),
+    "near2-off": Lever("near2-off", placed=_near_off(2)),
     "nomulticcd": Lever("nomulticcd", option=_disable("mjDSBL_MULTICCD")),
     "nonativeccd": Lever("nonativeccd", option=_disable("mjDSBL_NATIVECCD")),
     "nomidphase": Lever("nomidphase", option=_disable("mjDSBL_MIDPHASE")),

@@ -92,7 +92,6 @@ _FRICTION3 = (FRICTION, 0.005, 0.0001)
 _FRICTION5 = (FRICTION, FRICTION, 0.005, 0.0001, 0.0001)
 
 
-
 def face_area(size: np.ndarray) -> float:
     """The largest face area of a box with edge lengths `size`, m^2 (its cross-section)."""
     a, b, c = sorted(float(x) for x in size)

@@ -19,7 +19,7 @@ class GuardConfig:
     max_kinetic (J/kg): kinetic energy per unit mass of a creature (an rms speed of 30 m/s).
     passive_tolerance (J/kg): relaxation energy slack beyond the honest forces' work (1 mm of
         height is 0.0098 J/kg; honest creatures collapsing onto the ground reach 0.051:
-        benchmarks/PHYSICS.md, "Guards").
+        benchmarks/PHYSICS.md, section 2, "Relaxation's passive guard").
     balance_tolerance (J/kg) and balance_fraction: contest energy-balance slack (the integrator's
         own energy error, which the balance of honest creatures would show, is kept within
         integrator_drift by world.drift; a lift of 1.05 x weight adds about 2.5 J/kg a second:
