@@ -287,8 +287,10 @@ class Census:
     nefc: int = 0
     ncon: int = 0
     niter: int = 0
+    jnnz: int = 0  # nonzeros of the constraint Jacobian (a row's length: the DOFs between its two bodies)
     rows: dict = field(default_factory=dict)  # kind -> constraint rows (summed over steps)
     contacts: dict = field(default_factory=dict)  # kind -> contacts
+    apart: dict = field(default_factory=dict)  # own contacts by joints between their bodies (3: three or more)
     pair_contacts: list = field(default_factory=list)  # contacts per touching geom pair, per step
     persistent: int = 0  # own contacts whose geom pair already touched at the start
     start_pairs: int = 0
@@ -298,9 +300,9 @@ class Census:
     deeper: list = field(default_factory=list)  # per pair touching at the start: deepest overlap - starting overlap, m
 
     def add(self, other: Census) -> None:
-        for k in ("steps", "nefc", "ncon", "niter", "persistent", "start_pairs", "own_pairs", "asleep"):
+        for k in ("steps", "nefc", "ncon", "niter", "jnnz", "persistent", "start_pairs", "own_pairs", "asleep"):
             setattr(self, k, getattr(self, k) + getattr(other, k))
-        for mine, theirs in ((self.rows, other.rows), (self.contacts, other.contacts)):
+        for mine, theirs in ((self.rows, other.rows), (self.contacts, other.contacts), (self.apart, other.apart)):
             for k, v in theirs.items():
                 mine[k] = mine.get(k, 0) + v
         self.pair_contacts += other.pair_contacts
@@ -360,6 +362,7 @@ def census(a, b, config: C.ContestConfig, lever: Lever) -> tuple[Census, C.Conte
         cs.nefc += d.nefc
         cs.ncon += n
         cs.niter += int(d.solver_niter[0])
+        cs.jnnz += int(d.efc_J_rownnz[: d.nefc].sum())
         cs.asleep += int(d.nbody_awake < m.nbody)
         geoms = d.contact.geom[:n]
         proxy = state["proxy"]
@@ -369,8 +372,10 @@ def census(a, b, config: C.ContestConfig, lever: Lever) -> tuple[Census, C.Conte
             cs.contacts[k] = cs.contacts.get(k, 0) + 1
             key = frozenset((int(g1), int(g2)))
             per_pair[key] = per_pair.get(key, 0) + 1
-            if k.startswith("own") and key in state["start"]:
-                cs.persistent += 1
+            if k.startswith("own"):
+                cs.persistent += key in state["start"]
+                far = min(3, tree_distance(m, int(m.geom_bodyid[g1]), int(m.geom_bodyid[g2])))
+                cs.apart[far] = cs.apart.get(far, 0) + 1
         for key, v in per_pair.items():
             g = sorted(key)
             types = "-".join(sorted(mujoco.mjtGeom(int(m.geom_type[x])).name[7:].lower() for x in g))
@@ -450,7 +455,8 @@ def counts(pairs, config, levers: list[Lever]) -> None:
         s = max(total.steps, 1)
         rows = ", ".join(f"{k} {v / s:.1f}" for k, v in sorted(total.rows.items()))
         cons = ", ".join(f"{k} {v / s:.1f}" for k, v in sorted(total.contacts.items()))
-        print(f"  {lv.name}: nefc {total.nefc / s:.1f}, ncon {total.ncon / s:.1f}, Newton iterations {total.niter / s:.2f}"
+        print(f"  {lv.name}: nefc {total.nefc / s:.1f} (Jacobian nonzeros {total.jnnz / s:.0f}), ncon {total.ncon / s:.1f}, "
+              f"Newton iterations {total.niter / s:.2f}"
               f" per step; steps with the cube asleep {total.asleep / s:.0%}; same winner {same_winner}/{len(pairs)}, final qpos identical {identical}/{len(pairs)},"
               f" max |dqpos| median {np.median(qdiff):.3g}, |dfitness| median {np.median(fdiff):.3g} max {max(fdiff):.3g}")
         if total.deeper:
@@ -462,6 +468,10 @@ def counts(pairs, config, levers: list[Lever]) -> None:
             print(f"    winner changes, fitness base -> lever: {'; '.join(flips)}")
         print(f"    rows by kind per step: {rows}")
         print(f"    contacts by kind per step: {cons}")
+        own = sum(total.apart.values())
+        if own:
+            apart = ", ".join(f"{k}{'+' if k == 3 else ''} {v / own:.0%}" for k, v in sorted(total.apart.items()))
+            print(f"    own contacts by joints between their two parts: {apart}")
         if lv.name == "base":
             own = total.contacts.get("own", 0) + total.contacts.get("own-proxy", 0)
             print(f"    own-part pairs: {total.own_pairs} (all pairs), {total.start_pairs} touching at the start; "

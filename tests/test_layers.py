@@ -19,7 +19,7 @@ PACKAGE = Path(bestiary.__file__).parent
 # Lowest first; a module may import its own layer and those below. Prefixes of dotted names
 # relative to the package: "genome" covers bestiary.genome and bestiary.genome.*.
 LAYERS: list[tuple[str, ...]] = [
-    ("checks", "versions", "examples"),
+    ("checks", "versions", "examples", "palette"),
     ("genome",),
     ("develop",),
     ("brain",),
