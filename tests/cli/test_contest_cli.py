@@ -123,12 +123,12 @@ def test_gif_has_15_frames_per_second_and_stays_small(tmp_path):
     result = runner.invoke(app, ["contest", REACHER, WORM, "--seconds", "0.5", "--video", str(out)])
     assert result.exit_code == 0, result.output
     with Image.open(out) as gif:
-        assert gif.n_frames == 8  # the start, then one frame per 1/15 s of 0.5 s
+        assert gif.n_frames == 9  # the start, one frame per 1/15 s of 0.5 s, and the end at 0.5 s
         delays = []
         for k in range(gif.n_frames):
             gif.seek(k)
             delays.append(gif.info["duration"])
-    assert set(delays) <= {60, 70} and sum(delays) == 530  # whole hundredths adding up to 8 / 15 s
+    assert set(delays) <= {60, 70} and sum(delays) == 600  # whole hundredths adding up to 9 / 15 s
     first = np.asarray(imageio.mimread(out)[0], float)
     assert first.std() > 5.0  # not a blank image
     # With a camera following the scene, every pixel changed every frame: this GIF was 695 kB
