@@ -10,6 +10,7 @@ import pytest
 
 from bestiary.contest import ContestConfig, run_contest
 from bestiary.genome import io
+from bestiary.genome.model import JointType
 from bestiary.world import guards
 from bestiary.world.guards import GuardConfig
 
@@ -84,21 +85,48 @@ class _PartDepths:
         self.depths.append(deepest)
 
 
-def test_two_parts_in_passing_impacts_at_two_checks_are_not_held(kit):
-    # An 8-part creature of a v8 full run (generation 65) that pounds the ground: at 7.0 s one
-    # part is 22 mm deep at a slow check, and 100 ms later another part 27 mm at the next. The
-    # guard of physics version 8 took the creature's deepest part at each check and disqualified
-    # it; neither part stayed that deep.
-    a, b = kit.stored_pair("pounder")
-    config = ContestConfig()
-    seen = _PartDepths()
-    result = run_contest(a, b, config, on_step=seen)
-    assert HELD not in result.disqualified
+class _GivingWay(_PartDepths):
+    """Within its window of contest steps, a part's contacts give way (softer than the ground,
+    and taking priority over it), so that it sinks; after the window it is pushed back out."""
 
-    interval = config.guard.interval
-    limit = config.guard.max_penetration
-    # the premise: at two slow checks in a row, some part deeper than the limit, but never the same
-    deep_at = [{p for p, x in seen.depths[s - 1].items() if x > limit}
-               for s in range(interval, len(seen.depths) + 1, interval)]  # fmt: skip
-    passing = [k for k in range(1, len(deep_at)) if deep_at[k] and deep_at[k - 1]]
-    assert passing and all(not (deep_at[k] & deep_at[k - 1]) for k in passing)
+    def __init__(self, windows: dict[str, tuple[int, int]]) -> None:
+        super().__init__()
+        self.windows = windows
+        self.saved: dict[str, tuple] = {}
+
+    def __call__(self, m, d, step: int) -> None:
+        for name, (first, last) in self.windows.items():
+            g = m.geom(name).id
+            if name not in self.saved:
+                self.saved[name] = (m.geom_solref[g].copy(), m.geom_solimp[g].copy(), int(m.geom_priority[g]))
+            if first <= step <= last:
+                m.geom_solref[g], m.geom_solimp[g], m.geom_priority[g] = (0.3, 1.0), (0.5, 0.6, 0.001, 0.5, 2.0), 5
+            else:
+                m.geom_solref[g], m.geom_solimp[g], m.geom_priority[g] = self.saved[name]
+        super().__call__(m, d, step)
+
+
+def _deep_at_checks(seen: _PartDepths, config: ContestConfig) -> list[set[str]]:
+    """At each slow check, the parts deeper than max_penetration (as the last step left them)."""
+    interval, limit = config.guard.interval, config.guard.max_penetration
+    return [{p for p, x in seen.depths[s - 1].items() if x > limit} for s in range(interval, len(seen.depths) + 1, interval)]
+
+
+def test_two_parts_in_passing_impacts_at_two_checks_are_not_held(kit):
+    """One part deep at a slow check and another at the next, each back out in between, holds
+    nothing (physics version 9; version 8 took the creature's deepest part at each check and
+    disqualified, as it did a pounding 8-part creature of a v8 full run). The same part deep at
+    both checks is held."""
+    creature = kit.limb(joint=JointType.REVOLUTE, limit=0.3, root=(0.4, 0.4, 0.2), child=(0.4, 0.4, 0.2))
+    config = ContestConfig(seconds=1.5)
+    # the root's contacts give way from step 100 to the check of step 200, the child's from 140 to 225
+    passing = _GivingWay({"a/0": (100, 200), "a/1": (140, 225)})
+    result = run_contest(creature, kit.box(), config, on_step=passing)
+    deep = _deep_at_checks(passing, config)
+    assert deep[6:10] == [set(), {"a/0"}, {"a/1"}, set()]  # the premise: checks at steps 175 to 250
+    assert result.disqualified == (None, None) and result.ended == "time"
+
+    held = _GivingWay({"a/0": (100, 225)})
+    result = run_contest(creature, kit.box(), config, on_step=held)
+    assert _deep_at_checks(held, config)[7:9] == [{"a/0"}, {"a/0"}]
+    assert result.disqualified[0] == HELD and result.steps == 225
