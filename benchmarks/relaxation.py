@@ -31,17 +31,22 @@ _SAMPLE = "SELECT DISTINCT genome FROM individuals WHERE viable = 1 AND generati
 
 def relax(text: str, config: C.ContestConfig) -> tuple[str | None, float] | None:
     """(the relaxation's reason or None, its peak gain in J/kg), or None when the genome does not
-    reach relaxation (not viable)."""
-    phenotype, reason = C._develop(io.loads(text))
-    if phenotype is None or C._too_many(phenotype, config):
-        return None
-    world = C.Arena.of((phenotype,), config)
-    budget = C._Budget(None)
-    world.park()
-    if world.repel(config, budget)[0]:
-        return None
-    reason = world.relax(config, budget)[0]
-    return reason, world.ticker.balance_peak()
+    reach relaxation (not viable). The preparation is `contest`'s own, its relaxation's peak read
+    from the ticker as it ends."""
+    peaks: list[float] = []
+    saved = C.Arena.relax
+
+    def relax_(world: C.Arena, config: C.ContestConfig, budget) -> list[str | None]:
+        reasons = saved(world, config, budget)
+        peaks.append(world.ticker.balance_peak())
+        return reasons
+
+    C.Arena.relax = relax_
+    try:
+        prepared = C._prepare_alone(io.loads(text), config)
+    finally:
+        C.Arena.relax = saved
+    return (prepared.reason, peaks[0]) if peaks else None
 
 
 def report(name: str, texts: list[str], config: C.ContestConfig) -> None:

@@ -286,8 +286,9 @@ class Arena:
                 out[k] = max(0.0, float(-dist[own].min()))
         return out
 
-    def relax(self, config: ContestConfig, budget: _Budget) -> list[str | None]:
-        """Each creature, at rest with effectors off (and lowered onto the ground, if any), settles."""
+    def lower(self) -> None:
+        """The start of relaxation: each creature at rest with effectors off, its lowest corner on
+        the ground (if there is one)."""
         m, d = self.model, self.data
         d.qvel[:] = 0.0
         d.ctrl[:] = 0.0
@@ -296,7 +297,12 @@ class Arena:
             for k, c in enumerate(self.creatures):
                 d.qpos[c.qpos.start + 2] -= self.corners(k)[..., 2].min()
         mujoco.mj_forward(m, d)
-        phase = _run(m, d, self.ticker, PASSIVE, round(config.relax_seconds / config.timestep), budget, stop=REST)
+
+    def relax(self, config: ContestConfig, budget: _Budget) -> list[str | None]:
+        """Each creature, lowered (`lower`), settles passive."""
+        self.lower()
+        phase = _run(self.model, self.data, self.ticker, PASSIVE, round(config.relax_seconds / config.timestep),
+                     budget, stop=REST)  # fmt: skip
         return _reasons(phase, len(self.creatures))
 
     def place(self, placement_seed: int | None = None) -> None:

@@ -105,14 +105,18 @@ def played(a, b, config: ContestConfig, on_step=None, worlds: list | None = None
         Arena.of = saved  # type: ignore[method-assign]
 
 
+def stored(name: str) -> Genome:
+    """The genome in tests/data/NAME.json."""
+    return io.load(Path(__file__).resolve().parents[1] / "data" / f"{name}.json")
+
+
 def stored_pair(name: str) -> tuple[Genome, Genome]:
     """tests/data/NAME.json and the opponent it met, NAME-opponent.json."""
-    data = Path(__file__).resolve().parents[1] / "data"
-    return io.load(data / f"{name}.json"), io.load(data / f"{name}-opponent.json")
+    return stored(name), stored(f"{name}-opponent")
 
 
 @pytest.fixture(scope="session")
 def kit() -> SimpleNamespace:
     return SimpleNamespace(box=box, limb=limb, scene=scene, set_root=set_root, set_cube=set_cube, quat=quat,
                            lower_onto_ground=lower_onto_ground, in_space=in_space, flailer=flailer,
-                           played=played, stored_pair=stored_pair)
+                           played=played, stored=stored, stored_pair=stored_pair)

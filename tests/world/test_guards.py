@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -13,7 +12,6 @@ from bestiary import contest as C
 from bestiary.contest import ContestConfig, run_contest
 from bestiary.develop import develop
 from bestiary.develop.phenotype import Body, Phenotype
-from bestiary.genome import io
 from bestiary.genome.model import JointType
 from bestiary.world import guards, tables
 from bestiary.world.guards import GuardConfig
@@ -62,21 +60,17 @@ def test_the_passive_energy_guard_catches_a_leak(kit):
     assert guards.reason(Ticker.bits(result, 0)) == "energy leak (passive creature gained energy)"
 
 
-def test_a_start_pose_pressing_on_soft_constraints_is_not_a_passive_leak():
+def test_a_start_pose_pressing_on_soft_constraints_is_not_a_passive_leak(kit):
     """A genome of a full run (tests/data/spring-start.json) whose start pose presses on soft
     constraints: relaxing, it gains more mechanical energy than the tolerance, all of it given back
     by its contacts and joint limits. Before physics version 10 the passive guard disqualified it."""
-    genome = io.load(Path(__file__).resolve().parents[1] / "data" / "spring-start.json")
+    genome = kit.stored("spring-start")
     config = ContestConfig()
     world = C.Arena.of((develop(genome),), config)
-    budget = C._Budget(None)
     world.park()
-    assert world.repel(config, budget) == [None]
+    assert world.repel(config, C._Budget(None)) == [None]
+    world.lower()  # as relaxation starts
     m, d = world.model, world.data
-    d.qvel[:] = 0.0
-    mujoco.mj_forward(m, d)
-    d.qpos[world.creatures[0].qpos.start + 2] -= world.corners(0)[..., 2].min()
-    mujoco.mj_forward(m, d)
     ticker, mass = world.ticker, world.creatures[0].mass
     _, kin0, pot0 = ticker.energies()
     ticker.start()
