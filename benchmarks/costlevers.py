@@ -25,7 +25,8 @@ scale: what its ground contacts cost); nomulticcd / nonativeccd / nomidphase (co
 discrete (MuJoCo 4's discrete-time integrator: the constraint solve is the implicit step);
 nowarmstart; sleep / sleep1e-2 (MuJoCo's sleeping, for the cube's sleeping steps); prep-dt6,
 prep-rest1e-2 (preparation at 6 ms, or a looser rest criterion); euler+prep-nocube; dense /
-sparse (the constraint Jacobian's form, forced; MuJoCo picks sparse from 60 DOFs); cg (the
+sparse / auto (the constraint Jacobian's form, forced; the world picks dense up to 128 DOFs since physics
+version 12, build.DENSE_MAX_DOFS); cg (the
 conjugate-gradient solver instead of Newton).
 
 Results on the v6 full run (2026-12-16): benchmarks/PHYSICS.md, the end of "Cost".
@@ -216,6 +217,7 @@ LEVERS = {
     "own-start": Lever("own-start", placed=_own_start),
     "dense": Lever("dense", option=_option("jacobian", mujoco.mjtJacobian.mjJAC_DENSE)),
     "sparse": Lever("sparse", option=_option("jacobian", mujoco.mjtJacobian.mjJAC_SPARSE)),
+    "auto": Lever("auto", option=_option("jacobian", mujoco.mjtJacobian.mjJAC_AUTO)),  # MuJoCo's rule (dense below 60 DOFs): physics v11
     "cg": Lever("cg", option=_option("solver", mujoco.mjtSolver.mjSOL_CG)),
     "own-all": Lever("own-all", placed=_own_all),
     "near1-off": Lever("near1-off", placed=_near_off(1)),
@@ -230,11 +232,16 @@ LEVERS = {
 def applied(lever: Lever, keep: list | None = None) -> Iterator[None]:
     """The lever in force (and, with `keep`, the contest's arena appended to it after the contest)."""
     saved_configure, saved_place, saved_contest = build.configure, C.Arena.place, C._contest
+    saved_choose = build.choose_jacobian
     saved_of = C.Arena.__dict__["of"]
     saved_prepare = C.prepare
 
     def configure(spec, dt):
         saved_configure(spec, dt)
+        lever.option(spec)
+
+    def choose_jacobian(spec):  # the world's choice, then the lever's (which may set the form itself)
+        saved_choose(spec)
         lever.option(spec)
 
     def place(self, seed=None):
@@ -248,7 +255,7 @@ def applied(lever: Lever, keep: list | None = None) -> Iterator[None]:
         return out
 
     if lever.option:
-        build.configure = configure
+        build.configure, build.choose_jacobian = configure, choose_jacobian
     if lever.placed:
         C.Arena.place = place
     if keep is not None:
@@ -261,6 +268,7 @@ def applied(lever: Lever, keep: list | None = None) -> Iterator[None]:
         yield
     finally:
         build.configure, C.Arena.place, C._contest = saved_configure, saved_place, saved_contest
+        build.choose_jacobian = saved_choose
         C.Arena.of, C.prepare = saved_of, saved_prepare
 
 
@@ -362,7 +370,10 @@ def census(a, b, config: C.ContestConfig, lever: Lever) -> tuple[Census, C.Conte
         cs.nefc += d.nefc
         cs.ncon += n
         cs.niter += int(d.solver_niter[0])
-        cs.jnnz += int(d.efc_J_rownnz[: d.nefc].sum())
+        if mujoco.mj_isSparse(m):
+            cs.jnnz += int(d.efc_J_rownnz[: d.nefc].sum())
+        else:  # dense rows: count the nonzeros themselves
+            cs.jnnz += int(np.count_nonzero(d.efc_J[: d.nefc * m.nv]))
         cs.asleep += int(d.nbody_awake < m.nbody)
         geoms = d.contact.geom[:n]
         proxy = state["proxy"]

@@ -184,3 +184,21 @@ def test_developed_pose_is_the_model_rest_pose(kit):
         b = world.creatures[0].bodies[i]
         np.testing.assert_allclose(d.xpos[b], part.position, atol=1e-12)
         np.testing.assert_allclose(d.xmat[b].reshape(3, 3), part.rotation, atol=1e-12)
+
+
+def _snake(parts: int) -> Genome:
+    """A root and a chain of parts - 1 spherical segments (3 DOFs each), by recursion."""
+    segment = Node(dimensions=(0.2, 0.1, 0.1), joint=JointType.SPHERICAL, limits=(1.0,) * 3, recursive_limit=parts - 1,
+                   effectors=(Input(Source.CONSTANT, 0.0),) * 3, connections=(Connection(child=1, face=0),))
+    return Genome(nodes=(Node(dimensions=(0.3, 0.3, 0.3), connections=(Connection(child=1, face=0),)), segment))
+
+
+@pytest.mark.parametrize("parts, form", [(2, mujoco.mjtJacobian.mjJAC_DENSE), (39, mujoco.mjtJacobian.mjJAC_DENSE),
+                                         (40, mujoco.mjtJacobian.mjJAC_SPARSE)])
+def test_the_constraint_jacobian_is_dense_up_to_its_dof_bound_and_sparse_beyond(kit, parts, form):
+    """build.DENSE_MAX_DOFS (128): the cube's 6 DOFs, the root's 6 and 3 per segment; dense is the
+    cheaper form below it, sparse above (benchmarks/PHYSICS.md)."""
+    world = kit.scene(_snake(parts))
+    assert world.model.nv == 12 + 3 * (parts - 1)
+    assert (world.model.nv <= build.DENSE_MAX_DOFS) == (form == mujoco.mjtJacobian.mjJAC_DENSE)
+    assert world.model.opt.jacobian == form

@@ -103,6 +103,7 @@ def solo_spec(phenotype: Phenotype, timestep: float, scene: Scene = CUBE_SCENE) 
     "a" (for export, and to find out which creature MuJoCo refuses to compile)."""
     spec = world_spec(timestep, scene)
     build.add_creature(spec, phenotype, PREFIXES[0])
+    build.choose_jacobian(spec)
     return spec
 
 
@@ -118,6 +119,7 @@ def arena_spec(phenotypes: Sequence[Phenotype], timestep: float, scene: Scene = 
         add_cube(spec)
     for k, phenotype in enumerate(phenotypes):
         build.add_creature(spec, phenotype, PREFIXES[k], rgba=CREATURE_RGBA[k], slot=k)
+    build.choose_jacobian(spec)
     return spec
 
 

@@ -182,6 +182,21 @@ def configure(spec: mujoco.MjSpec, timestep: float) -> None:
         default.solref, default.solimp = (c.part_timeconst, c.dampratio), (*c.part_solimp, 0.5, 2.0)
 
 
+# The constraint Jacobian's form by degrees of freedom (benchmarks/PHYSICS.md, "Dense Jacobians
+# up to 128 DOFs"): dense is cheaper up to about 130 DOFs (x0.70-0.95 on evolved heaps of 60-120),
+# sparse beyond (dense x1.35-1.5 at 190-230). MuJoCo's own rule switches at 60.
+DENSE_MAX_DOFS = 128
+_DOFS = {mujoco.mjtJoint.mjJNT_FREE: 6, mujoco.mjtJoint.mjJNT_BALL: 3}
+
+
+def choose_jacobian(spec: mujoco.MjSpec) -> None:
+    """Dense constraint Jacobians for a world of at most DENSE_MAX_DOFS degrees of freedom,
+    sparse above: call once every body is in the spec."""
+    dofs = sum(_DOFS.get(joint.type, 1) for joint in spec.joints)
+    dense = dofs <= DENSE_MAX_DOFS
+    spec.option.jacobian = mujoco.mjtJacobian.mjJAC_DENSE if dense else mujoco.mjtJacobian.mjJAC_SPARSE
+
+
 def add_ground(spec: mujoco.MjSpec) -> None:
     """The ground: the plane z = 0 (infinite for collisions), with a sun and a sky to see it by;
     its contacts are world contacts (`Contacts`)."""
