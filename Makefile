@@ -25,6 +25,7 @@ run: $(STAMP_RUN)
 test: $(STAMP_TEST) xvfb
 	$(BIN)/ruff check src tests benchmarks
 	$(BIN)/mypy
+	$(BIN)/mypy benchmarks/*.py  # the benchmark scripts, as scripts (they import each other by path)
 	MUJOCO_GL=egl $(BIN)/python -m pytest -q -n 2 --dist loadgroup  # loadgroup: tests/test_ray.py shares one Ray
 
 # The viewer's tests run under a virtual X display (tests/viz/test_watch.py, skipped without it),

@@ -50,6 +50,7 @@ import dataclasses
 import math
 import time
 from collections.abc import Iterator
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -89,7 +90,7 @@ def parse_candidate(text: str) -> tuple[str, build.Contacts]:
     name, _, body = text.partition(":")
     if not body:
         name, body = text, text
-    values = {}
+    values: dict[str, object] = {}
     kinds = [f.name for f in dataclasses.fields(build.Contacts)]
     for item in body.split():
         key, _, raw = item.partition("=")
@@ -100,9 +101,10 @@ def parse_candidate(text: str) -> tuple[str, build.Contacts]:
             if isinstance(default, bool):
                 values[key] = {"true": True, "false": False}[raw.lower()]
             elif isinstance(default, tuple):
-                values[key] = tuple(float(x) for x in raw.split(","))
-                if len(values[key]) != len(default):
+                numbers = tuple(float(x) for x in raw.split(","))
+                if len(numbers) != len(default):
                     raise ValueError
+                values[key] = numbers
             elif isinstance(default, int):
                 values[key] = int(raw)
             elif isinstance(default, float):
@@ -214,7 +216,7 @@ def press(timestep: float, onto: str) -> float:
 def viable_genomes(n: int, seed: int) -> list[Genome]:
     """The first n seeded random genomes viable under today's settings."""
     rng = np.random.default_rng(seed)
-    found = []
+    found: list[Genome] = []
     with using(TODAY):
         while len(found) < n:
             g = random_genome(rng)
@@ -286,7 +288,7 @@ class DepthProbe:
         return windows.min(axis=-1).max(axis=0)
 
 
-def penetration(genomes: list[Genome], timestep: float, held: float = 0.05) -> dict[str, object]:
+def penetration(genomes: list[Genome], timestep: float, held: float = 0.05) -> dict[str, Any]:
     """Oscillating pairs: per contest the deepest penetrations (m, per KINDS) at any step
     ("peak") and held for `held` seconds, and the fastest corner (m/s), over the contests
     where no creature was disqualified; and the disqualifications."""

@@ -32,6 +32,7 @@ import numpy as np
 from bestiary import contest as C
 from bestiary import tasks
 from bestiary.develop import develop
+from bestiary.genome.model import Genome
 from bestiary.genome.random import random_genome
 from bestiary.world import loop
 
@@ -40,7 +41,7 @@ _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 
 def viable_pairs(n: int, seed: int, config: C.ContestConfig) -> list[tuple]:
     rng = np.random.default_rng(seed)
-    found = []
+    found: list[Genome] = []
     while len(found) < 2 * n:
         g = random_genome(rng)
         if C.viability(g, config) is None:
@@ -191,6 +192,7 @@ def main() -> None:
     ratio = whole_sum / bare_sum
     print(f"all: {whole_sum / len(pairs) * 1e3:.1f} ms per contest, whole / mj_step = {ratio:.3f} (target <= 1.15)")
 
+    assert worst is not None  # pairs is not empty: pairs[0] ran above
     _, a, b = worst
     with Spy() as spy:
         C.contest(a, b, config)
@@ -359,7 +361,7 @@ def strength_study(seed: int, genomes: int = 600) -> None:
     from bestiary.world import build
 
     rng = np.random.default_rng(seed)
-    ratios = []
+    ratios: list[float] = []
     for _ in range(genomes):
         p = develop(random_genome(rng))
         if p.body.over_limit:
@@ -375,11 +377,11 @@ def strength_study(seed: int, genomes: int = 600) -> None:
                 anchor = q.position + q.rotation @ q.anchor
                 torque = sub_m[i] * build.GRAVITY * np.linalg.norm(sub_c[i] / sub_m[i] - anchor)
                 ratios.append(build.strength(parts[q.parent].size, q.size) / build.STRENGTH_PER_AREA / torque)
-    ratios = np.array(ratios)
-    print(f"joints of random creatures ({len(ratios)}) that can hold their subtree out horizontally:")
+    r = np.array(ratios)
+    print(f"joints of random creatures ({len(r)}) that can hold their subtree out horizontally:")
     for k in (1000, 2000, 3000, 6000, 12000):
         mark = "  <- STRENGTH_PER_AREA" if k == build.STRENGTH_PER_AREA else ""
-        print(f"  k = {k:>5} N m/m^2: {(ratios * k >= 1).mean():6.1%}{mark}")
+        print(f"  k = {k:>5} N m/m^2: {(r * k >= 1).mean():6.1%}{mark}")
 
 
 def limit_study() -> None:

@@ -12,6 +12,7 @@ the contact census by kind, and whether the result (winner, fitness, final qpos)
 
     python benchmarks/costlevers.py --run RUN --pairs 8 [--rounds 2] [--levers euler,own-start]
     python benchmarks/costlevers.py --run RUN --pairs 4 --profile   # MuJoCo's timers per stage
+    python benchmarks/costlevers.py --run RUN --spread 60,100,140,180 --levers dense,sparse   # by world size
 
 Levers (`LEVERS`): null (patched, changes nothing: the noise floor); euler (mjINT_EULER, joint
 damping implicit: the motors have no velocity terms, so the same equations as implicitfast);
@@ -130,7 +131,7 @@ def _own_start_gap(world: C.Arena) -> None:
     margin of their starting depth + 2 mm (MuJoCo's constraint is then zero at that depth)."""
     m, d = world.model, world.data
     ids = own_pairs_touching(world)
-    depth = {}
+    depth: dict[frozenset, float] = {}
     for c in range(d.ncon):
         g1, g2 = (int(x) for x in d.contact.geom[c])
         depth[frozenset((g1, g2))] = max(depth.get(frozenset((g1, g2)), 0.0), -float(d.contact.dist[c]))
@@ -417,7 +418,7 @@ def timed_rounds(pairs, config, levers: list[Lever], rounds: int) -> None:
     print(f"CPU per variant, interleaved over {len(pairs)} pairs (order rotated per pair); ratio against base")
     names = [lv.name for lv in levers]
     print(f"{'round':>5} " + " ".join(f"{n:>12}" for n in names))
-    all_ratios = {n: [] for n in names}
+    all_ratios: dict[str, list[float]] = {n: [] for n in names}
     for rnd in range(rounds):
         cpu = dict.fromkeys(names, 0.0)
         body = dict.fromkeys(names, 0.0)
@@ -574,6 +575,51 @@ def distinct_pairs(run: str, n: int, back: int) -> list[tuple]:
     return out[:n]
 
 
+def world_dofs(a, b) -> int:
+    """Degrees of freedom of a contest's world: the cube's and each root's 6, one per hinge."""
+    from bestiary.develop import develop
+
+    return 18 + sum(len(part.joint_axes) for g in (a, b) for part in develop(g).body.parts)
+
+
+def spread_pairs(run: str, sizes: list[int], generations: int = 40) -> list[tuple]:
+    """For each world size in `sizes` (DOFs), the pair of viable genomes from the run's last
+    `generations` (every third) whose world is nearest that size: to see how a lever's cost
+    depends on size, beyond the sizes one generation holds."""
+    from bestiary.develop import develop
+    from bestiary.evolution.run import open_run
+
+    stored = open_run(run)
+    by_dofs: dict[int, object] = {}
+    for g in range(max(0, stored.generations - generations), stored.generations, 3):
+        for r in stored.individuals(g):
+            if r["viable"]:
+                genome = stored.genome(g, r["species"], r["idx"])
+                by_dofs.setdefault(6 + sum(len(p.joint_axes) for p in develop(genome).body.parts), genome)
+    dofs = sorted(by_dofs)
+    out = []
+    for size in sizes:
+        _, x, y = min((abs(6 + x + y - size), x, y) for x in dofs for y in dofs if x >= y)
+        out.append((by_dofs[x], by_dofs[y]))
+    return out
+
+
+def per_pair(pairs, config, levers: list[Lever], rounds: int) -> None:
+    """Each pair's world size and each lever's CPU ratio against base, interleaved, summed over rounds."""
+    print(f"CPU per pair, {rounds} rounds interleaved (order alternating); ratio against base")
+    print(f"{'DOFs':>5} {'base ms':>8} " + " ".join(f"{lv.name:>12}" for lv in levers[1:]))
+    for a, b in pairs:
+        cpu = dict.fromkeys([lv.name for lv in levers], 0.0)
+        for rnd in range(rounds):
+            for lv in levers if rnd % 2 == 0 else levers[::-1]:
+                gc.collect()
+                t = time.process_time()
+                play(a, b, config, lv)
+                cpu[lv.name] += time.process_time() - t
+        print(f"{world_dofs(a, b):>5} {cpu['base'] / rounds * 1e3:>8.0f} "
+              + " ".join(f"{cpu[lv.name] / cpu['base']:>12.3f}" for lv in levers[1:]), flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--run", required=True, help="a stored run (copied to a temporary directory first)")
@@ -585,6 +631,8 @@ def main() -> None:
     parser.add_argument("--no-timing", action="store_true")
     parser.add_argument("--no-counts", action="store_true")
     parser.add_argument("--profile", action="store_true")
+    parser.add_argument("--spread", help="world sizes in DOFs (e.g. 60,100,140): one pair each from the run's "
+                        "last 40 generations, timed pair by pair instead")
     args = parser.parse_args()
     unknown = [x for x in args.levers.split(",") if x not in LEVERS]
     if unknown:
@@ -592,10 +640,17 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:  # the stored run stays untouched
         copy = Path(tmp) / "run"
         shutil.copytree(args.run, copy)
-        pairs = distinct_pairs(str(copy), args.pairs, args.back)
+        if args.spread:
+            pairs = spread_pairs(str(copy), [int(x) for x in args.spread.split(",")])
+        else:
+            pairs = distinct_pairs(str(copy), args.pairs, args.back)
     config = C.ContestConfig(seconds=args.seconds, still_seconds=args.seconds)  # full length, as contest.py --run
     levers = [LEVERS["base"]] + [LEVERS[x] for x in args.levers.split(",") if x != "base"]
     C.contest(*pairs[0], config)  # compile / load caches outside the timing
+    if args.spread:
+        print(f"{len(pairs)} evolved pairs of {args.run} spread over world sizes, full {args.seconds:g} s contests")
+        per_pair(pairs, config, levers, args.rounds)
+        return
     print(f"{len(pairs)} distinct evolved pairs of {args.run} (generation last-{args.back}), full {args.seconds:g} s contests")
     if args.profile:
         profile(pairs, config)

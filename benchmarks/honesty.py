@@ -36,6 +36,7 @@ import numpy as np
 from bestiary import contest as C
 from bestiary.develop import develop
 from bestiary.genome.drive import oscillating
+from bestiary.genome.model import Genome
 from bestiary.genome.random import random_genome
 from bestiary.world import guards, tables
 from bestiary.world.loop import ACTIVE, Ticker
@@ -45,7 +46,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 def viable(n: int, seed: int) -> list:
     rng = np.random.default_rng(seed)
-    out = []
+    out: list[Genome] = []
     while len(out) < n:
         g = random_genome(rng)
         if C.viability(g) is None and develop(g).body.dofs > 0:
@@ -120,7 +121,8 @@ def energy(sets: dict, config: C.ContestConfig) -> None:
     try:
         for name, pairs in sets.items():
             t = time.perf_counter()
-            false, passive, peaks, caught, how, late, shed = [], [], [], [], {}, [], []
+            false, passive, peaks, caught, late, shed = [], [], [], [], [], []
+            how: dict[str, int] = {}
             for i, (a, b) in enumerate(pairs):
                 r = C.run_contest(a, b, config)
                 # the balance guard, and apart from it the passive guard of relaxation (no contest)
@@ -142,13 +144,13 @@ def energy(sets: dict, config: C.ContestConfig) -> None:
                     how[r.disqualified[0]] = how.get(r.disqualified[0], 0) + 1
                 if caught[-1] > 1.0:
                     late.append(f"{i}: {caught[-1]:.2f} s")
-            caught = np.array(caught)
+            at = np.array(caught)
             print(f"   {name:18s} {len(pairs):4d} contests: honest creatures disqualified by the energy balance "
                   f"{_listed(false)} (by the passive guard in relaxation or not viable at this timestep, no contest and no lift {_listed(passive)}); "
                   f"largest balance rise {max(peaks):.3f} J/kg; the integrator's energy taken back (world.drift) from "
                   f"{int(np.count_nonzero(shed))} of {len(shed)} creatures, median {np.median(shed):.2f} max {max(shed):.2f} J/kg"
-                  f" | lift caught within 1 s: {np.mean(caught <= 1.0):.0%} "
-                  f"(median {np.median(caught):.2f} s, worst {caught.max():.2f} s; by {how}; later: {_listed(late)}) "
+                  f" | lift caught within 1 s: {np.mean(at <= 1.0):.0%} "
+                  f"(median {np.median(at):.2f} s, worst {at.max():.2f} s; by {how}; later: {_listed(late)}) "
                   f"[{time.perf_counter() - t:.0f} s]", flush=True)
     finally:
         C.Arena.of = saved
