@@ -17,6 +17,7 @@ is shared).
     python benchmarks/contest.py [--pairs 12] [--seed 0] [--seconds 8] [--repeat 3]
     python benchmarks/contest.py --physics [--pairs 12]   # evidence for benchmarks/PHYSICS.md
     python benchmarks/contest.py --run RUN --evolved-ratio [--pairs 4]   # the ratio on its evolved pairs
+    python benchmarks/contest.py --run RUN --pairs 2 --repeat 1 [--passes 3]   # body-seconds per CPU-second
 """
 
 from __future__ import annotations
@@ -156,6 +157,8 @@ def main() -> None:
     parser.add_argument("--physics", action="store_true", help="the integrator/timestep study instead")
     parser.add_argument("--run", help="a stored run: also time full contests between its evolved creatures")
     parser.add_argument("--evolved-pairs", type=int, default=20)
+    parser.add_argument("--passes", type=int, default=1, help="with --run: play the evolved pairs this many times, "
+                        "each pair counting its least CPU")
     parser.add_argument("--evolved-ratio", action="store_true",
                         help="with --run: the whole / mj_step table over --pairs of its evolved pairs (full contests)")
     args = parser.parse_args()
@@ -165,7 +168,7 @@ def main() -> None:
     if args.evolved_ratio and not args.run:
         parser.error("--evolved-ratio needs --run")
     if args.run and not args.evolved_ratio:
-        body_seconds(args.run, args.evolved_pairs, args.seconds)
+        body_seconds(args.run, args.evolved_pairs, args.seconds, args.passes)
     if args.evolved_ratio:
         config = C.ContestConfig(seconds=args.seconds, still_seconds=args.seconds)  # never "still": full length
         pairs = evolved_pairs(args.run, args.pairs)
@@ -229,24 +232,31 @@ def evolved_pairs(run_dir: str, n: int, back: int = 0) -> list[tuple]:
     return list(zip(a, b))[:n]
 
 
-def body_seconds(run_dir: str, n: int, seconds: float) -> None:
+def body_seconds(run_dir: str, n: int, seconds: float, passes: int = 1) -> None:
     """Simulated body-seconds per CPU-second over full contests (no early stop) of evolved
     creatures: every phase (repel, relaxation, contest) counts each moving body (the parts of
-    both creatures and the cube) for the simulated time it was stepped."""
+    both creatures and the cube) for the simulated time it was stepped. With `passes` > 1 the
+    pairs are played that many times over and each pair counts its least CPU (a shared
+    machine's noise is one-sided)."""
     config = C.ContestConfig(seconds=seconds, still_seconds=seconds)  # never "still": full length
     pairs = evolved_pairs(run_dir, n)
     C.contest(*pairs[0], config)  # compile / load caches outside the timing
-    cpu = simulated = 0.0
+    least = [float("inf")] * len(pairs)
+    simulated = 0.0
     parts = []
-    for a, b in pairs:
-        C._PREPARED.clear()  # the whole cost: both creatures prepared
-        t = time.process_time()
-        r = C.contest(a, b, config)
-        cpu += time.process_time() - t
-        simulated += r.cost * config.timestep  # cost = steps x moving bodies, over every phase
-        parts.append(len(develop(a).body.parts) + len(develop(b).body.parts))
+    for k in range(passes):
+        for i, (a, b) in enumerate(pairs):
+            C._PREPARED.clear()  # the whole cost: both creatures prepared
+            t = time.process_time()
+            r = C.contest(a, b, config)
+            least[i] = min(least[i], time.process_time() - t)
+            if k == 0:
+                simulated += r.cost * config.timestep  # cost = steps x moving bodies, over every phase
+                parts.append(len(develop(a).body.parts) + len(develop(b).body.parts))
+    cpu = sum(least)
     print(f"{len(pairs)} full {seconds:g} s contests of evolved creatures from {run_dir} "
-          f"(parts per contest: median {np.median(parts):.0f}, max {max(parts)}):")
+          f"(parts per contest: median {np.median(parts):.0f}, max {max(parts)}"
+          + (f"; each pair's least CPU of {passes} passes" if passes > 1 else "") + "):")
     print(f"  {simulated / cpu:,.0f} simulated body-seconds per CPU-second "
           f"({cpu / len(pairs) * 1e3:.0f} ms CPU per contest; target >= 1,500; the rapier3d peer: 764)")
 
