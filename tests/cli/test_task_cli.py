@@ -23,6 +23,7 @@ def test_contest_of_a_solo_task_takes_one_genome_and_shows_its_score(task, label
     one = runner.invoke(app, ["contest", WORM, "--task", task, "--seconds", "0.5"])
     assert one.exit_code == 0, text(one)
     assert label in one.stdout and task in one.stdout and "distance (m)" not in one.stdout
+    assert "control credit" not in one.stdout  # the cube's alone
     two = runner.invoke(app, ["contest", WORM, STILL, "--task", task])
     assert two.exit_code == 2 and f"--task {task} takes one genome file, but two were given" in two.stderr
     assert "Traceback" not in text(two)
@@ -32,6 +33,7 @@ def test_contest_for_the_cube_keeps_its_columns():
     result = runner.invoke(app, ["contest", WORM, STILL, "--task", "cube", "--seconds", "0.3"])
     assert result.exit_code == 0, text(result)
     assert "distance to the cube (m)" in result.stdout
+    assert "reach (m)" in result.stdout and "control credit (m)" in result.stdout  # what the score is made of
 
 
 def test_an_unknown_task_is_a_one_line_usage_error():

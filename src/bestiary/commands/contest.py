@@ -104,13 +104,21 @@ def _print_result(result, paths: list[Path]) -> None:
 
     scored = tasks.get(result.task).score_kind.title
     title = result.task if result.task != tasks.DEFAULT else "solo" if result.solo else "contest"
+    # the cube's score is the reach less the control credit: both shown, as a video's overlay
+    # shows the reach alone
+    parts = result.task == tasks.DEFAULT
+    numbers = ("fitness", "reach (m)", "control credit (m)", scored) if parts else ("fitness", scored)
     table = Table(title=title)
-    for column in ("side", "genome", "fitness", scored, "disqualified"):
-        table.add_column(column, justify="right" if column in ("fitness", scored) else "left")
+    for column in ("side", "genome", *numbers, "disqualified"):
+        table.add_column(column, justify="right" if column in numbers else "left")
+
+    def metres(x: float) -> str:
+        return f"{x:.3f}" if math.isfinite(x) else "-"
+
     for k, path in enumerate(paths):
-        d = result.distance[k]
-        table.add_row("ab"[k], Text(str(path)), f"{result.fitness[k]:.3f}",
-                      f"{d:.3f}" if math.isfinite(d) else "-", Text(result.disqualified[k] or ""))
+        cells = [metres(result.reach[k]), metres(result.control[k])] if parts else []
+        table.add_row("ab"[k], Text(str(path)), f"{result.fitness[k]:.3f}", *cells, metres(result.distance[k]),
+                      Text(result.disqualified[k] or ""))
     out = common.console()
     out.print(table)
     out.print(Text(f"ended: {common.describe_end(result.ended, result.solo)}, "
