@@ -106,8 +106,8 @@ def _print_result(result, paths: list[Path]) -> None:
     title = result.task if result.task != tasks.DEFAULT else "solo" if result.solo else "contest"
     # the cube's score is the reach less the control credit: both shown, as a video's overlay
     # shows the reach alone
-    parts = result.task == tasks.DEFAULT
-    numbers = ("fitness", "reach (m)", "control credit (m)", scored) if parts else ("fitness", scored)
+    cube = result.task == tasks.DEFAULT
+    numbers = ("fitness", "reach (m)", "control credit (m)", scored) if cube else ("fitness", scored)
     table = Table(title=title)
     for column in ("side", "genome", *numbers, "disqualified"):
         table.add_column(column, justify="right" if column in numbers else "left")
@@ -116,7 +116,7 @@ def _print_result(result, paths: list[Path]) -> None:
         return f"{x:.3f}" if math.isfinite(x) else "-"
 
     for k, path in enumerate(paths):
-        cells = [metres(result.reach[k]), metres(result.control[k])] if parts else []
+        cells = [metres(result.reach[k]), metres(result.control[k])] if cube else []
         table.add_row("ab"[k], Text(str(path)), f"{result.fitness[k]:.3f}", *cells, metres(result.distance[k]),
                       Text(result.disqualified[k] or ""))
     out = common.console()

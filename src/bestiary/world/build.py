@@ -183,7 +183,7 @@ def configure(spec: mujoco.MjSpec, timestep: float) -> None:
 
 
 # The constraint Jacobian's form by degrees of freedom (benchmarks/PHYSICS.md, "Dense Jacobians
-# up to 128 DOFs"): dense is cheaper up to about 130 DOFs (x0.70-0.95 on evolved heaps of 60-120),
+# up to 128 DOFs"): dense is cheaper up to about 130 DOFs (x0.70-0.97 on evolved heaps of 60-120),
 # sparse beyond (dense x1.35-1.5 at 190-230). MuJoCo's own rule switches at 60.
 DENSE_MAX_DOFS = 128
 _DOFS = {mujoco.mjtJoint.mjJNT_FREE: 6, mujoco.mjtJoint.mjJNT_BALL: 3}
