@@ -1,8 +1,8 @@
 """New levers on the cost of full contests between evolved creatures (issue 7, item 5).
 
 Each lever is a variant of the world, applied from outside the project's code (a patched
-`build.configure` for world options, a hook after `Arena.place` for per-contest changes of the
-compiled model); the defaults in src/ are untouched. For the same evolved pairs of a stored run
+`build.choose_jacobian`, the last world option a spec gets, for world options; a hook after
+`Arena.place` for per-contest changes of the compiled model); the defaults in src/ are untouched. For the same evolved pairs of a stored run
 (`contest.evolved_pairs`), full contests (no early stop, both creatures prepared, as
 `benchmarks/contest.py --run` times them) are played for every variant, interleaved
 (variant order rotated per pair), and CPU time (time.process_time) is summed per round:
@@ -232,16 +232,11 @@ LEVERS = {
 @contextlib.contextmanager
 def applied(lever: Lever, keep: list | None = None) -> Iterator[None]:
     """The lever in force (and, with `keep`, the contest's arena appended to it after the contest)."""
-    saved_configure, saved_place, saved_contest = build.configure, C.Arena.place, C._contest
-    saved_choose = build.choose_jacobian
+    saved_choose, saved_place, saved_contest = build.choose_jacobian, C.Arena.place, C._contest
     saved_of = C.Arena.__dict__["of"]
     saved_prepare = C.prepare
 
-    def configure(spec, dt):
-        saved_configure(spec, dt)
-        lever.option(spec)
-
-    def choose_jacobian(spec):  # the world's choice, then the lever's (which may set the form itself)
+    def choose_jacobian(spec):  # the last option the world sets (arena_spec, solo_spec): then the lever's
         saved_choose(spec)
         lever.option(spec)
 
@@ -256,7 +251,7 @@ def applied(lever: Lever, keep: list | None = None) -> Iterator[None]:
         return out
 
     if lever.option:
-        build.configure, build.choose_jacobian = configure, choose_jacobian
+        build.choose_jacobian = choose_jacobian
     if lever.placed:
         C.Arena.place = place
     if keep is not None:
@@ -268,8 +263,7 @@ def applied(lever: Lever, keep: list | None = None) -> Iterator[None]:
     try:
         yield
     finally:
-        build.configure, C.Arena.place, C._contest = saved_configure, saved_place, saved_contest
-        build.choose_jacobian = saved_choose
+        build.choose_jacobian, C.Arena.place, C._contest = saved_choose, saved_place, saved_contest
         C.Arena.of, C.prepare = saved_of, saved_prepare
 
 
@@ -575,18 +569,25 @@ def distinct_pairs(run: str, n: int, back: int) -> list[tuple]:
     return out[:n]
 
 
-def world_dofs(a, b) -> int:
-    """Degrees of freedom of a contest's world: the cube's and each root's 6, one per hinge."""
+_CUBE_DOFS = 6  # its free joint
+
+
+def creature_dofs(genome) -> int:
+    """A creature's degrees of freedom in the world: its root's 6 and one per hinge."""
     from bestiary.develop import develop
 
-    return 18 + sum(len(part.joint_axes) for g in (a, b) for part in develop(g).body.parts)
+    return 6 + develop(genome).body.dofs
+
+
+def world_dofs(a, b) -> int:
+    """Degrees of freedom of a contest's world: the cube's and both creatures'."""
+    return _CUBE_DOFS + creature_dofs(a) + creature_dofs(b)
 
 
 def spread_pairs(run: str, sizes: list[int], generations: int = 40) -> list[tuple]:
     """For each world size in `sizes` (DOFs), the pair of viable genomes from the run's last
     `generations` (every third) whose world is nearest that size: to see how a lever's cost
     depends on size, beyond the sizes one generation holds."""
-    from bestiary.develop import develop
     from bestiary.evolution.run import open_run
 
     stored = open_run(run)
@@ -595,11 +596,11 @@ def spread_pairs(run: str, sizes: list[int], generations: int = 40) -> list[tupl
         for r in stored.individuals(g):
             if r["viable"]:
                 genome = stored.genome(g, r["species"], r["idx"])
-                by_dofs.setdefault(6 + sum(len(p.joint_axes) for p in develop(genome).body.parts), genome)
+                by_dofs.setdefault(creature_dofs(genome), genome)
     dofs = sorted(by_dofs)
     out = []
     for size in sizes:
-        _, x, y = min((abs(6 + x + y - size), x, y) for x in dofs for y in dofs if x >= y)
+        _, x, y = min((abs(_CUBE_DOFS + x + y - size), x, y) for x in dofs for y in dofs if x >= y)
         out.append((by_dofs[x], by_dofs[y]))
     return out
 
