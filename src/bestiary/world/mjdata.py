@@ -12,7 +12,7 @@ through views of its memory and calls MuJoCo's C step functions itself:
 - `STEPS`: ctypes handles of mj_step1, mj_step2 and mj_mulM (M v, for world.drift), from the
   library the bindings loaded.
 
-This is why `mujoco` is pinned below 4.1 (pyproject.toml): the struct layout is checked at
+This is why `mujoco` is pinned to one minor version (4.1, pyproject.toml): the struct layout is checked at
 start-up (a `Ticker` refuses a layout it cannot verify), and moving the pin needs the tests of
 tests/world to pass. `point_velocity` and `warned` are the compiled readers of mjData's cvel
 and warning counters. `quiet_mujoco` routes MuJoCo's warning printer to nowhere: warnings are
