@@ -19,7 +19,8 @@ damping implicit: the motors have no velocity terms, so the same equations as im
 prep-nocube (the preparation arenas, one parked creature each, hold no cube: it sat on the ground
 with four contacts in every relaxation step); own-start (own-part pairs touching when the contest
 starts never collide in it); own-start-gap (they collide only 2 mm deeper than they start);
-own-all (no own-part pairs at all, for scale); near1-off / near2-off (own pairs one joint apart,
+own-all (no own-part pairs at all, for scale); light10-off / light100-off (own pairs whose two parts both
+weigh under 10 g / 100 g never collide: evolved heaps are mostly clusters of centimetre parts); near1-off / near2-off (own pairs one joint apart,
 i.e. the clipped proxies, or up to two apart, siblings and grandparents too, never collide: for
 scale, what that part of self-collision costs); cube-float (the cube never touches the ground, for
 scale: what its ground contacts cost); nomulticcd / nonativeccd / nomidphase (collision flags);
@@ -169,6 +170,19 @@ def _near_off(most: int) -> Callable[[C.Arena], None]:
     return set_
 
 
+def _light_off(grams: float) -> Callable[[C.Arena], None]:
+    """Own pairs (clipped proxies included) whose two parts both weigh less than `grams` never
+    collide: evolved heaps are mostly clusters of centimetre parts (benchmarks/PHYSICS.md)."""
+
+    def set_(world: C.Arena) -> None:
+        m = world.model
+        mass = m.body_mass[m.geom_bodyid[m.pair_geom1]], m.body_mass[m.geom_bodyid[m.pair_geom2]]
+        m.pair_margin[np.maximum(*mass) < grams / 1000] = _OFF
+        mujoco.mj_forward(m, world.data)
+
+    return set_
+
+
 def _cube_float(world: C.Arena) -> None:
     """For scale only: the cube floats where it stands (gravity compensated) and never touches
     the ground; creatures still push it."""
@@ -221,6 +235,8 @@ LEVERS = {
     "auto": Lever("auto", option=_option("jacobian", mujoco.mjtJacobian.mjJAC_AUTO)),  # MuJoCo's rule (dense below 60 DOFs): physics v11
     "cg": Lever("cg", option=_option("solver", mujoco.mjtSolver.mjSOL_CG)),
     "own-all": Lever("own-all", placed=_own_all),
+    "light10-off": Lever("light10-off", placed=_light_off(10.0)),
+    "light100-off": Lever("light100-off", placed=_light_off(100.0)),
     "near1-off": Lever("near1-off", placed=_near_off(1)),
     "near2-off": Lever("near2-off", placed=_near_off(2)),
     "nomulticcd": Lever("nomulticcd", option=_disable("mjDSBL_MULTICCD")),

@@ -30,7 +30,7 @@ class Lines(Progress):
         parts = " ".join("-" if p is None else f"{p:.2f}" for p in metrics["mean_parts"])
         rate = metrics["contests"] / metrics["wall_seconds"] if metrics["wall_seconds"] else float("nan")
         print(f"gen {metrics['generation']:>3}  {metrics['wall_seconds']:7.1f} s  {metrics['contests']:>4} contests "
-              f"({rate:5.1f}/s)  parts/creature {parts}  best distance "
+              f"({rate:5.1f}/s) {metrics['cost'] / 1e6:6.1f} M body-steps  parts/creature {parts}  best distance "
               + " ".join("-" if d is None else f"{d:.3f}" for d in metrics["best_distance"])
               + f"  elapsed {time.perf_counter() - self.started:7.1f} s", flush=True)
 
@@ -61,6 +61,8 @@ def main() -> None:
     print(f"wall time      {wall:9.1f} s = {wall / 60:.1f} min (this process), "
           f"{sum(m['wall_seconds'] for m in metrics) / 60:.1f} min summed over generations")
     print(f"contests       {contests:9d}  ({contests / sum(m['wall_seconds'] for m in metrics):.2f} per second)")
+    cost, seconds = sum(m["cost"] for m in metrics), sum(m["wall_seconds"] for m in metrics)
+    print(f"body-steps     {cost / 1e9:9.3f} G  ({seconds / (cost / 1e9):.0f} s per G, summed over generations)")
     print(f"parts/creature first generation {parts[0]}, last {parts[-1]}")
     print("the paper: about 4 h on a 32-processor CM-5")
 

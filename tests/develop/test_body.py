@@ -236,13 +236,31 @@ def test_scale_accumulates_down_the_tree():
 def test_size_is_clamped_but_the_accumulated_scale_is_not():
     tiny = (0.05, 0.05, 0.05)
     a = node(Connection(child=1, scale=0.2), dims=tiny)
-    b = node(Connection(child=2, scale=5.0), dims=tiny)
+    b = node(Connection(child=2, scale=5.0), dims=(0.06, 0.05, 0.02))
     c = node(Connection(child=3, scale=5.0), dims=tiny)
     d = node(dims=(1.0, 1.0, 1.0))
     sizes = [p.size for p in grow(Genome(nodes=(a, b, c, d))).parts]
-    np.testing.assert_allclose(sizes[1], [bounds.PART_SIZE.low] * 3)  # 0.002 clamped to 0.01
+    np.testing.assert_allclose(sizes[1], [0.012, 0.01, bounds.PART_SIZE.low])  # 0.004 clamped to 0.01
     np.testing.assert_allclose(sizes[2], tiny)  # scale 0.2 * 5 = 1
     np.testing.assert_allclose(sizes[3], [bounds.PART_SIZE.high] * 3)  # 5 m clamped to 2 m
+
+
+def test_a_part_smaller_than_the_smallest_size_in_every_edge_is_not_grown_nor_its_subtree():
+    # A chain halving from 0.4 m: 0.4, 0.2, ..., 0.0125 m on its longest edge; the next (6.25 mm)
+    # is under PART_SIZE.low (1 cm) in every edge, so the chain ends there (its limit is 10).
+    chain = node(Connection(child=0, scale=0.5), limit=10)
+    longest = [float(max(p.size)) for p in grow(Genome(nodes=(chain,))).parts]
+    np.testing.assert_allclose(longest, [0.4 * 0.5**k for k in range(6)])
+    # A 5 mm part is not grown, and neither is the 0.5 m part (scale 5 of its 0.1) hanging from it.
+    root = node(Connection(child=1, scale=0.1), Connection(child=2, scale=0.5))
+    tiny = node(Connection(child=2, scale=5.0), dims=(0.05, 0.05, 0.05))
+    big = node(dims=(1.0, 1.0, 1.0))
+    assert node_sequence(Genome(nodes=(root, tiny, big))) == [0, 2]  # only the root's own 0.5 m child
+    # One edge under the smallest size but not all: grown, that edge clamped (a thin plate).
+    plate = node(Connection(child=1, scale=0.5), dims=(0.4, 0.4, 0.05))
+    thin = node(dims=(0.1, 0.1, 0.01))
+    sizes = [p.size for p in grow(Genome(nodes=(plate, thin))).parts]
+    np.testing.assert_allclose(sizes[1], [0.05, 0.05, bounds.PART_SIZE.low])
 
 
 @pytest.mark.parametrize("seed", range(5))

@@ -300,8 +300,23 @@ def path_counts(body, index: int) -> dict[int, int]:
     return counts
 
 
+def accumulated_scale(genome: Genome, body, index: int) -> float:
+    """The product of the connection scales from the root down to part `index`, multiplied in
+    development's order (root first), so that sizes at the bound round alike."""
+    scales = []
+    while body.parts[index].parent >= 0:
+        part = body.parts[index]
+        scales.append(genome.nodes[body.parts[part.parent].node].connections[part.connection].scale)
+        index = part.parent
+    scale = 1.0
+    for s in reversed(scales):
+        scale *= s
+    return scale
+
+
 def check_development(genome: Genome) -> None:
-    """Recursive limits and the part bound hold, nothing allowed is missing, slots are in range."""
+    """Recursive limits and the part bound hold, nothing allowed is missing (nor smaller than the
+    smallest part size in every edge), slots are in range."""
     phenotype = develop(genome)
     body, w = phenotype.body, phenotype.wiring
     assert 1 <= len(body.parts) <= bounds.MAX_PARTS
@@ -315,8 +330,9 @@ def check_development(genome: Genome) -> None:
         node = genome.nodes[part.node]
         at_end = counts[part.node] == node.recursive_limit
         for c_index, c in enumerate(node.connections):
-            allowed = (at_end or not c.terminal_only) and \
-                counts.get(c.child, 0) < genome.nodes[c.child].recursive_limit
+            child = genome.nodes[c.child]
+            big_enough = max(child.dimensions) * (accumulated_scale(genome, body, i) * c.scale) >= bounds.PART_SIZE.low
+            allowed = (at_end or not c.terminal_only) and counts.get(c.child, 0) < child.recursive_limit and big_enough
             assert ((i, c_index) in grown) == allowed
     assert w.sources.shape == (w.n_neurons, 3) == w.weights.shape
     assert np.all((w.sources >= 0) & (w.sources < w.n_signals))

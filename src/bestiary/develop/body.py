@@ -17,7 +17,11 @@ everywhere, subject to the recursive limit of their child.
 Geometry (creature frame, metres; a part's frame has its origin at the box centre):
 - The root sits at the origin with the identity rotation.
 - Size: node.dimensions times the product of the connection scales along the path (the
-  accumulated scale stays unclamped), each edge clamped to bounds.PART_SIZE.
+  accumulated scale stays unclamped), each edge clamped to bounds.PART_SIZE. A part whose
+  every edge would be under PART_SIZE.low is not grown, nor anything below it: a chain that
+  shrinks ends there. (Clamped up instead, such parts went on as centimetre cubes, each with a
+  full joint and motor; in full runs they became half of all parts, most of the degrees of
+  freedom and most of the cost: benchmarks/PHYSICS.md, "Centimetre parts".)
 - Attachment: face f has outward normal n and tangent axes (t_u, t_v) listed in FACE_FRAMES;
   the point is half_size * (n + u t_u + v t_v) in the parent's frame, (u, v) =
   connection.position, so it lies on the parent's surface.
@@ -95,6 +99,12 @@ def _size(node: Node, scale: float) -> np.ndarray:
     return np.clip(size, bounds.PART_SIZE.low, bounds.PART_SIZE.high)
 
 
+def _too_small(node: Node, scale: float) -> bool:
+    """Whether every edge of the node's part at this accumulated scale is under the smallest
+    part size: such a part is not grown, nor anything below it."""
+    return max(node.dimensions) * scale < bounds.PART_SIZE.low
+
+
 def _check(genome: Genome) -> None:
     """Reject structure that would otherwise develop silently wrong."""
     if not genome.nodes:
@@ -155,6 +165,8 @@ def grow(genome: Genome, max_parts: int = bounds.MAX_PARTS) -> Body:
                 attach = MIRROR @ attach
                 relative = MIRROR @ relative @ MIRROR
             child_scale = scale * c.scale
+            if _too_small(child, child_scale):
+                continue
             size = _size(child, child_scale)
             rotation = part.rotation @ relative
             anchor = part.position + part.rotation @ attach

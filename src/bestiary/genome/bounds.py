@@ -49,4 +49,4 @@ MAX_INSTANCE = 63  # a global neuron's part-instance index
 
 # Development
 MAX_PARTS = 40  # more parts than this and the phenotype is over the bound (not viable)
-PART_SIZE = Range(0.01, 2.0)  # a developed part's edge length after accumulated scale, metres (clamped)
+PART_SIZE = Range(0.01, 2.0)  # a developed part's edge length after accumulated scale, metres (clamped; a part under it in every edge is not grown)
