@@ -102,6 +102,16 @@ def _option(field: str, value: object) -> Callable[[mujoco.MjSpec], None]:
 _euler = _option("integrator", mujoco.mjtIntegrator.mjINT_EULER)
 
 
+def owners(m: mujoco.MjModel) -> np.ndarray:
+    """Per geom: the creature (0 or 1) whose part it is, or -1 (ground, cube)."""
+    out = np.full(m.ngeom, -1)
+    for k, prefix in enumerate(arena.PREFIXES):
+        for g in range(m.ngeom):
+            if m.geom(g).name.startswith(prefix + "/"):
+                out[g] = k
+    return out
+
+
 def own_pairs_touching(world: C.Arena) -> np.ndarray:
     """Ids of the explicit pairs (own parts, clipped proxies) with a contact in the current state."""
     m, d = world.model, world.data
@@ -340,12 +350,7 @@ def census(a, b, config: C.ContestConfig, lever: Lever) -> tuple[Census, C.Conte
     state: dict = {}
 
     def kinds(m):
-        owner = np.full(m.ngeom, -1)  # -1 world static, 0/1 creature, 2 cube
-        for k, prefix in enumerate(arena.PREFIXES):
-            for g in range(m.ngeom):
-                name = m.geom(g).name
-                if name.startswith(prefix + "/"):
-                    owner[g] = k
+        owner = owners(m)  # -1 world static, 0/1 creature, 2 cube
         owner[m.geom(arena.CUBE).id] = 2
         state["proxy"] = {g for g in range(m.ngeom) if "/clip" in m.geom(g).name}
         return owner

@@ -32,20 +32,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from costlevers import LEVERS, distinct_pairs, play  # noqa: E402  (benchmarks/costlevers.py)
+from costlevers import LEVERS, distinct_pairs, owners, play  # noqa: E402  (benchmarks/costlevers.py)
 
 from bestiary import contest as C  # noqa: E402
-from bestiary.world import arena  # noqa: E402
-
-
-def owners(m: mujoco.MjModel) -> np.ndarray:
-    """Per geom: the creature (0 or 1) whose part it is, or -1 (ground, cube)."""
-    out = np.full(m.ngeom, -1)
-    for g in range(m.ngeom):
-        for k, prefix in enumerate(arena.PREFIXES):
-            if m.geom(g).name.startswith(prefix + "/"):
-                out[g] = k
-    return out
 
 
 def rigid_inverse_mass(m: mujoco.MjModel, d: mujoco.MjData, body: int, point: np.ndarray, normal: np.ndarray) -> float:
