@@ -6,11 +6,13 @@ contest's whole cost (development, viability, build, relaxation, sensors, brains
 scoring) to the time of the bare `mj_step` calls of that same contest.
 
 The bare time is measured by replay. An instrumented run records, for every simulated phase
-(each creature's repel and relaxation runs, the contest), a copy of the model, the full
-starting state and, for the contest, the controls of every step; each phase is then replayed
-with plain `mujoco.mj_step` calls from Python (the controls written before each step; the
-cost of writing them, timed without stepping, is subtracted). Determinism makes the replay
-follow the same trajectory, with the same contacts. The whole cost is timed on separate,
+(each creature's repel and relaxation runs, the contest), a copy of the model and, before
+each physics step, the full state with the controls that step applied; each step is then
+replayed with a plain `mujoco.mj_step` call from Python from that very state (the cost of
+setting the states, timed without stepping, is subtracted), so the replay meets the contest's
+own contacts step by step. (Until physics version 13 a phase was replayed from its first state
+alone; mj_step has neither the loop's projections nor its activations, so such a replay drifts
+onto a trajectory of its own, with other contacts, and times another contest.) The whole cost is timed on separate,
 uninstrumented `contest()` calls; both figures are the best of `--repeat` rounds (the machine
 is shared).
 
@@ -51,7 +53,8 @@ def viable_pairs(n: int, seed: int, config: C.ContestConfig) -> list[tuple]:
 
 
 class Spy:
-    """Records every phase of the simulation: model copy, starting state, steps, controls."""
+    """Records every phase of the simulation: a model copy, and the state before each of its
+    physics steps with the controls that step applied."""
 
     def __init__(self) -> None:
         self.phases: list[dict] = []
@@ -61,12 +64,23 @@ class Spy:
         spy = self
 
         def advance(ticker, mode, step0, n, stop=0, final=False):
+            m, d = ticker.model, ticker.data
             if step0 == 0:
-                state = np.zeros(mujoco.mj_stateSize(ticker.model, _STATE))
-                mujoco.mj_getState(ticker.model, ticker.data, state, _STATE)
-                spy.phases.append({"model": copy.copy(ticker.model), "state": state, "steps": 0, "ctrl": []})
-            result, done = spy._advance(ticker, mode, step0, n, stop, final)
-            spy.phases[-1]["steps"] += done
+                spy.phases.append({"model": copy.copy(m), "states": [], "ctrl": []})
+            phase = spy.phases[-1]
+            result, done = 0, 0
+            for k in range(n):  # one step at a time, to see the state before each
+                state = np.zeros(mujoco.mj_stateSize(m, _STATE))
+                mujoco.mj_getState(m, d, state, _STATE)
+                result, taken = spy._advance(ticker, mode, step0 + k, 1, stop, final and k == n - 1)
+                if taken:
+                    phase["states"].append(state)
+                    phase["ctrl"].append(d.ctrl.copy())
+                done += taken
+                if result or not taken:
+                    return result, done
+            if n == 0:
+                return spy._advance(ticker, mode, step0, 0, stop, final)
             return result, done
 
         loop.Ticker.advance = advance
@@ -77,26 +91,24 @@ class Spy:
 
 
 def replay(phase: dict) -> float:
-    """Seconds of bare mj_step calls that re-run a recorded phase."""
+    """Seconds of the bare mj_step calls of a recorded phase: each step replayed by mj_step from
+    the very state the loop stepped from, with the controls it applied (so every step meets the
+    same contacts as in the contest; the projections and the brains are the loop's, not
+    mj_step's). The cost of setting the states, timed without stepping, is subtracted."""
     m = phase["model"]
     d = mujoco.MjData(m)
-    mujoco.mj_setState(m, d, phase["state"], _STATE)
-    steps, ctrl = phase["steps"], phase["ctrl"]
-    step = mujoco.mj_step
-    if not ctrl:
-        t = time.perf_counter()
-        for _ in range(steps):
-            step(m, d)
-        return time.perf_counter() - t
-    u = d.ctrl
+    states, ctrl = phase["states"], phase["ctrl"]
+    step, set_state, u = mujoco.mj_step, mujoco.mj_setState, d.ctrl
     t = time.perf_counter()
-    for k in range(steps):
-        u[:] = ctrl[k]
+    for state, c in zip(states, ctrl):
+        set_state(m, d, state, _STATE)
+        u[:] = c
         step(m, d)
     total = time.perf_counter() - t
     t = time.perf_counter()
-    for k in range(steps):
-        u[:] = ctrl[k]
+    for state, c in zip(states, ctrl):
+        set_state(m, d, state, _STATE)
+        u[:] = c
     return total - (time.perf_counter() - t)
 
 
@@ -104,13 +116,9 @@ def bare_time(a, b, config: C.ContestConfig, repeat: int = 1) -> tuple[float, in
     """(bare mj_step seconds, steps, result) of one contest, by instrumented run and replay
     (best of `repeat` replays, as the whole cost is the best of `repeat` runs)."""
     with Spy() as spy:
-        def on_step(m, d, step):
-            spy.phases[-1]["ctrl"].append(d.ctrl.copy())
-
-        result = C.run_contest(develop(a), develop(b), config, on_step=on_step)
-    # on_step runs after each step: the controls of step k are those it saw after step k
+        result = C.run_contest(develop(a), develop(b), config)
     bare = min(sum(replay(p) for p in spy.phases) for _ in range(repeat))
-    return bare, sum(p["steps"] for p in spy.phases), result
+    return bare, sum(len(p["states"]) for p in spy.phases), result
 
 
 def breakdown(a, b, config: C.ContestConfig, bare_phases: list[float]) -> dict[str, float]:

@@ -117,16 +117,19 @@ def energy(sets: dict, config: C.ContestConfig) -> None:
         d.xfrc_applied[c.root, 2] = 1.05 * c.mass * 9.81
 
     balance, relaxation = guards.reason(guards.ENERGY_LEAK), guards.reason(guards.PASSIVE_LEAK)
+    pumped = guards.reason(guards.PUMPED)
     C.Arena.of = of
     try:
         for name, pairs in sets.items():
             t = time.perf_counter()
-            false, passive, peaks, caught, late, shed = [], [], [], [], [], []
+            false, audited, passive, peaks, caught, late, shed = [], [], [], [], [], [], []
+            nets, net_peaks = [], []
             how: dict[str, int] = {}
             for i, (a, b) in enumerate(pairs):
                 r = C.run_contest(a, b, config)
                 # the balance guard, and apart from it the passive guard of relaxation (no contest)
                 false += [f"{i}{'ab'[k]}" for k, x in enumerate(r.disqualified) if x == balance]
+                audited += [f"{i}{'ab'[k]}" for k, x in enumerate(r.disqualified) if x == pumped]
                 failed = [f"{i}{'ab'[k]}" for k, x in enumerate(r.disqualified)  # before the contest
                           if x == relaxation or (x or "").startswith(C.OVERLAP)]
                 passive += failed
@@ -135,6 +138,8 @@ def energy(sets: dict, config: C.ContestConfig) -> None:
                 ticker = worlds[-1].ticker
                 peaks.append(ticker.balance_peak())
                 masses = [c.mass for c in worlds[-1].creatures]
+                net_peaks.append(ticker.pump_peak())
+                nets += [float(j) / mass for j, mass in zip(ticker.constraint_work(), masses)]
                 shed += [float(j) / mass for j, mass in zip(ticker.drift_shed(), masses)]
                 if ticker.S[tables._OUTSIDE]:
                     raise RuntimeError(f"pair {i}: the state changed outside the loop in an honest contest")
@@ -146,8 +151,11 @@ def energy(sets: dict, config: C.ContestConfig) -> None:
                     late.append(f"{i}: {caught[-1]:.2f} s")
             at = np.array(caught)
             print(f"   {name:18s} {len(pairs):4d} contests: honest creatures disqualified by the energy balance "
-                  f"{_listed(false)} (by the passive guard in relaxation or not viable at this timestep, no contest and no lift {_listed(passive)}); "
-                  f"largest balance rise {max(peaks):.3f} J/kg; the integrator's energy taken back (world.drift) from "
+                  f"{_listed(false)}, by the constraint audit {_listed(audited)} (by the passive guard in relaxation or not "
+                  f"viable at this timestep, no contest and no lift {_listed(passive)}); "
+                  f"largest balance rise {max(peaks):.3f} J/kg; contacts' and limits' net work on a creature "
+                  f"median {np.median(nets):.2f}, max {max(nets):.2f} J/kg, the audit's largest {max(net_peaks):.2f} J/kg "
+                  f"(tolerance {config.guard.constraint_tolerance:g}); the integrator's energy taken back (world.drift) from "
                   f"{int(np.count_nonzero(shed))} of {len(shed)} creatures, median {np.median(shed):.2f} max {max(shed):.2f} J/kg"
                   f" | lift caught within 1 s: {np.mean(at <= 1.0):.0%} "
                   f"(median {np.median(at):.2f} s, worst {at.max():.2f} s; by {how}; later: {_listed(late)}) "

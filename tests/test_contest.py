@@ -112,7 +112,9 @@ def test_the_same_contest_twice_is_bit_identical():
 
 
 def test_effectors_beyond_strength_are_clamped():
-    # the effector asks for 10 times the motor's strength; the torque stays at the strength
+    # the effector asks for 10 times the motor's strength; the command is clamped to 1 before the
+    # activation follows it (world.activation), so the torque stays within the strength and
+    # approaches it
     pa = develop(arm(effector=10.0))
     seen = []
 
@@ -123,10 +125,11 @@ def test_effectors_beyond_strength_are_clamped():
     C.run_contest(pa, develop(box()), SHORT, on_step=on_step)
     assert seen
     for ctrl, qfrc, gear, joint, dofadr in seen:
-        assert ctrl.max() > 5.0  # the raw effector value, unclamped
+        assert 0.0 < ctrl.max() <= 1.0  # the activation, of a command clamped to 1
         torque = qfrc[dofadr[joint]]
         assert np.all(np.abs(torque) <= gear * (1 + 1e-12))
-        assert np.abs(torque).max() == pytest.approx(gear.max())
+    ctrl, qfrc, gear, joint, dofadr = seen[-1]  # 1 s on: 33 activation time constants
+    assert np.abs(qfrc[dofadr[joint]]).max() == pytest.approx(gear.max(), rel=1e-9)
 
 
 def test_a_creature_that_cannot_develop_loses_without_an_exception():
@@ -226,8 +229,10 @@ def test_config_problems_name_the_field():
     assert checks.problems(C.ContestConfig()) == []
     with pytest.raises(checks.Invalid) as e:
         C.ContestConfig(seconds=-1.0, timestep=0.5, max_cost=-3, placement_seed=1.5)
-    assert [name for name, _ in e.value.problems] == ["seconds", "timestep", "max_cost", "placement_seed"]
-    assert dict(e.value.problems)["timestep"] == "0.5 is outside [0.0001, 0.02]"
+    assert [name for name, _ in e.value.problems] == ["seconds", "timestep", "max_cost", "placement_seed", "timestep"]
+    assert e.value.problems[1] == ("timestep", "0.5 is outside [0.0001, 0.02]")
+    assert e.value.problems[4] == ("timestep", "0.5 does not divide control_timestep 0.004 into a whole number of "
+                                               "physics steps")
     assert isinstance(e.value, ValueError)
     with pytest.raises(checks.Invalid) as e:
         C.ContestConfig(guard=GuardConfig(interval=0))

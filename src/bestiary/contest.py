@@ -224,7 +224,8 @@ class Arena:
         world = cls(spec, model, data, creatures, phenotypes, cube, None, brains, task)  # type: ignore[arg-type]
         world.ticker = Ticker(model, data, creatures, brains, task.target(world), config.guard,
                               still_distance=config.still_distance, still_seconds=config.still_seconds,
-                              relax_rest=config.relax_rest, relax_settle=config.relax_settle)  # fmt: skip
+                              relax_rest=config.relax_rest, relax_settle=config.relax_settle,
+                              substeps=config.substeps)  # fmt: skip
         return world
 
     def corners(self, k: int) -> np.ndarray:
@@ -508,7 +509,7 @@ def run_contest(
     reasons: list[str | None] = [None, None]
 
     def result(ended: Ended, fit=None, dist=(math.inf, math.inf), reach=(math.inf, math.inf),
-               control=(0.0, 0.0), steps: int = 0) -> ContestResult:  # fmt: skip
+               control=(0.0, 0.0), steps: int = 0, work=(0.0, 0.0)) -> ContestResult:  # fmt: skip
         return ContestResult(
             fitness=_pair(fit if fit is not None else _outcome(reasons, solo)),
             distance=_pair(dist),
@@ -521,6 +522,7 @@ def run_contest(
             control=_pair(control),
             solo=solo,
             task=config.task,
+            constraint_work=_pair(work),
         )
 
     if problem := tasks.problem(config.task, 1 if solo else 2):
@@ -567,18 +569,19 @@ def _contest(world: Arena, config: ContestConfig, budget: _Budget, reasons: list
         record.frames.append(d.qpos.copy())  # the state the contest is scored in
         record.times.append(phase.steps * config.timestep)
     found = _reasons(phase, len(world.creatures))
+    work = (*world.ticker.constraint_work(), 0.0)[:2]
     if any(found):
         reasons[: len(found)] = found
-        return result(Ended.DISQUALIFIED, steps=phase.steps)
+        return result(Ended.DISQUALIFIED, steps=phase.steps, work=work)
     ended = Ended.STILL if phase.result & STILL else Ended.TIME
     mujoco.mj_forward(m, d)
     measure = world.task.measure(world)
     fit = world.task.fitness(measure.score)
     if len(world.creatures) == 1:
         return result(ended, fit=fit, dist=(measure.score[0], math.inf), reach=(measure.reach[0], math.inf),
-                      control=(measure.control[0], 0.0), steps=phase.steps)  # fmt: skip
+                      control=(measure.control[0], 0.0), steps=phase.steps, work=work)  # fmt: skip
     return result(ended, fit=fit, dist=measure.score, reach=measure.reach, control=measure.control,
-                  steps=phase.steps)  # fmt: skip
+                  steps=phase.steps, work=work)  # fmt: skip
 
 
 def contest(a: Genome | Phenotype, b: Genome | Phenotype, config: ContestConfig = ContestConfig()) -> ContestResult:

@@ -24,6 +24,9 @@ class ContestConfig:
 
     seconds: float = bounded(8.0, 0.0, 600.0, open_low=True)  # simulated contest time
     timestep: float = bounded(0.004, 1e-4, 0.02)  # physics step, s (benchmarks/PHYSICS.md, physics version 8)
+    # the brains' clock, s: a whole number of physics steps (`substeps`), so refining the
+    # physics step leaves the brains' updates where they were (physics version 14)
+    control_timestep: float = bounded(0.004, 1e-4, 0.1)
     still_seconds: float = bounded(1.0, 0.0, 600.0)  # end early after this long without movement
     still_distance: float = bounded(0.01, 0.0, 1.0)  # m: "movement" is any box corner moving further
     repel_seconds: float = bounded(0.2, 0.0, 10.0)  # viability: passive simulation pushing parts apart
@@ -40,7 +43,25 @@ class ContestConfig:
 
     def __post_init__(self) -> None:
         task = tasks.problem(self.task)
-        checks.enforce(self, checks.nested("guard", self.guard, GuardConfig) + ([("task", task)] if task else []))
+        extra = checks.nested("guard", self.guard, GuardConfig) + ([("task", task)] if task else [])
+        if _positive(self.timestep) and _positive(self.control_timestep) and not _whole(self.control_timestep / self.timestep):
+            extra.append(("timestep", f"{self.timestep!r} does not divide control_timestep {self.control_timestep!r} "
+                                      "into a whole number of physics steps"))  # fmt: skip
+        checks.enforce(self, extra)
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per brain update."""
+        return round(self.control_timestep / self.timestep)
+
+
+def _positive(x: object) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and 0 < x < math.inf
+
+
+def _whole(ratio: float) -> bool:
+    """Whether a ratio of two steps is a whole number of at least 1 (up to rounding)."""
+    return round(ratio) >= 1 and abs(ratio - round(ratio)) <= 1e-6 * ratio
 
 
 class Ended(StrEnum):
@@ -73,7 +94,9 @@ class ContestResult:
     plain shortest distances (the score itself for other tasks); control: the credit
     subtracted; sim_time: simulated contest seconds; steps: contest physics steps; cost: see the
     module docstring; task: the task's name; ended: an `Ended` (a plain string naming one is
-    converted).
+    converted); constraint_work: the net work contacts and joint limits did on each creature
+    over the contest, J (negative: they took energy out, as they honestly do; world.guards, the
+    constraint audit).
     """
 
     fitness: tuple[float, float]
@@ -87,6 +110,7 @@ class ContestResult:
     control: tuple[float, float] = (0.0, 0.0)
     solo: bool = False
     task: str = tasks.DEFAULT
+    constraint_work: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "ended", Ended(self.ended))
@@ -96,6 +120,6 @@ class ContestResult:
         d = asdict(self)
         for key in ("distance", "reach"):
             d[key] = [x if math.isfinite(x) else None for x in d[key]]
-        for key in ("fitness", "disqualified", "control"):
+        for key in ("fitness", "disqualified", "control", "constraint_work"):
             d[key] = list(d[key])
         return d

@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from importlib import metadata
 
-PHYSICS_VERSION = 13  # 3: stiffer world contacts (benchmarks/PHYSICS.md, section 5), pyramidal cones, solver tolerance 1e-6; 4: held interpenetration guard; 5: the energy balance credits a joint whose velocity flips at the step's mean velocity (section 2), tolerance 2 J/kg; 6: every force credited at the step's mean velocity (no slack); 7: the integrator's own energy error taken back every step (world.drift); 8: a 4 ms timestep; 9: held interpenetration by part (the same part deep at two slow checks); 10: relaxation's passive guard credits the honest forces' work (a start pose pressing on soft constraints), tolerance 0.1 J/kg; 11: MuJoCo 4.1 (its faster stepping; the same model, results differ from the last digits on); 12: dense constraint Jacobians up to 128 DOFs (build.DENSE_MAX_DOFS; MuJoCo's own rule switched at 60); 13: a part whose every edge would be under the smallest part size is not grown, nor anything below it (develop.body; they were clamped up to centimetre cubes)
+PHYSICS_VERSION = 14  # what each version changed: benchmarks/PHYSICS.md, "Physics versions"
 
 _LIBRARIES = ("mujoco", "numba", "numpy")
 

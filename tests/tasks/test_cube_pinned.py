@@ -1,8 +1,11 @@
 """The cube task gives bit for bit what the contest gave before the task seam (issue 9).
 
 The expected results in tests/data/cube_pins.json were written by `_compute` on main at commit
-a5c0d24, before the refactor (`python tests/tasks/test_cube_pinned.py --write` rewrites them:
-only do that for a deliberate change of physics or scoring, and say so in the commit).
+a5c0d24, before the refactor, and rewritten for physics version 14 (a deliberate change of
+physics: the brains' clock, the motors' activation, slower joints), with the cases moved from
+3 ms to the default 4 ms, which 3 ms does not divide (`python tests/tasks/test_cube_pinned.py
+--write` rewrites them: only do that for a deliberate change of physics or scoring, and say so
+in the commit).
 """
 
 from __future__ import annotations
@@ -18,9 +21,7 @@ from bestiary.genome import io
 
 PINS = Path(__file__).resolve().parents[1] / "data" / "cube_pins.json"
 
-# name -> (genome a, genome b or None for a solo, ContestConfig fields)
-# Every case runs at 3 ms, the default timestep when the pins were written (physics version 8's
-# default is 4 ms: a configuration, not a change of the code the pins guard).
+# name -> (genome a, genome b or None for a solo, ContestConfig fields), at the default timestep
 CASES: dict[str, tuple[str, str | None, dict]] = {
     "reacher-still": ("reacher", "still", {"seconds": 3.0}),
     "reacher-worm": ("reacher", "worm", {"seconds": 3.0}),
@@ -35,7 +36,7 @@ CASES: dict[str, tuple[str, str | None, dict]] = {
 
 def _compute(name: str) -> dict:
     a, b, fields = CASES[name]
-    config = C.ContestConfig(**{"timestep": 0.003, **fields})
+    config = C.ContestConfig(**fields)
     ga = io.load(f"example:{a}")
     result = C.solo(ga, config) if b is None else C.contest(ga, io.load(f"example:{b}"), config)
     return result.to_dict()

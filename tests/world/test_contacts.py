@@ -3,7 +3,8 @@
 Static friction holds below the Coulomb limit (no creep), a part pressed as hard as a motor can
 press it does not sink, and nothing thrown as fast as the guards allow passes through the cube
 or stays under the ground. Each test fails with MuJoCo's default contact settings (what main
-used before) and passes with build.CONTACTS, at 2, 3 (the default) and 4 ms.
+used before) and passes with build.CONTACTS, at 1, 2 and 4 ms (the default, and the refinements
+benchmarks/convergence.py compares it with).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import pytest
 from bestiary.contest import ContestConfig
 from bestiary.world import arena, build
 
-TIMESTEPS = tuple(sorted({0.002, 0.003, ContestConfig().timestep, 0.004}))  # the default, and 2, 3 and 4 ms
+TIMESTEPS = tuple(sorted({0.001, 0.002, ContestConfig().timestep, 0.004}))  # the default, and 1, 2 and 4 ms
 # The hardest a motor presses a part: its armature alone limits a joint to MAX_JOINT_ACCEL
 # (rad/s^2), i.e. this many m/s^2 half a metre from the joint.
 MOTOR_PRESS = 0.5 * build.MAX_JOINT_ACCEL

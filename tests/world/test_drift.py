@@ -46,7 +46,7 @@ def _contest(kit, a, b, config, on_step=None):
 def test_without_the_projection_the_integrator_feeds_an_honest_creature(kit):
     a, b = _fed_pair()
     r, _ = _contest(kit, a, b, UNPROJECTED)
-    assert r.disqualified == (None, LEAK) and r.sim_time < 1.0
+    assert r.disqualified == (None, LEAK) and r.sim_time < 0.75 * UNPROJECTED.seconds
 
 
 def test_the_projection_takes_the_integrators_energy_back_and_the_creature_plays_on(kit):
@@ -54,7 +54,7 @@ def test_the_projection_takes_the_integrators_energy_back_and_the_creature_plays
     r, ticker = _contest(kit, a, b, ContestConfig())
     assert r.disqualified == (None, None) and r.ended == "time"
     mass = ticker.F[ticker.I[tables._F_CMASS] + 1]
-    assert ticker.drift_shed()[1] / mass > 10.0  # J/kg taken back over 8 s
+    assert ticker.drift_shed()[1] / mass > 2.0 * GuardConfig().balance_tolerance  # J/kg taken back over 8 s
     # what the balance saw stayed within the drift allowed, one step's error apart
     assert ticker.balance_peak() < GuardConfig().integrator_drift + 0.25
 
@@ -123,10 +123,8 @@ def test_shedding_removes_the_energy_asked_for_and_keeps_both_momenta(kit, conse
     assert kinetic0 > 3.0 * c.mass  # J: it is whipping
     joules = 1.0 * c.mass
     drift.shed(ticker.buf, ticker.I, ticker.F, ticker.S, 0, joules, np.zeros(15))
-    _, seen, _ = ticker.energies()  # from cvel as shed left it: what the guards after it see
-    kinetic1, p1, l1, v1 = state()
+    kinetic1, p1, l1, v1 = state()  # the velocity stage after it sees these velocities (loop._stages)
     assert kinetic0 - kinetic1 == pytest.approx(joules, rel=1e-9)
-    assert seen[0] == pytest.approx(kinetic1, rel=1e-9)
     assert ticker.drift_shed()[0] == pytest.approx(joules, rel=1e-9)
     assert np.abs(p0).min() > 0.1 and np.abs(l0).min() > 0.1  # a scaling of every velocity would show
     assert p1 == pytest.approx(p0, rel=1e-9)

@@ -52,11 +52,8 @@ def test_the_passive_energy_guard_catches_a_leak(kit):
     ticker = world.ticker
     ticker.start()
     c = world.creatures[0]
-    for chunk in range(40):
-        result, _ = ticker.advance(PASSIVE, 25 * chunk, 25, stop=REST)
-        if Ticker.bits(result, 0):
-            break
-        d.qvel[c.dofs.start + 2] += 0.5  # an invisible hand lifts it a little more each time
+    d.xfrc_applied[c.root, 2] = 1.05 * c.mass * 9.81  # an invisible hand lifts it (no honest force)
+    result, _ = ticker.advance(PASSIVE, 0, 1000, stop=REST)
     assert guards.reason(Ticker.bits(result, 0)) == "energy leak (passive creature gained energy)"
 
 
@@ -65,7 +62,7 @@ def test_a_start_pose_pressing_on_soft_constraints_is_not_a_passive_leak(kit):
     constraints: relaxing, it gains more mechanical energy than the tolerance, all of it given back
     by its contacts and joint limits. Before physics version 10 the passive guard disqualified it."""
     genome = kit.stored("spring-start")
-    config = ContestConfig()
+    config = ContestConfig(repel_seconds=0.8)  # its parts take longer to part since physics version 14
     world = C.Arena.of((develop(genome),), config)
     world.park()
     assert world.repel(config, C._Budget(None)) == [None]

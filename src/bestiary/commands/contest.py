@@ -107,7 +107,8 @@ def _print_result(result, paths: list[Path]) -> None:
     # the cube's score is the reach less the control credit: both shown, as a video's overlay
     # shows the reach alone
     cube = result.task == tasks.DEFAULT
-    numbers = ("fitness", "reach (m)", "control credit (m)", scored) if cube else ("fitness", scored)
+    work = "contacts & limits (J)"  # their net work on the creature: the constraint audit's
+    numbers = ("fitness", "reach (m)", "control credit (m)", scored, work) if cube else ("fitness", scored, work)
     table = Table(title=title)
     for column in ("side", "genome", *numbers, "disqualified"):
         table.add_column(column, justify="right" if column in numbers else "left")
@@ -118,7 +119,7 @@ def _print_result(result, paths: list[Path]) -> None:
     for k, path in enumerate(paths):
         cells = [metres(result.reach[k]), metres(result.control[k])] if cube else []
         table.add_row("ab"[k], Text(str(path)), f"{result.fitness[k]:.3f}", *cells, metres(result.distance[k]),
-                      Text(result.disqualified[k] or ""))
+                      f"{result.constraint_work[k]:+.1f}", Text(result.disqualified[k] or ""))
     out = common.console()
     out.print(table)
     out.print(Text(f"ended: {common.describe_end(result.ended, result.solo)}, "

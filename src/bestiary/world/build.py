@@ -19,16 +19,24 @@ Physical constants (SI units) and why:
   (L <= 2 k / (rho g a)), a cube-shaped part can lift an equal neighbour up to 1.2 m edge,
   and a 0.6 m arm on a 0.5 m body shoves the cube.
 - Joint damping b = strength / MAX_JOINT_SPEED per DOF: a motor's torque falls linearly with
-  joint speed and vanishes at MAX_JOINT_SPEED = 20 rad/s (the force-velocity relation of
+  joint speed and vanishes at MAX_JOINT_SPEED = 10 rad/s (the force-velocity relation of
   muscles and DC motors). Without it a light part on a heavy parent (strength set by the
   heavy part's area) whips at thousands of rad/s; MuJoCo integrates joint damping implicitly,
-  so it also keeps those parts stable. This is an addition to the paper.
-- Motor armature a = strength / MAX_JOINT_ACCEL per DOF (MAX_JOINT_ACCEL = 1e4 rad/s^2): the
-  rotor inertia of a motor grows with its strength. Negligible for limbs (2 % of a 1 m limb's
-  own inertia), it keeps MuJoCo's mass matrix well conditioned where the body alone would
-  not: a tiny part driven by a motor sized for its big neighbour, and a spherical joint (three
-  chained hinges) in gimbal lock, when its middle angle reaches +-90 degrees and the first and
-  third axes align. Without it MuJoCo reports absurd accelerations (mjWARN_BADQACC) there.
+  so it also keeps those parts stable. This is an addition to the paper. (Physics version 14
+  halved it from 20 rad/s: the most violent gaits, parts hammering the ground at 10 m/s,
+  were the ones whose scores the 4 ms step changed most; benchmarks/PHYSICS.md, "Convergence".)
+- Motor armature a = strength / MAX_JOINT_ACCEL per DOF (MAX_JOINT_ACCEL = 1250 rad/s^2): the
+  rotor inertia of a motor grows with its strength. It keeps MuJoCo's mass matrix well
+  conditioned where the body alone would not: a tiny part driven by a motor sized for its big
+  neighbour, and a spherical joint (three chained hinges) in gimbal lock, when its middle angle
+  reaches +-90 degrees and the first and third axes align. Together with the damping it sets
+  the fastest a motorized joint responds, (I + a) / b >= MAX_JOINT_SPEED / MAX_JOINT_ACCEL =
+  8 ms, two physics steps: at the 2 ms of versions up to 13 (1e4 rad/s^2), a light limb on a
+  strong motor hammered its joint limit faster than the step resolves, and the soft limit did
+  net positive work on it (benchmarks/PHYSICS.md, "Convergence").
+- Activation (world.activation): a motor follows its brain's command through a first-order
+  lag of ACTIVATION_TIMECONST = 30 ms, as muscles do, so no command can make it chatter at the
+  brain's rate.
 - Joint limits: each DOF moves freely in [-l, l]; beyond it MuJoCo's soft limit constraint acts
   as a critically damped spring, solreflimit = (LIMIT_TIMECONST = 0.02 s, 1) and solimplimit =
   LIMIT_SOLIMP. Measured (benchmarks/PHYSICS.md): a full-strength motor holds a joint 0.002 to
@@ -75,8 +83,9 @@ from bestiary.palette import CREATURE_RGBA
 
 DENSITY = 1000.0  # kg/m^3, every part
 STRENGTH_PER_AREA = 6000.0  # N m of motor torque per m^2 of the larger joined face area
-MAX_JOINT_SPEED = 20.0  # rad/s at which a motor's net torque vanishes (damping = strength / this)
-MAX_JOINT_ACCEL = 1e4  # rad/s^2 a motor's rotor alone would reach (armature = strength / this)
+MAX_JOINT_SPEED = 10.0  # rad/s at which a motor's net torque vanishes (damping = strength / this)
+MAX_JOINT_ACCEL = 1250.0  # rad/s^2 a motor's rotor alone would reach (armature = strength / this)
+ACTIVATION_TIMECONST = 0.03  # s: a motor's activation follows its brain's command (world.activation)
 LIMIT_TIMECONST = 0.02  # s, soft joint limit spring (critically damped)
 LIMIT_SOLIMP = (0.95, 0.99, 0.001)  # MuJoCo impedance of the joint limits
 FRICTION = 1.0  # sliding friction coefficient of every contact

@@ -24,12 +24,10 @@ from __future__ import annotations
 import numba
 
 from bestiary.world.energy import energy
+from bestiary.world.mjdata import call4
 from bestiary.world.momentum import momenta, solve3
 from bestiary.world.tables import (
-    _B_CVEL,
     _B_QBIAS,
-    _B_QDMP,
-    _B_QPAS,
     _B_QPOS,
     _B_QVEL,
     _B_SUBCOM,
@@ -44,11 +42,9 @@ from bestiary.world.tables import (
     _K_V0,
     _K_V1,
     _KCOLS,
-    _NBODY,
     _NCRE,
     _NV,
     _O_CRE,
-    _O_OWNER,
     _OUTSIDE,
     _PROJECT,
     _S_INTEG,
@@ -78,7 +74,7 @@ def book(mulM, model, data, buf, I, F, S, vel):
         for i in range(I[row + _K_V0], I[row + _K_V1]):
             vel[nv + i] = buf[qvel + i] - vel[i]
     base = vel.ctypes.data
-    mulM(model, data, base + 16 * nv, base + 8 * nv)
+    call4(mulM, model, data, base + 16 * nv, base + 8 * nv)
     for c in range(I[_NCRE]):
         row = cre + _KCOLS * c
         total = 0.0
@@ -132,10 +128,10 @@ def shed(buf, I, F, S, c, joules, tmp):
     """Remove up to `joules` of creature c's kinetic energy from its internal motion, keeping its
     linear and angular momentum; the energy removed (J) is added to its _S_SHED.
 
-    Reads the velocities of this step's mj_step1 (cvel, and _S_KIN from them) for the internal
-    energy, and writes qvel (which the momentum projection may have corrected since: its momenta
-    are then the projection's reference) and cvel alike, so that the guards after it see the
-    velocities kept."""
+    Reads the bodies' velocities (cvel, and _S_KIN from them) of the position stage for the
+    internal energy and writes qvel (its momenta are the momentum projection's reference when
+    that is on), before MuJoCo's velocity stage, which computes everything else from them
+    (world.loop._stages)."""
     momenta(buf, I, F, c, tmp)
     mass = F[I[_F_CMASS] + c]
     a, b_, c_, d, e, f = tmp[6], tmp[7], tmp[8], tmp[10], tmp[11], tmp[14]
@@ -173,19 +169,6 @@ def shed(buf, I, F, S, c, joules, tmp):
     buf[v0 + 3] = rig3 + s * (buf[v0 + 3] - rig3)
     buf[v0 + 4] = rig4 + s * (buf[v0 + 4] - rig4)
     buf[v0 + 5] = rig5 + s * (buf[v0 + 5] - rig5)
-    # the joints' damping, computed by mj_step1 from their old rates, follows them (mj_step2
-    # integrates it, and world.energy.work credits it, as -b times the step's own rates)
-    qpas, qdmp = I[_B_QPAS] - I[_B_QVEL], I[_B_QDMP] - I[_B_QVEL]
     for i in range(v0 + 6, v1):
         buf[i] *= s
-        damper = s * buf[qdmp + i]
-        buf[qpas + i] += damper - buf[qdmp + i]
-        buf[qdmp + i] = damper
-    # cvel is linear in qvel, and the rigid motion's is (w, P / mass) in every body of the tree
-    cvel, owner = I[_B_CVEL], I[_O_OWNER]
-    rigid = (wx, wy, wz, px / mass, py / mass, pz / mass)
-    for b in range(1, I[_NBODY]):
-        if I[owner + b] == c:
-            for j in range(6):
-                buf[cvel + 6 * b + j] = rigid[j] + s * (buf[cvel + 6 * b + j] - rigid[j])
     S[I[_S_SHED] + c] += (1.0 - s2) * internal

@@ -34,9 +34,12 @@ from bestiary.world.tables import (
     _KCOLS,
     _NBODY,
     _NCRE,
+    _NOTHER,
     _O_CRE,
+    _O_OTHER,
     _O_OWNER,
     _O_ROOTID,
+    _S_CWORK,
     _S_KIN,
     _S_MOTOR,
     _S_POT,
@@ -100,12 +103,16 @@ def energy(buf, I, F, S):
 
 @numba.njit(nogil=True)
 def start_velocities(buf, I, vel):
-    """Before mj_step2: each creature's velocities at the step's start, for `work`."""
-    cre, qvel = I[_O_CRE], I[_B_QVEL]
+    """Before mj_step2: the velocities at the step's start (each creature's, and the other
+    moving bodies'), for `work`."""
+    cre, qvel, other = I[_O_CRE], I[_B_QVEL], I[_O_OTHER]
     for c in range(I[_NCRE]):
         row = cre + _KCOLS * c
         for i in range(I[row + _K_V0], I[row + _K_V1]):
             vel[i] = buf[qvel + i]
+    for k in range(I[_NOTHER]):
+        i = I[other + k]
+        vel[i] = buf[qvel + i]
 
 
 @numba.njit(nogil=True)
@@ -124,16 +131,24 @@ def work(buf, I, F, S, vel):
     Crediting at the new velocity v instead gains 1/2 (v - u).M(v - u) a step: slack that hid a
     lift of 1.05 x weight for seconds (physics versions 2 to 5)."""
     cre, qvel, act, qpas, qdmp, qcon = I[_O_CRE], I[_B_QVEL], I[_B_QFRC], I[_B_QPAS], I[_B_QDMP], I[_B_QCON]
-    work, motor, damping, dt = I[_S_WORK], I[_S_MOTOR], I[_F_DAMPING], F[_DT]
-    for c in range(I[_NCRE]):
+    work, motor, cwork, damping, dt = I[_S_WORK], I[_S_MOTOR], I[_S_CWORK], I[_F_DAMPING], F[_DT]
+    n_cre = I[_NCRE]
+    for c in range(n_cre):
         row = cre + _KCOLS * c
         v0, v1 = I[row + _K_V0], I[row + _K_V1]
-        total, motors = 0.0, 0.0
+        total, motors, constraints = 0.0, 0.0, 0.0
         for i in range(v0, v1):
             v = buf[qvel + i]
             w = 0.5 * (vel[i] + v)
             m = buf[act + i] * w
             motors += m
-            total += m + (buf[qpas + i] - buf[qdmp + i] + buf[qcon + i] - F[damping + i] * v) * w
-        S[work + c] += total * dt
+            constraints += buf[qcon + i] * w
+            total += m + (buf[qpas + i] - buf[qdmp + i] - F[damping + i] * v) * w
+        S[work + c] += (total + constraints) * dt
         S[motor + c] += motors * dt
+        S[cwork + c] += constraints * dt
+    other, constraints = I[_O_OTHER], 0.0
+    for k in range(I[_NOTHER]):
+        i = I[other + k]
+        constraints += buf[qcon + i] * 0.5 * (vel[i] + buf[qvel + i])
+    S[cwork + n_cre] += constraints * dt

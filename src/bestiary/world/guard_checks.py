@@ -1,9 +1,10 @@
 """The guards' compiled checks (world.guards says what they are and holds their thresholds).
 
-`check` runs on the state after every mj_step1: every step the motion bits of each creature
-(finite state, root speed and spin, every part's fastest corner); every `GuardConfig.interval`
-steps, outside REPEL, `_slow_checks`: kinetic energy, the passive energy guard and rest
-(PASSIVE), the energy balance, held interpenetration and stillness (ACTIVE). MuJoCo's warning counters are read by the
+`check` runs on the state after every step's position and velocity stages (world.loop._stages):
+every step the motion bits of each creature (finite state, root speed and spin, every part's
+fastest corner); every `GuardConfig.interval` brain updates, outside REPEL, `_slow_checks`:
+kinetic energy, the passive energy guard and rest (PASSIVE), the energy balance, the
+constraint audit, held interpenetration and stillness (ACTIVE). MuJoCo's warning counters are read by the
 loop itself (world.mjdata.warned).
 
 Compiled code of the loop (world.loop: how it is compiled and cached).
@@ -19,6 +20,7 @@ from bestiary.world.guards import (
     ENERGY_LEAK,
     NON_FINITE,
     PASSIVE_LEAK,
+    PUMPED,
     TOO_DEEP,
     TOO_ENERGETIC,
     TOO_FAST,
@@ -34,6 +36,10 @@ from bestiary.world.tables import (
     _B_XMAT,
     _B_XPOS,
     _BALANCE,
+    _C_DIST,
+    _C_EXCLUDE,
+    _C_GEOM,
+    _CPEAK,
     _F_CMASS,
     _F_HALF,
     _F_REACH,
@@ -51,6 +57,7 @@ from bestiary.world.tables import (
     _NCRE,
     _NPARTS,
     _O_CRE,
+    _O_GEOMPART,
     _O_PARTS,
     _O_ROOTID,
     _P_BODY,
@@ -58,8 +65,10 @@ from bestiary.world.tables import (
     _PASSIVE,
     _PCOLS,
     _PEAK,
+    _PUMP,
     _REST,
     _S_ANCHOR,
+    _S_CWORK,
     _S_DEEP,
     _S_HELD,
     _S_KIN,
@@ -72,6 +81,7 @@ from bestiary.world.tables import (
     _SETTLE,
     _STILL,
     _STILL_STEPS,
+    _SUBSTEPS,
     PASSIVE,
     REPEL,
     REST,
@@ -123,7 +133,26 @@ def _displacement(buf, I, F, S, update):
 
 
 @numba.njit(nogil=True)
-def _slow_checks(buf, I, F, S, mode, step):
+def _depths(cf, ci, ncon, I, S):
+    """Each part's deepest penetration into the ground or the cube in the current contacts, m,
+    into S[_S_DEEP] (what the held-interpenetration guard reads)."""
+    deep, geom_part, g_col = I[_S_DEEP], I[_O_GEOMPART], I[_C_GEOM]
+    for p in range(I[_NPARTS]):
+        S[deep + p] = 0.0
+    for i in range(ncon):
+        if ci[i, I[_C_EXCLUDE]] != 0:  # a contact MuJoCo does not turn into forces
+            continue
+        for side in range(2):
+            g, other = ci[i, g_col + side], ci[i, g_col + 1 - side]
+            if g < 0 or other < 0 or I[geom_part + other] >= 0:  # the other side is a part, not the ground or the cube
+                continue
+            p = I[geom_part + g]
+            if p >= 0:
+                S[deep + p] = max(S[deep + p], -cf[i, _C_DIST])
+
+
+@numba.njit(nogil=True)
+def _slow_checks(buf, cf, ci, ncon, I, F, S, mode, step):
     """Energy guards, rest and stillness; returns guard bits and flags."""
     status = 0
     n_cre = I[_NCRE]
@@ -168,9 +197,21 @@ def _slow_checks(buf, I, F, S, mode, step):
         S[_PEAK] = max(S[_PEAK], rise)
         if rise > F[_BALANCE] + F[_FRACTION] * abs(S[motor + c]) / F[cmass + c]:
             status |= ENERGY_LEAK << (8 * c)
+    # the constraint audit (world.guards): the net work contacts and limits did on a creature so
+    # far, while their net work on the whole world is as large
+    cwork = I[_S_CWORK]
+    world = S[cwork + n_cre]
+    for c in range(n_cre):
+        world += S[cwork + c]
+    for c in range(n_cre):
+        net = min(S[cwork + c], world) / F[cmass + c]
+        S[_CPEAK] = max(S[_CPEAK], net)
+        if net > F[_PUMP]:
+            status |= PUMPED << (8 * c)
     # held interpenetration: one part deeper than max_penetration into the ground or the cube
-    # (as the last step's contacts had it, world.sensors) at two slow checks in a row. By part:
-    # two parts each in a passing impact at the two checks hold nothing.
+    # at two slow checks in a row. By part: two parts each in a passing impact at the two
+    # checks hold nothing.
+    _depths(cf, ci, ncon, I, S)
     deep, held, parts = I[_S_DEEP], I[_S_HELD], I[_O_PARTS]
     for p in range(I[_NPARTS]):
         if S[deep + p] > F[_MAXDEPTH]:
@@ -208,8 +249,10 @@ def _part_speeds(buf, I, F):
 
 
 @numba.njit(nogil=True)
-def check(buf, I, F, S, mode, step):
-    """Guards on the current state (after mj_step1); guard bits and flags."""
+def check(buf, cf, ci, ncon, I, F, S, mode, step):
+    """Guards on the current state (after the step's position and velocity stages); guard bits
+    and flags. The slow checks run every `interval` brain updates (`interval` x `_SUBSTEPS`
+    physics steps), so that their period in simulated time does not depend on the timestep."""
     status = 0
     cre, qpos, qvel = I[_O_CRE], I[_B_QPOS], I[_B_QVEL]
     for c in range(I[_NCRE]):
@@ -218,7 +261,7 @@ def check(buf, I, F, S, mode, step):
         bits = _motion_status(buf, qpos + I[row + _K_Q0], qpos + I[row + _K_Q1], v0, v1, F[_MAXSPEED], F[_MAXSPIN])
         status |= bits << (8 * c)
     status |= _part_speeds(buf, I, F)
-    if mode != REPEL and step % I[_INTERVAL] == 0:
-        status |= _slow_checks(buf, I, F, S, mode, step)
+    if mode != REPEL and step % (I[_INTERVAL] * I[_SUBSTEPS]) == 0:
+        status |= _slow_checks(buf, cf, ci, ncon, I, F, S, mode, step)
     return status
 

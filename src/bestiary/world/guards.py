@@ -28,13 +28,22 @@ Every `interval` steps:
   `integrator_drift` by the energy projection (world.drift), so the balance catches the
   others. Applied forces (xfrc_applied, qfrc_applied) are no honest source: energy through
   them is a leak;
+- contest: the constraint audit. Contacts and joint limits are soft springs and dampers: they
+  give back no more than they took, so their net work on a creature since the contest began
+  (world.energy `work`) may not exceed `constraint_tolerance` J per kg while their net work on
+  the whole world (both creatures and the cube) is as large. The world's total keeps an honest
+  exchange apart: a creature shoved by its opponent gains through a contact what the opponent
+  loses through it. The energy balance credits constraints as honest, so energy pumped through
+  them (a motor chattering against the ground, a light limb hammering its joint limit) is this
+  guard's to find;
 - contest: held interpenetration. The same part deeper than `max_penetration` into the ground
   or the cube at two slow checks in a row. MuJoCo's contacts are soft: an impact sinks a part by
   up to v x 4 ms for a few steps, which is allowed, also when two parts of a pounding creature
   happen to be in impacts at the two checks; a part held that deep is not.
 
-MuJoCo's warning counters (bad qacc etc.) are checked by the compiled loop after every
-mj_step1 and mj_step2; a raised warning stops the phase (`warning_reason` names it).
+MuJoCo's warning counters (bad qacc etc.) are checked by the compiled loop after every step's
+position and velocity stages and after mj_step2; a raised warning stops the phase
+(`warning_reason` names it).
 
 Energies as MuJoCo counts them: kinetic 1/2 m v^2 + 1/2 w.I w of each body (from cvel) plus
 1/2 a qdot^2 of each motor rotor (armature), potential m g z of each body's centre of mass;
@@ -56,6 +65,7 @@ TOO_ENERGETIC = 8
 ENERGY_LEAK = 16
 PASSIVE_LEAK = 32
 TOO_DEEP = 64
+PUMPED = 128
 
 # A loop result holds creature c's guard bits at bits 8c..8c+7 (world.loop.Ticker.bits)
 BITS_PER_CREATURE = 8
@@ -69,6 +79,7 @@ _REASONS = {
     ENERGY_LEAK: "energy leak (gained more energy than its motors supplied)",
     PASSIVE_LEAK: "energy leak (passive creature gained energy)",
     TOO_DEEP: "held interpenetration (a part stayed deeper than max_penetration in the ground or the cube)",
+    PUMPED: "energy pumped through contacts or joint limits",
 }
 
 

@@ -1,18 +1,21 @@
 """The simulation loop: sensors, brains, motors and guards around MuJoCo's step, compiled.
 
 `Ticker` runs the physics steps of a phase for the creatures (and cube) of one model. One
-physics step is: mj_step1 (kinematics and collisions of the current state), the momentum
-projection (world.momentum), the guards (world.guard_checks), and in ACTIVE mode the energy
-projection (world.drift), the sensors (world.sensors), each brain's step (two
-substeps) and effectors -> data.ctrl (MuJoCo clamps them to [-1, 1], so the torque never exceeds
-the motor's strength); then mj_step2 (forces, constraint solver, integration), the step's
-external impulses (world.momentum), the work of its honest forces (world.energy) and of all its
-forces (world.drift) are booked. Apart from the projections, mj_step1 and mj_step2 are exactly
-mj_step; the split lets the brain sense the current state and act on it within the
-same step. MuJoCo's warning counters are read after each of them.
+physics step is MuJoCo's step cut into its stages (`_stages`): the position stage
+(mj_fwdPosition: kinematics, collisions, the constraints), the momentum projection
+(world.momentum) and in ACTIVE mode the energy projection (world.drift) onto the velocities,
+the velocity stage (mj_fwdVelocity: so the contact solver, the damping and the bias forces see
+the projected velocities), the guards (world.guard_checks); then in ACTIVE mode, every
+`substeps` physics steps, the sensors (world.sensors) and each brain's update (two substeps of
+the brains' clock, `ContestConfig.control_timestep`), and at every step the motors'
+activation (world.activation) -> data.ctrl; then mj_step2 (forces, constraint solver,
+integration), the step's external impulses (world.momentum), the work of its honest forces and
+constraints (world.energy) and of all its forces (world.drift) are booked. Without the
+projections the stages are exactly mj_step (tests/world/test_clock.py). MuJoCo's warning
+counters are read after the stages and after mj_step2.
 
 Speed (the headline figure of benchmarks/contest.py): the whole loop runs compiled. numba
-calls MuJoCo's C functions directly and reads mjData through views of its memory (world.mjdata)
+calls MuJoCo's C functions by address (world.mjdata) and reads mjData through views of its memory
 and the model through the tables of world.tables; the brains step inside the loop through
 bestiary.brain's compiled kernel. Python runs only between phases and, when a caller watches
 or records, between frames.
@@ -44,22 +47,20 @@ from bestiary import brain as _brain_module
 from bestiary.brain import Brain
 from bestiary.brain import step_kernel as _brain_step  # the brain's compiled kernel
 from bestiary.genome.model import SENSORS_PER_PART
-from bestiary.world import drift, energy, guard_checks, guards, mjdata, momentum, sensors, tables
-from bestiary.world.build import CreatureIndex
+from bestiary.world import activation, drift, energy, guard_checks, guards, mjdata, momentum, sensors, tables
+from bestiary.world.build import ACTIVATION_TIMECONST, CreatureIndex
 from bestiary.world.guards import ALL_BITS, BITS_PER_CREATURE, GuardConfig
 from bestiary.world.tables import (
-    _B_CTRL,
-    _DT,
-    _K_A0,
-    _K_A1,
-    _K_EFF,
-    _KCOLS,
+    _CONTROL_DT,
+    _CPEAK,
     _NCRE,
-    _O_CRE,
     _PEAK,
+    _PROJECT,
+    _S_CWORK,
     _S_KIN,
     _S_POT,
     _S_SHED,
+    _SUBSTEPS,
     ACTIVE,
     PASSIVE,
     REPEL,
@@ -72,7 +73,7 @@ __all__ = ["ACTIVE", "PASSIVE", "REPEL", "REST", "STILL", "WARNED", "Ticker"]
 
 # every module whose compiled code or constants the entries hold (this one is numba's own key)
 COMPILED_MODULES: tuple[ModuleType, ...] = (_brain_module, guards, tables, mjdata, sensors, energy, momentum, drift,
-                                            guard_checks)
+                                            guard_checks, activation)
 
 
 def source_tag(modules: Sequence[ModuleType]) -> str:
@@ -89,40 +90,30 @@ def _make_entries(tag: str):
     docstring; referencing `tag` makes it a closure variable of each)."""
 
     @numba.njit(cache=True)
-    def advance(step1, step2, mulM, model, data, ncon, warn, buf, cf, ci, I, F, S, tmp, vel, fa, ia, fb, ib,
+    def advance(fns, model, data, ncon, warn, buf, cf, ci, I, F, S, tmp, vel, fa, ia, fb, ib,
                 mode, step0, n, stop, final):  # fmt: skip
         if len(tag) == 0:
             return 0, 0
         halt = ALL_BITS | stop
-        dt = F[_DT]
-        cre, ctrl = I[_O_CRE], I[_B_CTRL]
+        cdt, substeps = F[_CONTROL_DT], I[_SUBSTEPS]
         if mode == ACTIVE and step0 > 0:
             drift.keep(buf, I, S, vel, True)  # the state as the last call left it, or the drift's books close
         result, done = 0, n
         for k in range(n):
-            step1(model, data)
-            if mjdata.warned(warn):
-                result, done = WARNED, k
-                break
-            momentum.conserve(buf, I, F, S, step0 + k, tmp)
-            if mode == ACTIVE:
-                drift.correct(buf, I, F, S, tmp, step0 + k)  # before the guards: they see what is kept
-            status = guard_checks.check(buf, I, F, S, mode, step0 + k)
+            step = step0 + k
+            status = _stages(fns, model, data, ncon, warn, buf, cf, ci, I, F, S, tmp, mode, step)
             if status & halt:
                 result, done = status, k
                 break
             if mode == ACTIVE:
-                sensors.sense(buf, cf, ci, ncon[0], I, S, fa, fb)
-                for c in range(I[_NCRE]):
-                    f, ints = (fa, ia) if c == 0 else (fb, ib)
-                    _brain_step(f, ints, dt)
-                    row = cre + _KCOLS * c
-                    a0, eff = I[row + _K_A0], I[row + _K_EFF]
-                    for j in range(I[row + _K_A1] - a0):
-                        buf[ctrl + a0 + j] = f[eff + j]
+                if step % substeps == 0:  # the brains' clock: every `substeps` physics steps
+                    sensors.sense(buf, cf, ci, ncon[0], I, S, fa, fb)
+                    for c in range(I[_NCRE]):
+                        _brain_step(fa if c == 0 else fb, ia if c == 0 else ib, cdt)
+                activation.drive(buf, I, F, S, fa, fb)
             if mode != REPEL:
                 energy.start_velocities(buf, I, vel)
-            step2(model, data)
+            mjdata.call2(fns[mjdata.FN_STEP2], model, data)
             if mjdata.warned(warn):
                 result, done = WARNED, k + 1
                 break
@@ -130,16 +121,9 @@ def _make_entries(tag: str):
             if mode != REPEL:
                 energy.work(buf, I, F, S, vel)
             if mode == ACTIVE:
-                drift.book(mulM, model, data, buf, I, F, S, vel)
+                drift.book(fns[mjdata.FN_MULM], model, data, buf, I, F, S, vel)
         if final and done == n and result == 0:
-            step1(model, data)  # the final state's kinematics, for its guards
-            if mjdata.warned(warn):
-                result = WARNED
-            else:
-                momentum.conserve(buf, I, F, S, step0 + n, tmp)
-                if mode == ACTIVE:
-                    drift.correct(buf, I, F, S, tmp, step0 + n)
-                result = guard_checks.check(buf, I, F, S, mode, step0 + n)
+            result = _stages(fns, model, data, ncon, warn, buf, cf, ci, I, F, S, tmp, mode, step0 + n)  # its guards
         if mode == ACTIVE:
             drift.keep(buf, I, S, vel, False)
         return result, done
@@ -151,6 +135,30 @@ def _make_entries(tag: str):
         return energy.energy(buf, I, F, S)
 
     return advance, world_energy
+
+
+@numba.njit(nogil=True)
+def _stages(fns, model, data, ncon, warn, buf, cf, ci, I, F, S, tmp, mode, step):
+    """The first half of a physics step, and the guards on what it computed: MuJoCo's position
+    stage, the projections (world.momentum, world.drift) onto the velocities, then MuJoCo's
+    velocity stage, which therefore sees the projected velocities (the contact solver's reference,
+    damping and bias forces). mj_step1 is these stages without the projections. Guard bits and
+    flags (WARNED for a MuJoCo warning)."""
+    mjdata.call2(fns[mjdata.FN_CHECKPOS], model, data)
+    mjdata.call2(fns[mjdata.FN_CHECKVEL], model, data)
+    mjdata.call2(fns[mjdata.FN_FWDPOSITION], model, data)
+    if mjdata.warned(warn):
+        return WARNED
+    if I[_PROJECT] != 0:
+        mjdata.call2(fns[mjdata.FN_COMVEL], model, data)  # the bodies' velocities, for the momenta
+        momentum.conserve(buf, I, F, S, step, tmp)
+        if mode == ACTIVE and I[_PROJECT] & 2:
+            mjdata.call2(fns[mjdata.FN_COMVEL], model, data)  # those of the projected velocities
+            drift.correct(buf, I, F, S, tmp, step)
+    mjdata.call2(fns[mjdata.FN_FWDVELOCITY], model, data)
+    if mjdata.warned(warn):
+        return WARNED
+    return guard_checks.check(buf, cf, ci, ncon[0], I, F, S, mode, step)
 
 
 _advance, _energy = _make_entries(source_tag(COMPILED_MODULES))
@@ -200,6 +208,8 @@ class Ticker:
         relax_settle: float = 0.2,
         conserve_momentum: bool = True,
         conserve_energy: bool = True,
+        substeps: int = 1,
+        activation_timeconst: float = ACTIVATION_TIMECONST,
     ) -> None:
         if not 1 <= len(creatures) <= 2 or len(brains) != len(creatures):
             raise ValueError("creatures: one or two, with one brain each")
@@ -217,7 +227,7 @@ class Ticker:
         self.creatures = tuple(creatures)
         self.buf, offsets = mjdata.buffer_view(data, tables.BUFFER_FIELDS)
         self.cf, self.ci, columns = mjdata.contact_views(data)
-        if mjdata.STEPS is None:
+        if mjdata.FUNCTIONS is None:
             raise RuntimeError(f"cannot load MuJoCo's library from {os.path.dirname(mujoco.__file__)}")
         struct = mjdata.struct_views(data)
         if struct is None:
@@ -227,7 +237,8 @@ class Ticker:
         (self.fa, self.ia, _, _), (self.fb, self.ib, _, _) = arrays[0], arrays[1]
         self.I, self.F, self.S = tables.pack(
             model, creatures, [(a[2], a[3]) for a in arrays[: len(creatures)]], cube_body, guard, offsets, columns,
-            still_distance, still_seconds, relax_rest, relax_settle, conserve_momentum, conserve_energy)  # fmt: skip
+            still_distance, still_seconds, relax_rest, relax_settle, conserve_momentum, conserve_energy, substeps,
+            activation_timeconst)  # fmt: skip
         self._tmp = np.zeros(15)  # scratch of the momentum projection
         # the joint velocities at a step's start (world.energy.work), then world.drift's scratch
         # and its copy of the state a call left
@@ -244,6 +255,17 @@ class Ticker:
         phase came to the guard."""
         return float(self.S[_PEAK])
 
+    def constraint_work(self) -> np.ndarray:
+        """The net work contacts and joint limits did on each creature in the phase so far, J
+        (negative: they took energy out, as contacts and limits do)."""
+        at = self.I[_S_CWORK]
+        return self.S[at : at + len(self.creatures)].copy()
+
+    def pump_peak(self) -> float:
+        """The constraint audit's largest net work in the phase so far, J per kg (world.guards):
+        how close the phase came to `constraint_tolerance`."""
+        return float(self.S[_CPEAK])
+
     def drift_shed(self) -> np.ndarray:
         """The kinetic energy each creature's energy projection has removed in the phase so far, J
         (world.drift): the integrator's own energy error, taken back."""
@@ -253,7 +275,7 @@ class Ticker:
     def advance(self, mode: int, step0: int, n: int, stop: int = 0, final: bool = False) -> tuple[int, int]:
         """Run up to n physics steps (class docstring); (result, steps taken)."""
         ncon, warn = self._struct
-        result, done = _advance(*mjdata.STEPS, self.model._address, self.data._address, ncon, warn,
+        result, done = _advance(mjdata.FUNCTIONS, self.model._address, self.data._address, ncon, warn,
                                 self.buf, self.cf, self.ci, self.I, self.F, self.S, self._tmp, self._vel, self.fa, self.ia,
                                 self.fb, self.ib, mode, step0, n, stop, final)  # fmt: skip
         return int(result), int(done)

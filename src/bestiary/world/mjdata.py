@@ -1,4 +1,4 @@
-"""Raw access to MuJoCo from compiled code: mjData's memory as numpy views, and mj_step1/mj_step2.
+"""Raw access to MuJoCo from compiled code: mjData's memory as numpy views, and the step's stages.
 
 The compiled loop (world.loop) runs without Python between steps, so it reads and writes mjData
 through views of its memory and calls MuJoCo's C step functions itself:
@@ -9,8 +9,10 @@ through views of its memory and calls MuJoCo's C step functions itself:
   them (d->contact = d->arena);
 - `struct_views`: ncon and the warning counters, through views of the mjData struct, located
   from the bindings' own arrays and verified by test writes;
-- `STEPS`: ctypes handles of mj_step1, mj_step2 and mj_mulM (M v, for world.drift), from the
-  library the bindings loaded.
+- `FUNCTIONS`: the addresses of the MuJoCo functions the loop calls (the stages of a step, and
+  mj_mulM, M v, for world.drift), from the library the bindings loaded, which compiled code
+  calls through `call2` and `call4`. Addresses, not ctypes handles: numba types a ctypes
+  argument in Python on every call (half a millisecond a call), an integer array in C.
 
 This is why `mujoco` is pinned to one minor version (4.1, pyproject.toml): the struct layout is checked at
 start-up (a `Ticker` refuses a layout it cannot verify), and moving the pin needs the tests of
@@ -29,6 +31,9 @@ from collections.abc import Sequence
 import mujoco
 import numba
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
 
 
 @numba.njit(nogil=True, inline="always")
@@ -48,9 +53,13 @@ def warned(warn):
     return False
 
 
-def _load_steps():
-    """ctypes handles of mj_step1, mj_step2 and mj_mulM from the MuJoCo library the bindings
-    use, or None."""
+# The MuJoCo functions of FUNCTIONS, in order (their slots in it)
+FUNCTION_NAMES = ("mj_checkPos", "mj_checkVel", "mj_fwdPosition", "mj_comVel", "mj_fwdVelocity", "mj_step2", "mj_mulM")
+FN_CHECKPOS, FN_CHECKVEL, FN_FWDPOSITION, FN_COMVEL, FN_FWDVELOCITY, FN_STEP2, FN_MULM = range(len(FUNCTION_NAMES))
+
+
+def _load_functions() -> np.ndarray | None:
+    """The addresses of FUNCTION_NAMES in the MuJoCo library the bindings use, or None."""
     folder = os.path.dirname(mujoco.__file__)
     for pattern in ("libmujoco.so*", "libmujoco*.dylib", "mujoco.dll"):
         for path in sorted(glob.glob(os.path.join(folder, pattern))):
@@ -58,17 +67,45 @@ def _load_steps():
                 lib = ctypes.CDLL(path)
             except OSError:
                 continue
-            steps = []
-            for name, n_args in (("mj_step1", 2), ("mj_step2", 2), ("mj_mulM", 4)):
-                fn = getattr(lib, name)
-                fn.argtypes = [ctypes.c_void_p] * n_args
-                fn.restype = None
-                steps.append(fn)
-            return tuple(steps)
+            addresses = [ctypes.cast(getattr(lib, name), ctypes.c_void_p).value for name in FUNCTION_NAMES]
+            return np.array(addresses, dtype=np.int64)
     return None
 
 
-STEPS = _load_steps()
+FUNCTIONS = _load_functions()
+
+
+@intrinsic
+def call2(typingctx, fn, a, b):
+    """Call the C function at address `fn` with two pointer arguments (addresses)."""
+    if not all(isinstance(t, types.Integer) for t in (fn, a, b)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        return _call(context, builder, args)
+
+    return types.void(fn, a, b), codegen
+
+
+@intrinsic
+def call4(typingctx, fn, a, b, c, d):
+    """Call the C function at address `fn` with four pointer arguments (addresses)."""
+    if not all(isinstance(t, types.Integer) for t in (fn, a, b, c, d)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        return _call(context, builder, args)
+
+    return types.void(fn, a, b, c, d), codegen
+
+
+def _call(context, builder, args):
+    """LLVM: call args[0] as void f(void*, ...) with the remaining arguments as pointers."""
+    pointer = ir.IntType(8).as_pointer()
+    function = ir.FunctionType(ir.VoidType(), [pointer] * (len(args) - 1))
+    target = builder.inttoptr(args[0], function.as_pointer())
+    builder.call(target, [builder.inttoptr(a, pointer) for a in args[1:]])
+    return context.get_dummy_value()
 
 
 def quiet_mujoco() -> None:

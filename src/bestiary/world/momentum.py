@@ -5,10 +5,11 @@ motors reversing make a free creature drift, by up to metres per second: interna
 move its centre of mass. Each creature therefore keeps a reference linear momentum, angular
 momentum about its centre of mass, and centre-of-mass position. After every step the reference
 gains the external impulse (`external`: on the root's free joint the generalized forces of
-internal pairs cancel, so those rows are the external force and torque), and at the next
-mj_step1 the root's velocity, then its position, are corrected onto the reference (`conserve`).
-The step's kinematics stay those computed before the correction (a shift well under a
-millimetre). `Ticker(conserve_momentum=False)` turns it off, for audits. (world.drift does the
+internal pairs cancel, so those rows are the external force and torque), and after the next
+step's position stage the root's velocity, then its position, are corrected onto the reference
+(`conserve`), before the velocity stage computes what depends on the velocities (the contact
+solver's reference among them: world.loop._stages). The step's kinematics stay those computed
+before the position's correction (a shift well under a millimetre). `Ticker(conserve_momentum=False)` turns it off, for audits. (world.drift does the
 same for the integrator's energy error.)
 
 Compiled code of the loop (world.loop: how it is compiled and cached).
@@ -54,7 +55,7 @@ from bestiary.world.tables import (
 def momenta(buf, I, F, c, out):
     """Creature c's linear momentum (kg m/s), angular momentum about its centre of mass
     (kg m^2/s) and inertia tensor about it (row-major) into out[0:3], out[3:6], out[6:15];
-    from the current kinematics and velocities (after mj_step1)."""
+    from the current kinematics and the bodies' velocities (cvel)."""
     cvel, xipos, ximat, subcom = I[_B_CVEL], I[_B_XIPOS], I[_B_XIMAT], I[_B_SUBCOM]
     owner, bmass, binertia = I[_O_OWNER], I[_F_BMASS], I[_F_BINERTIA]
     root = I[I[_O_CRE] + _KCOLS * c + _K_ROOT]
@@ -111,7 +112,7 @@ def solve3(a, b, c, d, e, f, det, x, y, z):
 
 @numba.njit(nogil=True)
 def conserve(buf, I, F, S, step, tmp):
-    """Momentum projection, after mj_step1: internal forces cannot move a centre of mass.
+    """Momentum projection, after the position stage: internal forces cannot move a centre of mass.
 
     At step 0 each creature's momenta become the reference. Later the reference has grown by
     the external impulses of every step (`external`), and the root's velocity is corrected so

@@ -33,7 +33,6 @@ from bestiary.world.tables import (
     _B_SUBCOM,
     _B_XMAT,
     _B_XPOS,
-    _C_DIST,
     _C_EXCLUDE,
     _C_FRAME,
     _C_GEOM,
@@ -51,7 +50,6 @@ from bestiary.world.tables import (
     _P_Q,
     _P_ROW,
     _PCOLS,
-    _S_DEEP,
     _S_TOUCH,
 )  # fmt: skip
 
@@ -114,11 +112,9 @@ def sense(buf, cf, ci, ncon, I, S, fa, fb):
     n_parts = I[_NPARTS]
     xpos, xmat, qpos, subcom = I[_B_XPOS], I[_B_XMAT], I[_B_QPOS], I[_B_SUBCOM]
     parts, geom_part, cre, cube = I[_O_PARTS], I[_O_GEOMPART], I[_O_CRE], I[_CUBE]
-    touch, deep = I[_S_TOUCH], I[_S_DEEP]
+    touch = I[_S_TOUCH]
     for k in range(6 * n_parts):
         S[touch + k] = -1.0
-    for p in range(n_parts):
-        S[deep + p] = 0.0
     g_col, x_col, f_col = I[_C_GEOM], I[_C_EXCLUDE], I[_C_FRAME]
     for i in range(ncon):
         if ci[i, x_col] != 0:  # a contact MuJoCo does not turn into forces
@@ -132,9 +128,6 @@ def sense(buf, cf, ci, ncon, I, S, fa, fb):
             if p < 0:
                 continue
             row = parts + _PCOLS * p
-            other = ci[i, g_col + 1 - side]
-            if other >= 0 and I[geom_part + other] < 0:  # the ground or the cube: how deep (guard_checks)
-                S[deep + p] = max(S[deep + p], -cf[i, _C_DIST])
             sign = 1.0 if side == 0 else -1.0
             r = xmat + 9 * I[row + _P_BODY]
             face = _face(buf, r, sign * nx, sign * ny, sign * nz, I[row + _P_MIRROR] != 0)

@@ -35,15 +35,15 @@ WARNED = REST << 2  # MuJoCo raised a warning (see guards.warning_reason)
 
 # int table header: sizes, then offsets into mjData's buffer view, contact columns, and where
 # each sub-table starts in the int table (_O_), float table (_F_) and state array (_S_)
-(_NPARTS, _NCRE, _NBODY, _NV, _CUBE, _INTERVAL, _STILL_STEPS, _SETTLE,
+(_NPARTS, _NCRE, _NBODY, _NV, _CUBE, _INTERVAL, _STILL_STEPS, _SETTLE, _SUBSTEPS, _NOTHER,
  _B_QPOS, _B_QVEL, _B_XPOS, _B_XMAT, _B_SUBCOM, _B_QFRC, _B_CTRL, _B_XIPOS, _B_XIMAT, _B_CVEL,
  _B_QCON, _B_QAPP, _B_XFRC, _B_QPAS, _B_QDMP, _B_QBIAS,
  _C_GEOM, _C_EXCLUDE, _C_FRAME,
- _O_PARTS, _O_GEOMPART, _O_CRE, _O_OWNER, _O_ROOTID,
+ _O_PARTS, _O_GEOMPART, _O_CRE, _O_OWNER, _O_ROOTID, _O_OTHER,
  _F_BMASS, _F_BINERTIA, _F_HALF, _F_CMASS, _F_ARMATURE, _F_DAMPING, _F_REACH,
  _S_WORK, _S_MOTOR, _S_OWN0, _S_KIN, _S_POT, _S_QUIET, _S_ANCHOR, _S_TOUCH, _S_MOM, _S_LOW, _S_DEEP, _S_HELD,
- _S_INTEG, _S_XLOW, _S_SHED,
- _PROJECT, _IHEADER) = range(56)  # fmt: skip
+ _S_INTEG, _S_XLOW, _S_SHED, _S_ACT, _S_CWORK,
+ _PROJECT, _IHEADER) = range(61)  # fmt: skip
 _C_DIST = 0  # the contact view's column of `dist` (world.mjdata.contact_views starts at it)
 # part table columns
 _P_BODY, _P_CRE, _P_ROW, _P_MIRROR, _P_Q, _PCOLS = 0, 1, 2, 3, 4, 7
@@ -51,9 +51,10 @@ _P_BODY, _P_CRE, _P_ROW, _P_MIRROR, _P_Q, _PCOLS = 0, 1, 2, 3, 4, 7
 _K_Q0, _K_Q1, _K_V0, _K_V1, _K_A0, _K_A1, _K_OPP, _K_SENS, _K_EFF, _K_ROOT, _KCOLS = range(11)
 # float table header
 (_DT, _MAXSPEED, _MAXSPIN, _MAXKIN, _PASSIVE, _BALANCE, _FRACTION, _STILL, _REST, _GRAVITY,
- _GRAVITY_NOW, _MAXDEPTH, _DRIFT, _FHEADER) = range(14)  # fmt: skip
+ _GRAVITY_NOW, _MAXDEPTH, _DRIFT, _CONTROL_DT, _ACT_KEEP, _ACT_MEAN, _PUMP, _FHEADER) = range(18)  # fmt: skip
 # state header
-_ANCHOR_STEP, _PEAK, _OUTSIDE, _SHEADER = 0, 1, 2, 3  # _OUTSIDE: world.drift.compare
+# _OUTSIDE: world.drift.keep; _CPEAK: the constraint audit's largest net work, J/kg (world.guard_checks)
+_ANCHOR_STEP, _PEAK, _OUTSIDE, _CPEAK, _SHEADER = 0, 1, 2, 3, 4
 
 # the mjData arrays of the flat buffer view, in the order of the _B_ slots
 BUFFER_FIELDS = ("qpos", "qvel", "xpos", "xmat", "subtree_com", "qfrc_actuator", "ctrl", "xipos",
@@ -75,8 +76,13 @@ def pack(
     relax_settle: float,
     conserve_momentum: bool,
     conserve_energy: bool,
+    substeps: int,
+    activation_timeconst: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The tables (I, F, S) of one model's creatures (one or two, checked by the caller).
+
+    substeps: physics steps per brain update (the brain's clock is substeps x the model's
+    timestep); activation_timeconst: the effectors' first-order activation, s (0: none).
 
     brain_slots[c]: where creature c's sensors and effectors start in its brain's float buffer;
     offsets: each BUFFER_FIELDS array's offset in the flat view of mjData's buffer; columns:
@@ -102,20 +108,28 @@ def pack(
             # every geom of a part's body (its box and any proxy) senses for that part
             geom_part[model.body_geomadr[b] : model.body_geomadr[b] + model.body_geomnum[b]] = first + i
 
+    # the DOFs of moving bodies no creature owns (the cube): the constraint audit counts them in
+    # the world's total (guard_checks)
+    mine = np.zeros(model.nv, bool)
+    for c in creatures:
+        mine[c.dofs] = True
+    other_dofs = np.flatnonzero(~mine).astype(np.int64)
     sections_i = [np.array(parts, np.int64).ravel(), geom_part, np.array(table, np.int64).ravel(),
-                  owner, model.body_rootid.astype(np.int64)]  # fmt: skip
+                  owner, model.body_rootid.astype(np.int64), other_dofs]  # fmt: skip
     header = np.zeros(_IHEADER, np.int64)
     header[_NPARTS], header[_NCRE], header[_NBODY], header[_NV] = n_parts, n_cre, model.nbody, model.nv
     header[_CUBE] = max(int(cube_body), -1)  # -1: no first photosensor target, it reads zeros
     header[_INTERVAL] = guard.interval
     header[_PROJECT] = int(conserve_momentum) | 2 * int(conserve_energy)  # world.momentum, world.drift
     header[_STILL_STEPS] = round(still_seconds / dt)
-    header[_SETTLE] = max(1, int(np.ceil(relax_settle / (guard.interval * dt))))
+    header[_SUBSTEPS] = substeps
+    header[_NOTHER] = len(other_dofs)
+    header[_SETTLE] = max(1, int(np.ceil(relax_settle / (guard.interval * substeps * dt))))
     for slot, name in zip(range(_B_QPOS, _B_QBIAS + 1), BUFFER_FIELDS):
         header[slot] = offsets[name]
     header[_C_GEOM], header[_C_EXCLUDE], header[_C_FRAME] = columns["geom"], columns["exclude"], columns["frame"]
     at = _IHEADER
-    for slot, section in zip(range(_O_PARTS, _O_ROOTID + 1), sections_i):
+    for slot, section in zip(range(_O_PARTS, _O_OTHER + 1), sections_i):
         header[slot] = at
         at += len(section)
 
@@ -130,16 +144,23 @@ def pack(
     f_head[_STILL], f_head[_REST] = still_distance, relax_rest
     f_head[_MAXDEPTH] = guard.max_penetration
     f_head[_DRIFT] = guard.integrator_drift
+    f_head[_PUMP] = guard.constraint_tolerance
+    f_head[_CONTROL_DT] = substeps * dt
+    if activation_timeconst > 0.0:  # the exact first-order filter over one step: kept share, and its mean
+        keep = float(np.exp(-dt / activation_timeconst))
+        f_head[_ACT_KEEP], f_head[_ACT_MEAN] = keep, activation_timeconst / dt * (1.0 - keep)
     f_head[_GRAVITY] = f_head[_GRAVITY_NOW] = -float(model.opt.gravity[2])
     at_f = _FHEADER
     for slot, section in zip(range(_F_BMASS, _F_REACH + 1), sections_f):
         header[slot] = at_f
         at_f += len(section)
 
-    # LOW, then DEEP and HELD per part (the held-interpenetration guard follows parts), then INTEG, XLOW, SHED
-    sizes = [n_cre] * 6 + [24 * n_parts, 6 * n_parts, 9 * n_cre] + [n_cre] + [n_parts] * 2 + [n_cre] * 3
+    # LOW, then DEEP and HELD per part (the held-interpenetration guard follows parts), then INTEG,
+    # XLOW, SHED, ACT per actuator (the effectors' activations) and CWORK (the constraints' work
+    # on each creature, then on the other moving bodies)
+    sizes = [n_cre] * 6 + [24 * n_parts, 6 * n_parts, 9 * n_cre] + [n_cre] + [n_parts] * 2 + [n_cre] * 3 + [model.nu, n_cre + 1]
     at_s = _SHEADER
-    for slot, size in zip(range(_S_WORK, _S_SHED + 1), sizes):
+    for slot, size in zip(range(_S_WORK, _S_CWORK + 1), sizes):
         header[slot] = at_s
         at_s += size
     return np.concatenate([header, *sections_i]), np.concatenate([f_head, *sections_f]), np.zeros(at_s)
