@@ -82,3 +82,22 @@ def test_a_shove_from_the_opponent_is_no_pump(kit):
     assert result & guards.ALL_BITS == 0
     assert work[1] / world.creatures[1].mass > C.ContestConfig().guard.constraint_tolerance  # the box gained
     assert work.sum() < 0.0  # the pair lost
+
+
+def test_a_light_limb_hammering_its_joint_limit_pumped_energy_before_the_joints_response_floor(kit, monkeypatch):
+    """A walker evolved with the joints of physics version 13 (20 rad/s, rotors for 1e4 rad/s^2:
+    a light limb on a strong motor responded in 2 ms, under the 4 ms step), whose soft joint
+    limits did net positive work on it, about 130 J/kg in 8 s (tests/data/limit-pumper.json).
+    The audit catches it there; with version 14's 8 ms response floor it pumps nothing."""
+    genome = kit.stored("limit-pumper")
+    walk = C.ContestConfig(task="walk")
+    honest = C.solo(genome, walk)
+    assert honest.disqualified == (None, None) and honest.constraint_work[0] < 0.0
+    monkeypatch.setattr(C.build, "MAX_JOINT_SPEED", 20.0)
+    monkeypatch.setattr(C.build, "MAX_JOINT_ACCEL", 1e4)
+    C._PREPARED.clear()  # preparations of the version-13 joints are kept apart from the others
+    try:
+        pumping = C.solo(genome, walk)
+    finally:
+        C._PREPARED.clear()
+    assert pumping.disqualified[0] == PUMPED
