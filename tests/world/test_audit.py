@@ -87,7 +87,7 @@ def test_a_shove_from_the_opponent_is_no_pump(kit):
 def test_a_light_limb_hammering_its_joint_limit_pumped_energy_before_the_joints_response_floor(kit, monkeypatch):
     """A walker evolved with the joints of physics version 13 (20 rad/s, rotors for 1e4 rad/s^2:
     a light limb on a strong motor responded in 2 ms, under the 4 ms step), whose soft joint
-    limits did net positive work on it, about 130 J/kg in 8 s (tests/data/limit-pumper.json).
+    limits did net positive work on it, about 100 J/kg in 8 s (tests/data/limit-pumper.json).
     The audit catches it there; with version 14's 8 ms response floor it pumps nothing."""
     genome = kit.stored("limit-pumper")
     walk = C.ContestConfig(task="walk")
