@@ -207,9 +207,9 @@ def _cube_float(world: C.Arena) -> None:
 def _of_without_cube(saved):
     """Arena.of, except that an arena of one creature (preparation: repel, relaxation) has no cube."""
 
-    def of(cls, phenotypes, config):
+    def of(cls, phenotypes, config, visual=False):
         if len(phenotypes) != 1:
-            return saved(phenotypes, config)
+            return saved(phenotypes, config, visual)
         task = tasks.get(config.task)
         spec = arena.arena_spec(phenotypes, config.timestep, dataclasses.replace(task.scene, cube=False))
         model = spec.compile()

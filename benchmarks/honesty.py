@@ -108,8 +108,8 @@ def energy(sets: dict, config: C.ContestConfig) -> None:
     worlds = []
     saved = C.Arena.of
 
-    def of(phenotypes, cfg):
-        worlds.append(saved(phenotypes, cfg))
+    def of(phenotypes, cfg, *more):
+        worlds.append(saved(phenotypes, cfg, *more))
         return worlds[-1]
 
     def lift(m, d, step):
@@ -170,8 +170,8 @@ def airborne(sets: dict, config: C.ContestConfig, shortest: float = 0.1) -> None
     worlds = []
     saved = C.Arena.of
 
-    def of(phenotypes, cfg):
-        worlds.append(saved(phenotypes, cfg))
+    def of(phenotypes, cfg, *more):
+        worlds.append(saved(phenotypes, cfg, *more))
         return worlds[-1]
 
     C.Arena.of = of

@@ -213,9 +213,11 @@ class Arena:
     start_com: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # set by `place`
 
     @classmethod
-    def of(cls, phenotypes: tuple[Phenotype, ...], config: ContestConfig) -> Arena:
+    def of(cls, phenotypes: tuple[Phenotype, ...], config: ContestConfig, visual: bool = False) -> Arena:
+        """The arena of these creatures; `visual`: decorated to be drawn (arena.decorate), which
+        changes nothing of the physics."""
         task = tasks.get(config.task)
-        spec = arena.arena_spec(phenotypes, config.timestep, task.scene)
+        spec = arena.arena_spec(phenotypes, config.timestep, task.scene, visual)
         model = spec.compile()
         data = mujoco.MjData(model)
         creatures = tuple(build.index_creature(model, p.body, arena.PREFIXES[k]) for k, p in enumerate(phenotypes))
@@ -425,10 +427,11 @@ def _prepare_alone(creature: Genome | Phenotype, config: ContestConfig) -> Prepa
 
 
 def _prepare(creatures: tuple[Genome | Phenotype, ...], config: ContestConfig, budget: _Budget,
-             reasons: list[str | None]) -> tuple[Arena | None, Ended | None]:  # fmt: skip
+             reasons: list[str | None], visual: bool = False) -> tuple[Arena | None, Ended | None]:  # fmt: skip
     """Preparation of each creature (`prepare`) and placement: (the arena at the start, None),
-    or (None, the ending) with `reasons` filled in for the creatures that are out. The
-    preparations' cost is booked; raises _Cut if it already exceeds the budget."""
+    or (None, the ending) with `reasons` filled in for the creatures that are out; `visual`:
+    an arena to be drawn. The preparations' cost is booked; raises _Cut if it already exceeds
+    the budget."""
     ready = [prepare(c, config) for c in creatures]
     budget.spent += sum(r.cost for r in ready)
     for k, r in enumerate(ready):
@@ -437,7 +440,7 @@ def _prepare(creatures: tuple[Genome | Phenotype, ...], config: ContestConfig, b
         return None, Ended.NOT_VIABLE if any(r.ended is Ended.NOT_VIABLE for r in ready) else Ended.DISQUALIFIED
     if budget.limit is not None and budget.spent > budget.limit:
         raise _Cut
-    world = Arena.of(tuple(cast(Phenotype, r.phenotype) for r in ready), config)  # all entered: developed
+    world = Arena.of(tuple(cast(Phenotype, r.phenotype) for r in ready), config, visual)  # all entered: developed
     for c, r in zip(world.creatures, ready):
         world.data.qpos[c.qpos] = r.qpos
     world.place(config.placement_seed)
@@ -462,12 +465,12 @@ def viability(creature: Genome | Phenotype, config: ContestConfig = ContestConfi
 
 
 def build_arena(a: Genome | Phenotype, b: Genome | Phenotype | None = None,
-                config: ContestConfig = ContestConfig()) -> Arena:  # fmt: skip
+                config: ContestConfig = ContestConfig(), visual: bool = True) -> Arena:  # fmt: skip
     """The arena at the start of a trial of a and b (or of a alone), relaxed and placed:
-    for export (`arena.spec.to_xml()`) or rendering. Raises ValueError with the reasons if a
-    creature cannot enter."""
+    for export (`arena.spec.to_xml()`) or rendering, so decorated to be drawn unless not
+    `visual`. Raises ValueError with the reasons if a creature cannot enter."""
     reasons: list[str | None] = [None, None]
-    world, ended = _prepare((a,) if b is None else (a, b), config, _Budget(None), reasons)
+    world, ended = _prepare((a,) if b is None else (a, b), config, _Budget(None), reasons, visual)
     if world is None:
         raise ValueError("; ".join(f"creature {arena.PREFIXES[k]}: {r}" for k, r in enumerate(reasons) if r))
     return world
@@ -527,8 +530,8 @@ def run_contest(
 
     if problem := tasks.problem(config.task, 1 if solo else 2):
         raise ValueError(f"task: {problem}")
-    try:
-        world, ended = _prepare((a,) if b is None else (a, b), config, budget, reasons)
+    try:  # a recorded contest is drawn: its arena is decorated (the same physics)
+        world, ended = _prepare((a,) if b is None else (a, b), config, budget, reasons, visual=record is not None)
         if world is None:
             return result(ended or Ended.NOT_VIABLE)
         return _contest(world, config, budget, reasons, result, record, on_step)

@@ -10,7 +10,7 @@ from bestiary.world import arena
 
 def creature_xml(phenotype: Phenotype, config: ContestConfig = ContestConfig()) -> str:
     """One creature on the ground in its developed pose (same bodies, joints and motors as in a contest)."""
-    spec = arena.solo_spec(phenotype, config.timestep)
+    spec = arena.solo_spec(phenotype, config.timestep, visual=True)
     spec.compile()
     return spec.to_xml()
 

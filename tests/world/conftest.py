@@ -94,8 +94,8 @@ def played(a, b, config: ContestConfig, on_step=None, worlds: list | None = None
     worlds = [] if worlds is None else worlds
     saved = Arena.of
 
-    def of(phenotypes, cfg):
-        worlds.append(saved(phenotypes, cfg))
+    def of(phenotypes, cfg, *more):
+        worlds.append(saved(phenotypes, cfg, *more))
         return worlds[-1]
 
     Arena.of = of  # type: ignore[method-assign]

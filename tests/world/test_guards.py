@@ -97,8 +97,8 @@ def _tampered(a, b, creature: int, change, config, start: int = 1, worlds: list 
     worlds = [] if worlds is None else worlds
     saved = C.Arena.of
 
-    def of(phenotypes, cfg):
-        worlds.append(saved(phenotypes, cfg))
+    def of(phenotypes, cfg, *more):
+        worlds.append(saved(phenotypes, cfg, *more))
         return worlds[-1]
 
     def on_step(model, data, step):

@@ -81,40 +81,59 @@ def add_cube(spec: mujoco.MjSpec) -> None:
     )
 
 
-def world_spec(timestep: float, scene: Scene = CUBE_SCENE) -> mujoco.MjSpec:
+def world_spec(timestep: float, scene: Scene = CUBE_SCENE, visual: bool = False) -> mujoco.MjSpec:
     """A world without creatures or cube: options (gravity and medium as `scene` has them) and
-    the ground if the scene has one."""
+    the ground if the scene has one; with `visual`, the sky, the sun and the ground's checkers
+    to see it by (`decorate`)."""
     spec = mujoco.MjSpec()
     build.configure(spec, timestep)
     spec.option.gravity = (0.0, 0.0, -scene.gravity)
     spec.option.density, spec.option.viscosity = scene.density, scene.viscosity
     if scene.ground:
         build.add_ground(spec)
-    else:  # nothing physical: a sun and a water-blue sky to see the creature by
-        spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
-                         rgb1=(0.25, 0.5, 0.7), rgb2=(0.02, 0.08, 0.2), width=32, height=192)
-        spec.worldbody.add_light(name="sun", pos=(0.0, 0.0, 8.0), dir=(0.3, 0.2, -1.0), castshadow=False,
-                                 type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=(0.7, 0.7, 0.7))
+    if visual:
+        decorate(spec, scene)
     return spec
 
 
-def solo_spec(phenotype: Phenotype, timestep: float, scene: Scene = CUBE_SCENE) -> mujoco.MjSpec:
+def decorate(spec: mujoco.MjSpec, scene: Scene) -> None:
+    """What a world looks like: a sky, a sun and the ground's checkers (a water-blue sky without
+    ground). Nothing physical: a model without them steps exactly as one with them, and compiles
+    in about two thirds of the time (their textures are generated at compile), so only models
+    that are drawn have them."""
+    if scene.ground:
+        spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+                         rgb1=(0.55, 0.7, 0.85), rgb2=(0.05, 0.08, 0.15), width=32, height=192)
+        spec.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+                         rgb1=(0.52, 0.56, 0.52), rgb2=(0.44, 0.48, 0.44), width=32, height=32)
+        grid = spec.add_material(name="grid", texrepeat=(40.0, 40.0))
+        grid.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "grid"
+        spec.geom("ground").material = "grid"
+    else:
+        spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+                         rgb1=(0.25, 0.5, 0.7), rgb2=(0.02, 0.08, 0.2), width=32, height=192)
+    spec.worldbody.add_light(name="sun", pos=(0.0, 0.0, 8.0), dir=(0.3, 0.2, -1.0), castshadow=False,
+                             type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=(0.7, 0.7, 0.7))
+
+
+def solo_spec(phenotype: Phenotype, timestep: float, scene: Scene = CUBE_SCENE, visual: bool = False) -> mujoco.MjSpec:
     """A creature alone in the scene's world (without the cube) in its developed pose, prefix
     "a" (for export, and to find out which creature MuJoCo refuses to compile)."""
-    spec = world_spec(timestep, scene)
+    spec = world_spec(timestep, scene, visual)
     build.add_creature(spec, phenotype, PREFIXES[0])
     build.choose_jacobian(spec)
     return spec
 
 
-def arena_spec(phenotypes: Sequence[Phenotype], timestep: float, scene: Scene = CUBE_SCENE) -> mujoco.MjSpec:
+def arena_spec(phenotypes: Sequence[Phenotype], timestep: float, scene: Scene = CUBE_SCENE,
+               visual: bool = False) -> mujoco.MjSpec:  # fmt: skip
     """The scene (by default ground and cube) and one or two creatures (prefixes "a", "b") in
-    their developed poses.
+    their developed poses; with `visual`, decorated to be drawn (`decorate`).
 
     The contest uses this one model for every phase (repel, relaxation, contest); poses are
     set through qpos (`placement`, `transform_free`), not in the spec.
     """
-    spec = world_spec(timestep, scene)
+    spec = world_spec(timestep, scene, visual)
     if scene.cube:
         add_cube(spec)
     for k, phenotype in enumerate(phenotypes):

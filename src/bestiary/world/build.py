@@ -207,16 +207,8 @@ def choose_jacobian(spec: mujoco.MjSpec) -> None:
 
 
 def add_ground(spec: mujoco.MjSpec) -> None:
-    """The ground: the plane z = 0 (infinite for collisions), with a sun and a sky to see it by;
-    its contacts are world contacts (`Contacts`)."""
-    spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
-                     rgb1=(0.55, 0.7, 0.85), rgb2=(0.05, 0.08, 0.15), width=32, height=192)
-    spec.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
-                     rgb1=(0.52, 0.56, 0.52), rgb2=(0.44, 0.48, 0.44), width=32, height=32)
-    grid = spec.add_material(name="grid", texrepeat=(40.0, 40.0))
-    grid.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "grid"
-    spec.worldbody.add_light(name="sun", pos=(0.0, 0.0, 8.0), dir=(0.3, 0.2, -1.0), castshadow=False,
-                             type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=(0.7, 0.7, 0.7))
+    """The ground: the plane z = 0 (infinite for collisions); its contacts are world contacts
+    (`Contacts`). What it looks like is world.arena.decorate's."""
     spec.worldbody.add_geom(
         name="ground",
         type=mujoco.mjtGeom.mjGEOM_PLANE,
@@ -224,7 +216,6 @@ def add_ground(spec: mujoco.MjSpec) -> None:
         friction=_FRICTION3,
         contype=_WORLD,
         conaffinity=_ALL,
-        material="grid",
         **CONTACTS.world_geom(),
     )
 
