@@ -19,7 +19,7 @@ from bestiary.contest import Arena, ContestConfig
 from bestiary.develop import develop
 from bestiary.genome.drive import oscillating
 from bestiary.genome.model import JointType
-from bestiary.world import guards
+from bestiary.world import guards, momentum
 from bestiary.world.loop import ACTIVE, Ticker
 
 
@@ -95,3 +95,25 @@ def test_a_creature_in_free_fall_keeps_the_momentum_gravity_gives_it(kit):
     # semi-implicit Euler, as MuJoCo moves a free body: z drops by g dt^2 n (n + 1) / 2
     drop = 9.81 * dt * dt * steps * (steps + 1) / 2
     assert d.subtree_com[c.root] - com0 == pytest.approx([0.0, 0.0, -drop], abs=1e-9)
+
+
+def test_the_projection_corrects_the_bodies_velocities_as_mujoco_would_compute_them(kit):
+    # world.drift reads the bodies' velocities (cvel) right after the projection: the projection
+    # moves them by its rigid increment instead of a second mj_comVel, to the same values
+    world = kit.flailer()
+    kit.in_space(world)
+    m, d = world.model, world.data
+    mujoco.mj_forward(m, d)
+    world.ticker.start()
+    world.ticker.advance(ACTIVE, 0, 100)
+    mujoco.mj_fwdPosition(m, d)
+    root = slice(world.creatures[0].dofs.start, world.creatures[0].dofs.start + 6)
+    d.qvel[root] += (0.3, -0.2, 0.1, 0.5, 0.4, -0.3)  # a momentum error for the projection to take out
+    mujoco.mj_comVel(m, d)
+    before = d.qvel.copy()
+    ticker = world.ticker
+    momentum.conserve(ticker.buf, ticker.I, ticker.F, ticker.S, 5, ticker._tmp)
+    assert np.abs(d.qvel[root] - before[root]).max() > 0.05  # it did correct the root
+    ours = d.cvel.copy()
+    mujoco.mj_comVel(m, d)
+    assert np.abs(ours - d.cvel).max() <= 1e-12 * np.abs(d.cvel).max()

@@ -151,9 +151,8 @@ def _stages(fns, model, data, ncon, warn, buf, cf, ci, I, F, S, tmp, mode, step)
         return WARNED
     if I[_PROJECT] != 0:
         mjdata.call2(fns[mjdata.FN_COMVEL], model, data)  # the bodies' velocities, for the momenta
-        momentum.conserve(buf, I, F, S, step, tmp)
+        momentum.conserve(buf, I, F, S, step, tmp)  # corrects them too
         if mode == ACTIVE and I[_PROJECT] & 2:
-            mjdata.call2(fns[mjdata.FN_COMVEL], model, data)  # those of the projected velocities
             drift.correct(buf, I, F, S, tmp, step)
     mjdata.call2(fns[mjdata.FN_FWDVELOCITY], model, data)
     if mjdata.warned(warn):

@@ -118,8 +118,10 @@ def conserve(buf, I, F, S, step, tmp):
     the external impulses of every step (`external`), and the root's velocity is corrected so
     that the creature's angular momentum about its centre of mass, then its linear momentum,
     equal the reference exactly: the first-order integrator's momentum error is removed at
-    every step (module docstring)."""
+    every step (module docstring). The bodies' velocities (cvel, from mj_comVel) are corrected
+    alike."""
     cre, qpos, qvel, xpos, xmat, subcom = I[_O_CRE], I[_B_QPOS], I[_B_QVEL], I[_B_XPOS], I[_B_XMAT], I[_B_SUBCOM]
+    cvel, owner = I[_B_CVEL], I[_O_OWNER]
     if I[_PROJECT] & 1 == 0:
         return
     mom = I[_S_MOM]
@@ -158,6 +160,18 @@ def conserve(buf, I, F, S, step, tmp):
         buf[v0] += ux
         buf[v0 + 1] += uy
         buf[v0 + 2] += uz
+        # the bodies' velocities (cvel: angular, then linear at the centre of mass) gain the same
+        # rigid increment, as mj_comVel would find them: what world.drift reads next
+        cx_, cy_, cz_ = wy * dz - wz * dy + ux, wz * dx - wx * dz + uy, wx * dy - wy * dx + uz
+        for b in range(1, I[_NBODY]):
+            if I[owner + b] == c:
+                v = cvel + 6 * b
+                buf[v] += wx
+                buf[v + 1] += wy
+                buf[v + 2] += wz
+                buf[v + 3] += cx_
+                buf[v + 4] += cy_
+                buf[v + 5] += cz_
         # position: the centre of mass moves by the corrected velocity (semi-implicit Euler, as
         # MuJoCo moves a free body); the integrator's position update of the joints moved it
         # otherwise (a second-order error that does not average out), so the whole creature is
