@@ -1,7 +1,7 @@
 """Does what evolved depend on the timestep? Champions of stored runs replayed at the run's
-physics step dt, at dt/2 and at dt/4, the brains' clock unchanged (ContestConfig.control_timestep).
+physics step dt, at dt/2, dt/4 and dt/8, the brains' clock unchanged (ContestConfig.control_timestep).
 
-    python benchmarks/convergence.py RUN [RUN ...] [--champions 6] [--workers 2]
+    python benchmarks/convergence.py RUN [RUN ...] [--champions 6] [--workers 2] [--no-floor]
 
 For each run, the champions (fittest members) of `--champions` generations spread evenly over
 it (generation 0 excluded) replay the run's own trial (walk and swim: alone; the cube: the two
@@ -13,7 +13,12 @@ species' champions of a generation against each other) at each step. Per task it
   distance travelled), s(dt/4) / s(dt) for the cube's distance, where less is better (target
   <= 1.25: no champion does more than a quarter better at the coarse step);
 - for the cube, among the pairs clearly decided at dt/4 (|fa - fb| > 0.1), the share whose
-  winner is the same at dt (target >= 90 %).
+  winner is the same at dt (target >= 90 %);
+- the floor: the median relative change between dt/4 and dt/8, where the step's own error is
+  small. A champion whose score is chaotic (the best of a population on one deterministic
+  trial, a gait a perturbation at round-off level sends elsewhere) changes this much whatever
+  the integrator: the figures above cannot be expected to fall below it (`--no-floor` skips
+  the dt/8 replays, the costliest).
 
 A creature disqualified at one step but not at another is listed and counted as a change of
 100 %. Each replay is a deterministic contest, so the figures are too.
@@ -33,7 +38,7 @@ from bestiary import tasks
 from bestiary.evolution.run import open_run
 from bestiary.genome.model import Genome
 
-FACTORS = (1, 2, 4)  # dt, dt/2, dt/4
+FACTORS = (1, 2, 4, 8)  # dt, dt/2, dt/4 and the floor's dt/8
 DECIDED = 0.1  # |fa - fb| at dt/4 above which a cube contest is clearly decided
 
 
@@ -104,7 +109,8 @@ def _show(x: float | None) -> str:
     return "  dq  " if x is None else f"{x:6.3f}"
 
 
-def report(all_cases: list[Case], results: dict[tuple[int, int], C.ContestResult]) -> dict[str, dict[str, float]]:
+def report(all_cases: list[Case], results: dict[tuple[int, int], C.ContestResult],
+           factors: tuple[int, ...] = FACTORS) -> dict[str, dict[str, float]]:  # fmt: skip
     """Print the per-case table and each task's figures; return the figures by task."""
     by_task: dict[str, list[int]] = defaultdict(list)
     for i, case in enumerate(all_cases):
@@ -113,16 +119,19 @@ def report(all_cases: list[Case], results: dict[tuple[int, int], C.ContestResult
     for task, indices in by_task.items():
         kind = tasks.get(task).score_kind
         low = kind.lower_is_better
-        print(f"\n{task}: {kind.title}, at dt / dt/2 / dt/4 (dt = the run's step)")
-        changes, halves, advantages, kept, decided = [], [], [], 0, 0
+        steps = " / ".join("dt" if f == 1 else f"dt/{f}" for f in factors)
+        print(f"\n{task}: {kind.title}, at {steps} (dt = the run's step)")
+        changes, halves, floors, advantages, kept, decided = [], [], [], [], 0, 0
         runs = sorted({all_cases[i].run for i in indices})
         for i in indices:
             case = all_cases[i]
-            r = [results[(i, f)] for f in FACTORS]
+            r = [results[(i, f)] for f in factors]
             for k in range(len(case.genomes)):
                 s = [_score(x, k, low) for x in r]
                 changes.append(_change(s[0], s[2]))
                 halves.append(_change(s[1], s[2]))
+                if len(s) > 3:
+                    floors.append(_change(s[2], s[3]))
                 advantages.append(_advantage(s[0], s[2], low))
                 side = "" if len(case.genomes) == 1 else " AB"[k + 1]
                 print(f"  {case.run} gen {case.generation:>3}{side}: " + " ".join(_show(x) for x in s)
@@ -134,9 +143,13 @@ def report(all_cases: list[Case], results: dict[tuple[int, int], C.ContestResult
                     kept += (r[0].fitness[0] > r[0].fitness[1]) == (fine[0] > fine[1])
         figures[task] = {"median_change": statistics.median(changes), "median_change_half": statistics.median(halves),
                          "worst_advantage": max(advantages)}  # fmt: skip
+        floor = ""
+        if floors:
+            figures[task]["floor"] = statistics.median(floors)
+            floor = f"; the floor, dt/4 vs dt/8: {figures[task]['floor']:.1%}"
         print(f"{task} ({len(runs)} runs, {len(changes)} creatures): median change dt vs dt/4 "
               f"{figures[task]['median_change']:.1%} (target <= 10 %), dt/2 vs dt/4 {figures[task]['median_change_half']:.1%}; "
-              f"worst advantage at dt x{figures[task]['worst_advantage']:.3f} (target <= 1.25)")
+              f"worst advantage at dt x{figures[task]['worst_advantage']:.3f} (target <= 1.25){floor}")
         if decided:
             figures[task]["winners_kept"] = kept / decided
             print(f"  winners of the {decided} pairs clearly decided at dt/4 (|fa - fb| > {DECIDED:g}) the same at dt: "
@@ -149,14 +162,17 @@ def main() -> None:
     parser.add_argument("runs", nargs="+", help="stored run directories (any task)")
     parser.add_argument("--champions", type=int, default=6, help="generations per run whose champions replay")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--no-floor", action="store_true", help="skip the dt/8 replays (and the floor)")
     args = parser.parse_args()
+    factors = FACTORS[:3] if args.no_floor else FACTORS
     all_cases = [c for run in args.runs for c in cases(run, args.champions)]
-    jobs = [(i, f) for i in range(len(all_cases)) for f in FACTORS]
-    print(f"{len(all_cases)} champion trials of {len(args.runs)} runs, each at dt, dt/2 and dt/4 ({len(jobs)} trials)",
-          flush=True)
-    with ProcessPoolExecutor(args.workers) as pool:
-        played = list(pool.map(_play, [(all_cases[i], f) for i, f in jobs], chunksize=1))
-    report(all_cases, dict(zip(jobs, played)))
+    jobs = [(i, f) for i in range(len(all_cases)) for f in factors]
+    print(f"{len(all_cases)} champion trials of {len(args.runs)} runs, each at "
+          + ", ".join("dt" if f == 1 else f"dt/{f}" for f in factors) + f" ({len(jobs)} trials)", flush=True)
+    with ProcessPoolExecutor(args.workers) as pool:  # the slowest first, so that the pool ends together
+        order = sorted(range(len(jobs)), key=lambda j: -jobs[j][1])
+        played = dict(zip(order, pool.map(_play, [(all_cases[jobs[j][0]], jobs[j][1]) for j in order], chunksize=1)))
+    report(all_cases, {jobs[j]: played[j] for j in range(len(jobs))}, factors)
 
 
 if __name__ == "__main__":
