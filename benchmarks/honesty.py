@@ -19,7 +19,7 @@
    enforces at every step (its reference), and of the state as read after a step, before the
    next step's projection removes that step's integrator error.
 
-    python benchmarks/honesty.py [--creatures 30] [--pairs 40] [--run RUN [--generations 1]] [--timestep 0.002]
+    python benchmarks/honesty.py [--creatures 30] [--pairs 40] [--run RUN [RUN ...] [--generations 1]] [--timestep 0.002]
         [--skip-momentum] [--skip-airborne]
 """
 
@@ -125,8 +125,11 @@ def energy(sets: dict, config: C.ContestConfig) -> None:
             false, audited, passive, peaks, caught, late, shed = [], [], [], [], [], [], []
             nets, net_peaks = [], []
             how: dict[str, int] = {}
+            deepest: list[float] = []  # each contest's deepest transient penetration of a part, m
             for i, (a, b) in enumerate(pairs):
-                r = C.run_contest(a, b, config)
+                depth = [0.0]
+                r = C.run_contest(a, b, config, on_step=lambda m, d, step, depth=depth: _deepest(m, d, worlds[-1], depth))
+                deepest.append(depth[0])
                 # the balance guard, and apart from it the passive guard of relaxation (no contest)
                 false += [f"{i}{'ab'[k]}" for k, x in enumerate(r.disqualified) if x == balance]
                 audited += [f"{i}{'ab'[k]}" for k, x in enumerate(r.disqualified) if x == pumped]
@@ -155,13 +158,31 @@ def energy(sets: dict, config: C.ContestConfig) -> None:
                   f"viable at this timestep, no contest and no lift {_listed(passive)}); "
                   f"largest balance rise {max(peaks):.3f} J/kg; contacts' and limits' net work on a creature "
                   f"median {np.median(nets):.2f}, max {max(nets):.2f} J/kg, the audit's largest {max(net_peaks):.2f} J/kg "
-                  f"(tolerance {config.guard.constraint_tolerance:g}); the integrator's energy taken back (world.drift) from "
+                  f"(tolerance {config.guard.constraint_tolerance:g}); a part's deepest transient penetration "
+                  f"into the ground or the cube median {1e3 * np.median(deepest):.0f}, 99th percentile "
+                  f"{1e3 * np.percentile(deepest, 99):.0f}, max {1e3 * max(deepest):.0f} mm; the integrator's energy taken back (world.drift) from "
                   f"{int(np.count_nonzero(shed))} of {len(shed)} creatures, median {np.median(shed):.2f} max {max(shed):.2f} J/kg"
                   f" | lift caught within 1 s: {np.mean(at <= 1.0):.0%} "
                   f"(median {np.median(at):.2f} s, worst {at.max():.2f} s; by {how}; later: {_listed(late)}) "
                   f"[{time.perf_counter() - t:.0f} s]", flush=True)
     finally:
         C.Arena.of = saved
+
+
+def _deepest(m: mujoco.MjModel, d: mujoco.MjData, world, depth: list[float]) -> None:
+    """After a step: raise depth[0] to the deepest penetration of a creature's part into the
+    ground or the cube among the step's contacts (m)."""
+    n = d.ncon
+    if not n:
+        return
+    owner = np.full(m.nbody, -1)
+    for c in world.creatures:
+        owner[c.bodies] = 0
+    bodies = m.geom_bodyid[d.contact.geom[:n]]
+    mixed = (owner[bodies[:, 0]] >= 0) != (owner[bodies[:, 1]] >= 0)  # a part against the ground or the cube
+    live = mixed & (d.contact.exclude[:n] == 0)
+    if live.any():
+        depth[0] = max(depth[0], float(-d.contact.dist[:n][live].min()))
 
 
 def airborne(sets: dict, config: C.ContestConfig, shortest: float = 0.1) -> None:
@@ -228,7 +249,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--creatures", type=int, default=30)
     parser.add_argument("--pairs", type=int, default=40)
-    parser.add_argument("--run", help="a stored run whose last generation supplies evolved pairs")
+    parser.add_argument("--run", nargs="+", default=[], help="stored runs whose last generations supply evolved pairs")
     parser.add_argument("--generations", type=int, default=1,
                         help="with --run: evolved pairs (up to --pairs each) from this many last generations")
     parser.add_argument("--timestep", type=float, default=C.ContestConfig().timestep)
@@ -245,7 +266,8 @@ def main() -> None:
     if args.run:
         from contest import evolved_pairs
 
-        sets["evolved"] = [p for back in range(args.generations) for p in evolved_pairs(args.run, args.pairs, back)]
+        sets["evolved"] = [p for run in args.run for back in range(args.generations)
+                           for p in evolved_pairs(run, args.pairs, back)]
     energy(sets, C.ContestConfig(timestep=args.timestep))
     if not args.skip_airborne:
         airborne(sets, C.ContestConfig(timestep=args.timestep))
