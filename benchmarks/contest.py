@@ -242,10 +242,10 @@ def evolved_pairs(run_dir: str, n: int, back: int = 0) -> list[tuple]:
 
 def body_seconds(run_dir: str, n: int, seconds: float, passes: int = 1) -> None:
     """Simulated body-seconds per CPU-second over full contests (no early stop) of evolved
-    creatures: every phase (repel, relaxation, contest) counts each moving body (the parts of
-    both creatures and the cube) for the simulated time it was stepped. With `passes` > 1 the
-    pairs are played that many times over and each pair counts its least CPU (a shared
-    machine's noise is one-sided)."""
+    creatures: the contest's simulated time times the parts of both creatures (creature bodies
+    only: not the cube, and not the preparation's repel and relaxation, whose CPU is counted
+    all the same). With `passes` > 1 the pairs are played that many times over and each pair
+    counts its least CPU (a shared machine's noise is one-sided)."""
     config = C.ContestConfig(seconds=seconds, still_seconds=seconds)  # never "still": full length
     pairs = evolved_pairs(run_dir, n)
     C.contest(*pairs[0], config)  # compile / load caches outside the timing
@@ -259,14 +259,14 @@ def body_seconds(run_dir: str, n: int, seconds: float, passes: int = 1) -> None:
             r = C.contest(a, b, config)
             least[i] = min(least[i], time.process_time() - t)
             if k == 0:
-                simulated += r.cost * config.timestep  # cost = steps x moving bodies, over every phase
                 parts.append(len(develop(a).body.parts) + len(develop(b).body.parts))
+                simulated += r.sim_time * parts[-1]  # creature bodies, in the contest
     cpu = sum(least)
     print(f"{len(pairs)} full {seconds:g} s contests of evolved creatures from {run_dir} "
           f"(parts per contest: median {np.median(parts):.0f}, max {max(parts)}"
           + (f"; each pair's least CPU of {passes} passes" if passes > 1 else "") + "):")
-    print(f"  {simulated / cpu:,.0f} simulated body-seconds per CPU-second "
-          f"({cpu / len(pairs) * 1e3:.0f} ms CPU per contest; target >= 1,500; the rapier3d peer: 764)")
+    print(f"  {simulated / cpu:,.0f} simulated creature-body-seconds per CPU-second, contest time only "
+          f"({cpu / len(pairs) * 1e3:.0f} ms CPU per contest, preparation included; target >= 1,500; the rapier3d peer: 764)")
 
 
 def _timed(fn) -> float:
