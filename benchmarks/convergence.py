@@ -1,7 +1,7 @@
 """Does what evolved depend on the timestep? Champions of stored runs replayed at the run's
 physics step dt, at dt/2, dt/4 and dt/8, the brains' clock unchanged (ContestConfig.control_timestep).
 
-    python benchmarks/convergence.py RUN [RUN ...] [--champions 6] [--workers 2] [--no-floor]
+    python benchmarks/convergence.py RUN [RUN ...] [--champions 6] [--workers 2] [--no-floor] [--jitters K]
 
 For each run, the champions (fittest members) of `--champions` generations spread evenly over
 it (generation 0 excluded) replay the run's own trial (walk and swim: alone; the cube: the two
@@ -21,7 +21,10 @@ species' champions of a generation against each other) at each step. Per task it
   the dt/8 replays, the costliest).
 
 A creature disqualified at one step but not at another is listed and counted as a change of
-100 %. Each replay is a deterministic contest, so the figures are too.
+100 %. With `--jitters K` every trial is played from K seeded jitters of the start
+(`ContestConfig.placement_seed`: for walk and swim a turn about the vertical, a symmetry of the
+task) and the scores and fitnesses are averaged over them, which takes the luck of one
+trajectory out of the comparison. Each replay is a deterministic contest, so the figures are too.
 """
 
 from __future__ import annotations
@@ -67,19 +70,39 @@ def cases(run_dir: str, champions: int) -> list[Case]:
     return out
 
 
-def play(case: Case, factor: int) -> C.ContestResult:
-    """The case's trial at the run's step / factor."""
-    config = replace(case.config, timestep=case.config.timestep / factor)
+def play(case: Case, factor: int, seed: int | None = None) -> C.ContestResult:
+    """The case's trial at the run's step / factor, from the paper's start (seed None) or a
+    seeded jitter of it (ContestConfig.placement_seed)."""
+    config = replace(case.config, timestep=case.config.timestep / factor, placement_seed=seed)
     if len(case.genomes) == 2:
         return C.contest(case.genomes[0], case.genomes[1], config)
     return C.solo(case.genomes[0], config)
 
 
-def _play(job: tuple[Case, int]) -> C.ContestResult:
+def _play(job: tuple[Case, int, int | None]) -> C.ContestResult:
     return play(*job)
 
 
-def _score(result: C.ContestResult, k: int, lower_is_better: bool) -> float | None:
+@dataclass(frozen=True)
+class Outcome:
+    """A case at one step, over its starts: each creature's mean score (None if it was never
+    scored) and mean fitness."""
+
+    scores: tuple[float | None, ...]
+    fitness: tuple[float, ...]
+
+    @staticmethod
+    def of(results: list[C.ContestResult], creatures: int) -> Outcome:
+        scores = []
+        for k in range(creatures):
+            got = [_score(r, k) for r in results]
+            kept = [x for x in got if x is not None]
+            scores.append(statistics.fmean(kept) if kept else None)
+        fitness = tuple(statistics.fmean(r.fitness[k] for r in results) for k in range(creatures))
+        return Outcome(tuple(scores), fitness)
+
+
+def _score(result: C.ContestResult, k: int) -> float | None:
     """Creature k's score, or None when it was disqualified or not scored."""
     if result.disqualified[k] is not None or not result.ended.scored:
         return None
@@ -109,7 +132,7 @@ def _show(x: float | None) -> str:
     return "  dq  " if x is None else f"{x:6.3f}"
 
 
-def report(all_cases: list[Case], results: dict[tuple[int, int], C.ContestResult],
+def report(all_cases: list[Case], results: dict[tuple[int, int], Outcome],
            factors: tuple[int, ...] = FACTORS) -> dict[str, dict[str, float]]:  # fmt: skip
     """Print the per-case table and each task's figures; return the figures by task."""
     by_task: dict[str, list[int]] = defaultdict(list)
@@ -127,7 +150,7 @@ def report(all_cases: list[Case], results: dict[tuple[int, int], C.ContestResult
             case = all_cases[i]
             r = [results[(i, f)] for f in factors]
             for k in range(len(case.genomes)):
-                s = [_score(x, k, low) for x in r]
+                s = [x.scores[k] for x in r]
                 changes.append(_change(s[0], s[2]))
                 halves.append(_change(s[1], s[2]))
                 if len(s) > 3:
@@ -163,16 +186,24 @@ def main() -> None:
     parser.add_argument("--champions", type=int, default=6, help="generations per run whose champions replay")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--no-floor", action="store_true", help="skip the dt/8 replays (and the floor)")
+    parser.add_argument("--jitters", type=int, default=0,
+                        help="K > 0: each trial from K seeded jitters of the start instead of the paper's own, scores averaged")
     args = parser.parse_args()
     factors = FACTORS[:3] if args.no_floor else FACTORS
+    seeds: tuple[int | None, ...] = tuple(range(1, args.jitters + 1)) if args.jitters > 0 else (None,)
     all_cases = [c for run in args.runs for c in cases(run, args.champions)]
-    jobs = [(i, f) for i in range(len(all_cases)) for f in factors]
+    jobs = [(i, f, seed) for i in range(len(all_cases)) for f in factors for seed in seeds]
+    starts = f"{len(seeds)} jittered starts" if args.jitters > 0 else "the paper's start"
     print(f"{len(all_cases)} champion trials of {len(args.runs)} runs, each at "
-          + ", ".join("dt" if f == 1 else f"dt/{f}" for f in factors) + f" ({len(jobs)} trials)", flush=True)
+          + ", ".join("dt" if f == 1 else f"dt/{f}" for f in factors) + f", from {starts} ({len(jobs)} trials)",
+          flush=True)
     with ProcessPoolExecutor(args.workers) as pool:  # the slowest first, so that the pool ends together
         order = sorted(range(len(jobs)), key=lambda j: -jobs[j][1])
-        played = dict(zip(order, pool.map(_play, [(all_cases[jobs[j][0]], jobs[j][1]) for j in order], chunksize=1)))
-    report(all_cases, {jobs[j]: played[j] for j in range(len(jobs))}, factors)
+        played = dict(zip(order, pool.map(_play, [(all_cases[jobs[j][0]], *jobs[j][1:]) for j in order], chunksize=1)))
+    grouped: dict[tuple[int, int], list[C.ContestResult]] = defaultdict(list)
+    for j, (i, f, _) in enumerate(jobs):
+        grouped[(i, f)].append(played[j])
+    report(all_cases, {key: Outcome.of(found, len(all_cases[key[0]].genomes)) for key, found in grouped.items()}, factors)
 
 
 if __name__ == "__main__":
