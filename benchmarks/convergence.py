@@ -164,15 +164,18 @@ def report(all_cases: list[Case], results: dict[tuple[int, int], Outcome],
                 if abs(fine[0] - fine[1]) > DECIDED:
                     decided += 1
                     kept += (r[0].fitness[0] > r[0].fitness[1]) == (fine[0] > fine[1])
+        ordered = sorted(advantages)
         figures[task] = {"median_change": statistics.median(changes), "median_change_half": statistics.median(halves),
-                         "worst_advantage": max(advantages)}  # fmt: skip
+                         "worst_advantage": ordered[-1],
+                         "advantage_p90": ordered[min(len(ordered) - 1, int(0.9 * len(ordered)))]}  # fmt: skip
         floor = ""
         if floors:
             figures[task]["floor"] = statistics.median(floors)
             floor = f"; the floor, dt/4 vs dt/8: {figures[task]['floor']:.1%}"
         print(f"{task} ({len(runs)} runs, {len(changes)} creatures): median change dt vs dt/4 "
               f"{figures[task]['median_change']:.1%} (target <= 10 %), dt/2 vs dt/4 {figures[task]['median_change_half']:.1%}; "
-              f"worst advantage at dt x{figures[task]['worst_advantage']:.3f} (target <= 1.25){floor}")
+              f"worst advantage at dt x{figures[task]['worst_advantage']:.3f} (target <= 1.25; 90th percentile "
+              f"x{figures[task]['advantage_p90']:.3f}){floor}")
         if decided:
             figures[task]["winners_kept"] = kept / decided
             print(f"  winners of the {decided} pairs clearly decided at dt/4 (|fa - fb| > {DECIDED:g}) the same at dt: "
