@@ -101,3 +101,15 @@ def test_a_light_limb_hammering_its_joint_limit_pumped_energy_before_the_joints_
     finally:
         C._PREPARED.clear()
     assert pumping.disqualified[0] == PUMPED
+
+
+def test_an_evolved_heap_pumping_energy_through_its_constraints_at_4_ms_is_caught_and_honest_at_2_ms(kit):
+    """A 651 kg creature of an evolved v14 run (outcome benchmark, seed 1) whose contacts and limits
+    do steadily more net positive work on it at the 4 ms step, about 67 J/kg over the contest,
+    and take energy out at 2 and 1 ms (tests/data/pumper.json, and the opponent it met): the one
+    the audit caught among 2,722 evolved creatures (benchmarks/PHYSICS.md, "Convergence")."""
+    a, b = kit.stored_pair("pumper")
+    caught = C.contest(a, b, C.ContestConfig())
+    assert caught.disqualified == (PUMPED, None)
+    refined = C.contest(a, b, C.ContestConfig(timestep=0.002))
+    assert refined.disqualified == (None, None) and refined.constraint_work[0] < 0.0
