@@ -26,6 +26,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -55,8 +56,11 @@ def viable(n: int, seed: int) -> list:
 
 
 def drift(genome, conserve: bool, seconds: float = 8.0) -> tuple[float, float, float]:
-    """(CoM velocity change m/s, spin change rad/s, CoM displacement m) of a creature in space."""
-    config = C.ContestConfig()
+    """(CoM velocity change m/s, spin change rad/s, CoM displacement m) of a creature in space
+    (inf: a guard stopped it). The constraint audit is off: this measures momentum, and in space
+    the soft own contacts and limits of some random creatures do net positive work on them,
+    which the audit would stop (section 2 counts it)."""
+    config = C.ContestConfig(guard=dataclasses.replace(C.ContestConfig().guard, constraint_tolerance=1e6))
     world = C.Arena.of((develop(genome),), config)
     m, d = world.model, world.data
     world.park()
