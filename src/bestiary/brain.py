@@ -1,7 +1,8 @@
 """The brain runtime (paper §5.2): steps a developed `Wiring` as a synchronous dataflow network.
 
 Each `Brain.step(dt)` performs two brain substeps of h = dt/2 seconds (the paper runs two brain
-steps per physics step so signals cross two neurons per physics step), then computes the effector
+steps per physics step so signals cross two neurons per physics step; here dt is the brains' own
+clock, `ContestConfig.control_timestep`, whatever the physics step), then computes the effector
 values. Within a substep every neuron reads the outputs of the previous substep (a double buffer),
 so the order of the neurons never matters. The compiled kernel does the whole step in one call.
 
@@ -289,7 +290,7 @@ class Brain:
         self.reset()
 
     def step(self, dt: float) -> np.ndarray:
-        """Advance the brain by one physics step of `dt` seconds (two substeps of dt/2)."""
+        """Advance the brain by one update of `dt` seconds (two substeps of dt/2)."""
         try:
             step_kernel(self.floats, self.ints, dt)
         except ValueError:

@@ -23,8 +23,8 @@ task included, so it is kept per genome and process); steps 3 to 5 in one MuJoCo
    creature may not gain mechanical energy (guard).
 3. Placement (`Task.place`; the cube: wedged into its starting zone, the second creature
    turned by 180 degrees about z), at rest; each centre of mass is recorded there.
-4. Simulation: brains on, `seconds` of simulated time, one brain step (two substeps) per
-   physics step. It ends early ("still") when no corner of any part of any creature has
+4. Simulation: brains on, `seconds` of simulated time, one brain update (two substeps) every
+   `control_timestep`, `substeps` physics steps. It ends early ("still") when no corner of any part of any creature has
    moved more than `still_distance` metres for `still_seconds`.
 5. Scoring (`Task.measure`, `Task.fitness`): the result's `distance` holds each creature's
    score in the task's unit (cube: distance to the cube, after the control credit, see

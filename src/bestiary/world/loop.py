@@ -189,8 +189,10 @@ class Ticker:
     (result, steps taken): the guard bits of each creature (`bits(result, c)`) and the REST,
     STILL and WARNED flags; it stops at the first guard bit or `stop` flag, before the step
     in which it was found. `final=True` then checks the final state too. `brains[c]` is
-    creature c's brain; it is stepped only in ACTIVE mode. `conserve_momentum` and
-    `conserve_energy` switch the two projections (world.momentum, world.drift) off, for audits.
+    creature c's brain; it is stepped only in ACTIVE mode, every `substeps` physics steps.
+    `conserve_momentum` and `conserve_energy` switch the two projections (world.momentum,
+    world.drift) off, for audits; `activation_timeconst` (s) is the motors' activation lag
+    (world.activation; 0: none, for audits).
     """
 
     def __init__(
