@@ -179,3 +179,65 @@ def test_the_caching_evaluator_sends_checked_poses_with_later_matches(monkeypatc
     first, second = inner.jobs[2:]
     assert first.poses == (checked[0].pose, checked[1].pose)
     assert second.poses == (checked[1].pose, None)  # box(0.3) was never checked
+
+
+def _descendants(pid: int) -> set[int]:
+    """The processes below `pid` (Linux /proc)."""
+    children: dict[int, list[int]] = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                stat = Path(f"/proc/{entry}/stat").read_text()
+            except OSError:
+                continue
+            ppid = int(stat.rsplit(")", 1)[1].split()[1])
+            children.setdefault(ppid, []).append(int(entry))
+    found, todo = set(), [pid]
+    while todo:
+        for child in children.get(todo.pop(), []):
+            found.add(child)
+            todo.append(child)
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] != "Z"  # a zombie has ended
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads the process tree from Linux's /proc")
+@pytest.mark.parametrize("how", ["SIGTERM", "SIGKILL", "SIGABRT"])  # SIGABRT: as a crash in native code ends it
+def test_workers_end_when_their_driver_ends_however_it_ends(tmp_path: Path, how: str) -> None:
+    import signal
+    import sqlite3
+    import subprocess
+    import sys
+
+    out = tmp_path / "run"
+    driver = subprocess.Popen([sys.executable, "-m", "bestiary.cli", "evolve", "--population", "6",
+                               "--generations", "500", "--seconds", "0.5", "--workers", "2", "--out", str(out)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:  # until the pool has played a generation
+            try:
+                with sqlite3.connect(out / "run.db", timeout=1) as db:
+                    if db.execute("SELECT COUNT(*) FROM generations").fetchone()[0] >= 1:
+                        break
+            except sqlite3.Error:
+                pass
+            time.sleep(0.1)
+        below = _descendants(driver.pid)
+        assert len(below) >= 3, below  # the fork server and two workers at least
+        os.kill(driver.pid, getattr(signal, how))
+        driver.wait(timeout=30)
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline and any(_alive(p) for p in below):
+            time.sleep(0.1)
+        assert not [p for p in below if _alive(p)]
+    finally:
+        if driver.poll() is None:
+            driver.kill()

@@ -11,7 +11,15 @@ import pytest
 
 from bestiary.genome.io import to_dict
 from bestiary.genome.random import random_genome
-from bestiary.store import SCHEMA_VERSION, Store, StoreError, decode_genome, encode_genome, split_reason
+from bestiary.store import (
+    SCHEMA_VERSION,
+    Store,
+    StoreError,
+    StoreWriteError,
+    decode_genome,
+    encode_genome,
+    split_reason,
+)
 
 # A run directory written by Bestiary 0.1.0 with schema 1 (zlib genome blobs): 2 species of 4,
 # 2 generations, seed 3, on tests/evolution/test_run.py's fake contest.
@@ -85,7 +93,8 @@ def test_rewriting_a_generation_replaces_it(tmp_path):
 
 def test_read_only_open_refuses_writes(tmp_path):
     Store.create(tmp_path, {}).close()
-    with Store.open(tmp_path) as store, pytest.raises(sqlite3.OperationalError):
+    with Store.open(tmp_path) as store, pytest.raises(StoreWriteError, match="cannot write: the file or its file "
+                                                                             "system is read-only"):
         store.write_generation(*rows(0))
 
 

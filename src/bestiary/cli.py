@@ -2,11 +2,13 @@
 
 Each command group lives in its own module under `bestiary.commands` and registers itself here.
 The root command turns click's usage errors (a value that is not a number, an unknown option, a
-missing argument) into one line and exit status 2, for every command, `genome ...` included.
+missing argument) into one line and exit status 2, for every command, `genome ...` included, and
+any file or database error a command did not report itself into one line and exit status 1.
 """
 
 from __future__ import annotations
 
+import sqlite3
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -33,6 +35,9 @@ class _OneLineErrors(TyperGroup):
             sys.exit(getattr(e, "exit_code", common.EXIT_FAILURE))
         except (typer.Abort, common.Abort):
             common.error("aborted")
+            sys.exit(common.EXIT_FAILURE)
+        except (OSError, sqlite3.Error) as e:  # a write no command foresaw (a full disk, ...): still one line
+            common.error(common.io_error_line(e))
             sys.exit(common.EXIT_FAILURE)
         sys.exit(status if isinstance(status, int) else 0)
 

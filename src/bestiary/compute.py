@@ -36,6 +36,7 @@ import math
 import multiprocessing
 import os
 import sys
+import threading
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -169,6 +170,17 @@ def _init_worker(path: list[str]) -> None:
     # Workers see the parent's import path, so task functions defined in modules the parent
     # imported from outside the installed packages (tests, scripts) unpickle in the worker.
     sys.path[:] = path
+    parent = multiprocessing.parent_process()
+    if parent is not None:
+        threading.Thread(target=_end_with, args=(parent,), name="bestiary-end-with-driver", daemon=True).start()
+
+
+def _end_with(parent: Any) -> None:
+    """End this worker as soon as the process that made the pool ends, however it ends (SIGTERM,
+    SIGKILL, a crash): the pool's queues alone would keep the worker waiting for ever, holding
+    its memory. `parent.join()` waits on the pipe the driver holds open while it lives."""
+    parent.join()
+    os._exit(1)
 
 
 def _context(start_method: str, function: JobFunction) -> multiprocessing.context.BaseContext:

@@ -62,7 +62,7 @@ import json
 import sqlite3
 import zlib
 from collections.abc import Iterator, Mapping, Sequence
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -105,8 +105,46 @@ _SCHEMA = ["CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)"] + [
     for name, (columns, key) in _SPECS.items()]
 
 
+# The SQLite storage classes (typeof) each declared column type admits.
+_TYPES = {_I: ("integer", "null"), _IN: ("integer",), _R: ("real", "integer", "null"), _RN: ("real", "integer"),
+          _T: ("text", "null"), _TN: ("text",)}
+_KINDS = {"integer": "an integer", "real": "a number", "text": "text", "null": "empty", "blob": "bytes"}
+
+
+def _misfit(table: str, key: Sequence[str], allowed: Mapping[str, tuple[str, ...]], row: Sequence[Any]) -> str:
+    """Which value of `row` (the key's values, then those of `allowed`'s columns) is of the wrong
+    type, in words: "individuals.fitness is 'abc' (text, not a number) where generation = 3, ..."."""
+    where = ", ".join(f"{k} = {v!r}" for k, v in zip(key, row))
+    for (column, kinds), value in zip(allowed.items(), row[len(key):]):
+        kind = {int: "integer", float: "real", str: "text", bytes: "blob"}.get(type(value), "null")
+        if kind not in kinds:
+            shown = repr(value) if len(repr(value)) <= 60 else repr(value)[:57] + "..."
+            return f"{table}.{column} is {shown} ({_KINDS[kind]}, not {_KINDS[kinds[0]]}) where {where}"
+    return f"a value of {table} is of the wrong type where {where}"
+
+
 class StoreError(Exception):
     """A run directory or database that cannot be used, with a message for the user."""
+
+
+class StoreWriteError(StoreError):
+    """run.db could not be written (a full disk, a read-only file system, a quota). The
+    transaction under way is rolled back: every generation written before it is intact."""
+
+
+def write_reason(error: sqlite3.Error) -> str:
+    """Why SQLite could not write, in words: "the disk is full", "the file is read-only", ..."""
+    text = str(error)
+    if "full" in text:
+        return "the disk is full"
+    if "readonly" in text or "read-only" in text:
+        return "the file or its file system is read-only"
+    return text
+
+
+def write_failure(path: Path, error: sqlite3.Error) -> StoreWriteError:
+    """The StoreWriteError for a failed write to `path`."""
+    return StoreWriteError(f"{path}: cannot write: {write_reason(error)}")
 
 
 def encode_genome(genome: Genome) -> str:
@@ -161,7 +199,7 @@ class Store:
         db = sqlite3.connect(path, isolation_level=None)
         db.execute("PRAGMA journal_mode=WAL")
         db.execute("PRAGMA synchronous=NORMAL")
-        with _transaction(db):
+        with _transaction(db):  # its sqlite3 errors go to the caller, who makes the directory
             for statement in _SCHEMA:
                 db.execute(statement)
             entries = {"schema": str(SCHEMA_VERSION),
@@ -170,8 +208,11 @@ class Store:
         return cls(path, db)
 
     @classmethod
-    def open(cls, directory: str | Path, write: bool = False) -> Store:
-        """Open the run.db of a run directory; StoreError if missing, damaged or foreign."""
+    def open(cls, directory: str | Path, write: bool = False, check: bool = False) -> Store:
+        """Open the run.db of a run directory; StoreError if missing, damaged or foreign.
+
+        With `check`, the whole file is checked first (`check`): what is read is then all there
+        is, and nothing is written into a damaged file."""
         directory = Path(directory)
         path = directory / DB_NAME
         if not directory.exists():
@@ -196,7 +237,36 @@ class Store:
                 db.execute("PRAGMA synchronous=NORMAL")
         except sqlite3.DatabaseError as e:
             raise StoreError(f"{path} is damaged or not a Bestiary run database ({e})") from None
-        return cls(path, db, schema)
+        store = cls(path, db, schema)
+        if check:
+            try:
+                store.check()
+            except StoreError:
+                store.close()
+                raise
+        return store
+
+    def check(self) -> None:
+        """StoreError "run.db is damaged (...)" unless every page and b-tree of the file is sound
+        (SQLite's quick_check) and every value in the tables is of its column's type (a file
+        edited by hand can hold text where a number belongs). Reads the whole file, twice."""
+        try:
+            problems = [row[0] for row in self._db.execute("PRAGMA quick_check(3)")]
+            if problems != ["ok"]:
+                raise StoreError(f"{self.path} is damaged ({'; '.join(problems)})")
+            for name, (columns, key) in (("meta", ((("value", _TN),), ("key",))), *_SPECS.items()):
+                present = {row[1] for row in self._db.execute(f"PRAGMA table_info({name})")}
+                allowed = {c: _TYPES[t] + (("blob",) if c == "genome" and self.schema == 1 else ())
+                           for c, t in columns if c in present}
+                where = " OR ".join(f"typeof({c}) NOT IN ({', '.join(map(repr, kinds))})"
+                                    for c, kinds in allowed.items())
+                cursor = self._db.execute(f"SELECT {', '.join(key)}, {', '.join(allowed)} FROM {name} "
+                                          f"WHERE {where} LIMIT 1")
+                row = cursor.fetchone()
+                if row is not None:
+                    raise StoreError(f"{self.path} is damaged: {_misfit(name, key, allowed, row)}")
+        except sqlite3.DatabaseError as e:
+            raise StoreError(f"{self.path} is damaged ({e})") from None
 
     def close(self) -> None:
         self._db.close()
@@ -265,7 +335,7 @@ class Store:
         from reason, contests with generation_b), in one transaction; nothing to do for a current one."""
         if self.schema == SCHEMA_VERSION:
             return
-        with _transaction(self._db):
+        with _transaction(self._db, self.path):
             self._db.execute("ALTER TABLE contests ADD COLUMN generation_b INTEGER")
             if self.schema < 3:
                 self._upgrade_to_3()
@@ -295,7 +365,7 @@ class Store:
 
     def set_meta(self, entries: Mapping[str, str]) -> None:
         """Set meta entries, all in one transaction."""
-        with _transaction(self._db):
+        with _transaction(self._db, self.path):
             self._db.executemany("INSERT OR REPLACE INTO meta VALUES (?, ?)", entries.items())
 
     def write_generation(self, generation: Mapping[str, Any], species: Sequence[Mapping[str, Any]],
@@ -305,7 +375,7 @@ class Store:
         if self.schema != SCHEMA_VERSION:
             raise StoreError(f"{self.path}: schema version {self.schema}; upgrade() it before writing")
         g = generation["generation"]
-        with _transaction(self._db):
+        with _transaction(self._db, self.path):
             for name in _COLUMNS:
                 self._db.execute(f"DELETE FROM {name} WHERE generation = ?", (g,))
             for name, rows in (("individuals", individuals), ("contests", contests),
@@ -317,11 +387,17 @@ class Store:
 
 
 @contextmanager
-def _transaction(db: sqlite3.Connection) -> Iterator[None]:
-    db.execute("BEGIN IMMEDIATE")
+def _transaction(db: sqlite3.Connection, path: Path | None = None) -> Iterator[None]:
+    """One transaction, rolled back on any failure. With `path`, a failed write (a full disk, a
+    read-only file: sqlite3.OperationalError, even from COMMIT) is a StoreWriteError naming it."""
     try:
+        db.execute("BEGIN IMMEDIATE")
         yield
-    except BaseException:
-        db.execute("ROLLBACK")
+        db.execute("COMMIT")
+    except BaseException as e:
+        if db.in_transaction:  # SQLite may have rolled back already (a full disk can)
+            with suppress(sqlite3.Error):  # if this fails too, closing the connection rolls back
+                db.execute("ROLLBACK")
+        if path is not None and isinstance(e, sqlite3.OperationalError):
+            raise write_failure(path, e) from None
         raise
-    db.execute("COMMIT")

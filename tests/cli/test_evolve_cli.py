@@ -133,6 +133,26 @@ def test_bad_config_file_is_named_and_nothing_is_written(tmp_path: Path) -> None
     assert not (tmp_path / "run").exists()
 
 
+@pytest.mark.parametrize("setting, named", [("species = 2", "runs 1 species, but {file} sets species = 2"),
+                                             ('pattern = "all-vs-best"',
+                                              "runs the solo pattern, but {file} sets pattern = 'all-vs-best'")])
+def test_an_option_that_contradicts_the_file_is_refused_naming_both(tmp_path: Path, setting: str, named: str) -> None:
+    file = tmp_path / "c.toml"
+    file.write_text(f"{setting}\npopulation = 4\n")
+    result = run("evolve", "--config", file, "--task", "walk", "--out", tmp_path / "run")
+    assert result.exit_code == 2
+    assert f"--task walk (one creature per trial) {named.format(file=file)}: give --" in output(result)
+    assert not (tmp_path / "run").exists()
+
+
+def test_a_config_file_with_a_byte_order_mark_is_read(tmp_path: Path) -> None:
+    from bestiary.evolution import config as config_io
+
+    file = tmp_path / "c.toml"
+    file.write_bytes("\ufeffpopulation = 7\n".encode())
+    assert config_io.load(file).population == 7
+
+
 def test_missing_seed_genome_is_named(tmp_path: Path) -> None:
     result = run("evolve", "--seed-genome", tmp_path / "nope.json", "--out", tmp_path / "run")
     assert result.exit_code == 2 and "seed_genomes[0]" in output(result) and "no such file" in output(result)

@@ -250,6 +250,46 @@ def test_a_second_report_renders_nothing_again(tiny_run: Path, tmp_path: Path, m
     assert (out / "replays" / "gen-2.js").is_file()
 
 
+_KILLED = """
+import os, sys
+from pathlib import Path
+import bestiary.viz.{module} as module
+
+def killed(*args, **kwargs):
+    path = next(a for a in args if isinstance(a, Path))
+    path.write_bytes(b"half")  # half a file, then the process dies
+    os._exit(9)
+
+module.{name} = killed
+from bestiary.viz.report import ReportOptions, write_report
+write_report(sys.argv[1], sys.argv[2], ReportOptions(videos={videos}))
+"""
+
+
+@pytest.mark.parametrize("module, name, videos", [("plot", "plot_fitness", False),
+                                                   ("diagram", "draw_genome", False),
+                                                   ("render", "render_recording", True)])
+def test_a_report_killed_at_any_moment_reruns_into_its_folder(tiny_run: Path, tmp_path: Path, module: str,
+                                                              name: str, videos: bool) -> None:
+    out = tmp_path / "report"
+    if videos:  # an earlier whole report whose manifest trusts its files; one of them is then lost
+        assert run("report", tiny_run, "-o", out).exit_code == 0
+        whole = (out / "videos" / "gen-0.mp4").read_bytes()
+        (out / "videos" / "gen-0.mp4").unlink()
+    script = _KILLED.format(module=module, name=name, videos=videos)
+    killed = subprocess.run([sys.executable, "-c", script, str(tiny_run), str(out)], capture_output=True,
+                            env={**os.environ, "MUJOCO_GL": "egl"})
+    assert killed.returncode == 9, killed.stderr.decode()[-2000:]
+    result = run("report", tiny_run, "-o", out, *([] if videos else ["--no-videos"]))
+    assert result.exit_code == 0, output(result)
+    _, links = _page(out)
+    for link in links.links:
+        if not link.startswith(("#", "http")):
+            assert (out / link).is_file() and (out / link).read_bytes() != b"half", link
+    if videos:
+        assert (out / "videos" / "gen-0.mp4").read_bytes() == whole
+
+
 def test_one_line_errors(tiny_run: Path, tmp_path: Path) -> None:
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "notes.txt").write_text("mine")

@@ -38,6 +38,7 @@ from bestiary.compute import Match, make_evaluator
 from bestiary.contest import ContestConfig, ContestResult
 from bestiary.genome.io import to_dict
 from bestiary.genome.model import Genome
+from bestiary.store import write_reason
 from bestiary.versions import PHYSICS_VERSION
 
 DRAW_MARGIN = 0.01  # fitness difference (of 2) within which a contest is a draw
@@ -144,7 +145,14 @@ class ResultStore:
         return None if row is None else _decode(json.loads(row[0]))
 
     def add(self, played: Iterable[tuple[Match, str, str, str, ContestResult]]) -> None:
-        """Store contests (task, key of a, key of b, config key, result) in one transaction."""
+        """Store contests (task, key of a, key of b, config key, result) in one transaction; a
+        failed write (a full disk, ...) is an OSError naming the file."""
+        try:
+            self._add(played)
+        except sqlite3.Error as e:
+            raise OSError(f"{self.path}: cannot write the results file ({write_reason(e)})") from None
+
+    def _add(self, played: Iterable[tuple[Match, str, str, str, ContestResult]]) -> None:
         with self._db:
             self._db.execute("BEGIN")
             for task, a, b, c, result in played:

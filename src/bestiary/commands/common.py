@@ -13,8 +13,8 @@ wrong (`EXIT_USAGE`, also what click's usage errors exit with); 130 interrupted.
 from __future__ import annotations
 
 import os
-import secrets
 import signal
+import sqlite3
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -180,9 +180,11 @@ class OutputFile:
 
     Creating it checks the path at once: no such directory, a file where a directory should be,
     a directory where the file should be, or no permission is a one-line error naming `option`
-    (exit status 1) before any work is done. `write(writer)` has `writer` fill a new file beside
-    `path` (same suffix, for formats that follow it) and then moves it onto `path`; leaving the
-    `with` block any other way removes that file, so nothing half-written is ever left.
+    (exit status 1) before any work is done (a probe file is made and removed). `write(writer)`
+    has `writer` fill a hidden file beside `path` (same suffix, for formats that follow it) and
+    then moves it onto `path`; leaving the `with` block any other way removes that file, so
+    nothing half-written is ever left under the name. The hidden file's name is fixed, so the
+    one a killed command leaves behind is taken over by the next write of the same file.
     """
 
     def __init__(self, path: Path, option: str) -> None:
@@ -208,9 +210,10 @@ class OutputFile:
 def _reserve(path: Path, option: str) -> Path:
     if path.is_dir():
         raise fail(f"{option}: {path} is a directory, not a file")
-    partial = path.parent / f".{path.stem}-partial-{secrets.token_hex(4)}{path.suffix}"
+    partial = path.parent / f".{path.stem}-partial{path.suffix}"
     try:
-        os.close(os.open(partial, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+        os.close(os.open(partial, os.O_WRONLY | os.O_CREAT, 0o666))
+        os.unlink(partial)  # made again only when written: a kill before then leaves nothing
     except FileNotFoundError:
         raise fail(f"{option}: cannot write {path}: no such directory {path.parent}") from None
     except NotADirectoryError:
@@ -223,6 +226,16 @@ def _reserve(path: Path, option: str) -> Path:
 
 def _reason(e: OSError) -> str:
     return e.strerror.lower() if e.strerror else str(e)
+
+
+def io_error_line(e: OSError | sqlite3.Error) -> str:
+    """One line for a file or database error: "cannot write runs/x/run.db: no space left on device"."""
+    if isinstance(e, sqlite3.Error):
+        from bestiary.store import write_reason
+
+        return f"a database could not be read or written: {write_reason(e)}"
+    name = e.filename if e.filename is not None else None
+    return f"{name}: {_reason(e)}" if name else f"a file could not be read or written: {_reason(e)}"
 
 
 # --- contest results in words ---

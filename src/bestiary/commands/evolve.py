@@ -117,7 +117,7 @@ def evolve_command(
     from bestiary.evolution.config import ConfigError
     from bestiary.evolution.run import default_out, evolve
     from bestiary.genome.io import is_example
-    from bestiary.store import StoreError
+    from bestiary.store import StoreError, StoreWriteError
 
     options: dict[str, Any] = {
         "species": species, "population": population, "generations": generations,
@@ -130,12 +130,19 @@ def evolve_command(
         "seed_genomes": [str(p if is_example(p) else p.resolve()) for p in seed_genome] if seed_genome else None,
     }
     try:
+        in_file = config_io.read(config) if config is not None else {}
         base = config_io.load(config) if config is not None else RunConfig()
         data = config_io.to_dict(base)
         data.update({k: v for k, v in options.items() if v is not None})
         if task is not None and 2 not in tasks.get(task.value).creatures:  # a task of one creature
-            data["pattern"] = pattern.value if pattern is not None else Pattern.SOLO.value
-            data["species"] = species if species is not None else 1
+            solo = {"pattern": pattern.value if pattern is not None else Pattern.SOLO.value,
+                    "species": species if species is not None else 1}
+            for key, value in solo.items():
+                if options[key] is None and key in in_file and in_file[key] != value:
+                    runs = f"{value} species" if key == "species" else f"the {value} pattern"
+                    raise fail(f"--task {task.value} (one creature per trial) runs {runs}, but {config} sets "
+                               f"{key} = {in_file[key]!r}: give --{key}, or change the file", EXIT_USAGE)
+            data.update(solo)
         if seconds is not None:
             data["contest"]["seconds"] = seconds
         cluster_options(data, evaluator.value if evaluator else None, address, straggler_seconds)
@@ -151,6 +158,8 @@ def evolve_command(
         # The banner waits for the run's first event: by then every check has passed.
         with _Bars(banner=f"Evolving into {out}: {_summary(run_config)}") as bars:
             run = evolve(run_config, out, progress=bars)
+    except StoreWriteError as e:
+        raise _write_failed(e, out) from None
     except (ConfigError, StoreError, ValueError) as e:
         raise fail(str(e), EXIT_USAGE if isinstance(e, ConfigError) else EXIT_FAILURE) from None
     except KeyboardInterrupt:
@@ -176,10 +185,10 @@ def resume_command(
     """Continue a run from its last complete generation, exactly as if never interrupted."""
     from bestiary.evolution.config import ConfigError
     from bestiary.evolution.run import open_run, resume
-    from bestiary.store import StoreError
+    from bestiary.store import StoreError, StoreWriteError
 
     try:
-        before = open_run(run)
+        before = open_run(run, check=False)  # resume checks the file before it writes
         config = before.config
         if generations is not None:
             from dataclasses import replace
@@ -192,11 +201,19 @@ def resume_command(
         with _Bars(banner=f"Resuming {run} at generation {before.generations}: {_summary(config)}") as bars, \
                 closing(pool) if pool is not None else nullcontext():
             done = resume(run, pool, progress=bars, generations=generations, workers=workers, force=force)
+    except StoreWriteError as e:
+        raise _write_failed(e, run) from None
     except (ConfigError, StoreError, ValueError) as e:
         raise fail(str(e), EXIT_USAGE if isinstance(e, ConfigError) else EXIT_FAILURE) from None
     except KeyboardInterrupt:
         raise fail(f"interrupted; continue with `bestiary resume {run}`", EXIT_INTERRUPTED) from None
     note(f"Done: {done.generations} generations in {done.path}.")
+
+
+def _write_failed(e: Exception, run: Path) -> typer.Exit:
+    """The one-line error of a run whose run.db could not be written (a full disk, ...)."""
+    return fail(f"{e}; every complete generation is kept: `bestiary resume {run}` continues once it can "
+                "be written (free some space)")
 
 
 def status_command(

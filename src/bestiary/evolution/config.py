@@ -256,16 +256,26 @@ def loads(text: str, base: Path | None = None, name: str = "config") -> RunConfi
     return from_dict(data, base)
 
 
-def load(path: str | Path) -> RunConfig:
-    """Read a TOML configuration file; relative seed-genome paths are relative to the file."""
+def read(path: str | Path) -> dict[str, Any]:
+    """The settings a TOML configuration file holds, as plain data, before defaults or checks
+    (a UTF-8 byte-order mark at its start, as some editors write, is allowed)."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise ConfigError(f"{path}: no such file") from None
     except (OSError, UnicodeDecodeError) as e:
         raise ConfigError(f"{path}: cannot read: {e}") from None
-    return loads(text, path.parent.resolve(), str(path))
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{path}: not valid TOML: {e}") from None
+
+
+def load(path: str | Path) -> RunConfig:
+    """Read a TOML configuration file; relative seed-genome paths are relative to the file."""
+    path = Path(path)
+    return from_dict(read(path), path.parent.resolve())
 
 
 def save(config: RunConfig, path: str | Path) -> None:

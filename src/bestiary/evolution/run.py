@@ -68,7 +68,7 @@ from bestiary.genome.io import load as genome_load
 from bestiary.genome.io import loads as genome_loads
 from bestiary.genome.model import Genome
 from bestiary.genome.validate import GenomeError
-from bestiary.store import Store, StoreError, encode_genome
+from bestiary.store import Store, StoreError, encode_genome, write_reason
 
 CONFIG_NAME = "config.toml"
 
@@ -91,11 +91,12 @@ class Progress:
 
 class Run:
     """A run directory, read from its run.db (each call reads afresh, so it follows a run in
-    progress). `metrics` has one dict per complete generation."""
+    progress). `metrics` has one dict per complete generation. Opening it checks the whole file
+    (`Store.check`) unless `check` is False: a damaged run.db is a StoreError, not a partial answer."""
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, check: bool = True) -> None:
         self.path = Path(path)
-        with Store.open(self.path) as store:
+        with Store.open(self.path, check=check) as store:
             self.config = _stored_config(store)
 
     def __repr__(self) -> str:
@@ -227,9 +228,9 @@ def resume(path: str | Path, evaluator: Evaluator | None = None, progress: Progr
     return _continue(Path(path), evaluator, progress, changes, force)
 
 
-def open_run(path: str | Path) -> Run:
-    """Open a run directory for reading."""
-    return Run(path)
+def open_run(path: str | Path, check: bool = True) -> Run:
+    """Open a run directory for reading (checking run.db whole first, unless `check` is False)."""
+    return Run(path, check)
 
 
 def load_seed_genomes(config: RunConfig) -> list[Genome | None]:
@@ -299,7 +300,7 @@ def _cannot_create(out: Path, error: OSError | sqlite3.Error) -> str:
     elif code == errno.EROFS:
         reason = f"{nearest} is on a read-only file system"
     else:
-        reason = (error.strerror if isinstance(error, OSError) else None) or str(error)
+        reason = (error.strerror if isinstance(error, OSError) else write_reason(error)) or str(error)
     return f"cannot create the run directory {out}: {reason}"
 
 
@@ -338,7 +339,7 @@ def _mark_not_reproducible(store: Store, generation: int, differs: str, how: str
 def _continue(path: Path, evaluator: Evaluator | None, progress: Progress | None,
               changes: dict[str, Any] | None = None, force: bool = False) -> Run:
     progress = progress or Progress()
-    with _Lock(path), Store.open(path, write=True) as store:
+    with _Lock(path), Store.open(path, write=True, check=True) as store:  # never write into a damaged file
         config = _stored_config(store)
         if changes:
             config = config_io.from_dict({**config_io.to_dict(config), **changes})
@@ -388,7 +389,7 @@ def _continue(path: Path, evaluator: Evaluator | None, progress: Progress | None
         finally:
             if own:
                 evaluator.close()
-    return Run(path)
+    return Run(path, check=False)
 
 
 def _first_generation(config: RunConfig, seeds: Sequence[Genome | None], evaluator: Evaluator,

@@ -31,11 +31,13 @@ import hashlib
 import html
 import json
 import math
+import os
 import shutil
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
 from datetime import UTC, datetime
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -152,7 +154,7 @@ def follow(run_path: str | Path, interval: float = 2.0,
 
     seen = -1
     while True:
-        run = open_run(run_path)  # afresh: the planned generations may change on a resume
+        run = open_run(run_path, check=seen < 0)  # afresh: the planned generations may change on a resume
         metrics = run.metrics
         if len(metrics) != seen:
             seen = len(metrics)
@@ -354,18 +356,19 @@ def _champion(run: Any, g: int, species: tuple[int, ...], config: Any, out: Path
     diagrams = []
     for s, genome in zip(species, genomes):
         diagrams.append(f"genomes/{key}-{SPECIES_NAMES[s]}.svg")
-        draw_genome(genome, out / diagrams[-1])
+        _written(out / diagrams[-1], partial(draw_genome, genome))
     video = poster = None
     if record.frames:
-        (out / replay).write_text(replay_script(key, replay_data(record, labels)), encoding="utf-8")
+        script = replay_script(key, replay_data(record, labels))
+        _written(out / replay, lambda path: path.write_text(script, encoding="utf-8"))
         if options.videos:
             look = VideoOptions(width=options.width, height=options.height, labels=tuple(labels))
             video, poster = f"videos/{key}.mp4", f"videos/{key}.png"
-            render_recording(record, out / video, look)
+            _written(out / video, lambda path: render_recording(record, path, look))
             from PIL import Image
 
             last = next(render_frames(record.model, record.qpos[-1:], look, record.times[-1:]))
-            Image.fromarray(last).save(out / poster)
+            _written(out / poster, lambda path: Image.fromarray(last).save(path))
     else:
         replay = ""
     champion = Champion(g, tuple(species), tuple(float(metrics["best_fitness"][s]) for s in species),
@@ -396,6 +399,9 @@ def write_report(run_path: str | Path, out: str | Path, options: ReportOptions =
     config = run.config.contest_config
     if options.seconds is not None:
         config = replace(config, seconds=options.seconds)
+    if not (out / MANIFEST).is_file():  # claim the folder first: a report killed from here on reruns into it
+        out.mkdir(parents=True, exist_ok=True)
+        _written(out / MANIFEST, lambda path: path.write_text(json.dumps({"format": FORMAT}), encoding="utf-8"))
     for sub in ("web", "replays", "genomes", "videos", "figures"):
         (out / sub).mkdir(parents=True, exist_ok=True)
     for name in ASSETS:
@@ -422,12 +428,18 @@ def write_report(run_path: str | Path, out: str | Path, options: ReportOptions =
     analyses = _copy_analyses(Path(run_path), out)
     page = _page(run, metrics, task, champions, analyses, every, options)
     index = out / "index.html"
-    partial = out / "index.html.partial"
-    partial.write_text(page, encoding="utf-8")
-    partial.replace(index)
-    (out / MANIFEST).write_text(json.dumps({"format": FORMAT, "run": str(Path(run_path).resolve()),
-                                            "sizes": sizes, "champions": stamps}, indent=1), encoding="utf-8")
+    _written(index, lambda path: path.write_text(page, encoding="utf-8"))
+    manifest = {"format": FORMAT, "run": str(Path(run_path).resolve()), "sizes": sizes, "champions": stamps}
+    _written(out / MANIFEST, lambda path: path.write_text(json.dumps(manifest, indent=1), encoding="utf-8"))
     return index
+
+
+def _written(path: Path, write: Callable[[Path], object]) -> None:
+    """Write `path` by `write(hidden)` into a hidden sibling, then a rename: a report killed at
+    any moment leaves no half-written file under a name its manifest trusts."""
+    hidden = path.with_name(f".{path.stem}.partial{path.suffix}")
+    write(hidden)
+    os.replace(hidden, path)
 
 
 def _manifest(out: Path) -> dict[str, Any]:
