@@ -165,6 +165,83 @@ def test_an_unreachable_address_is_one_line_and_writes_nothing(tmp_path):
     assert not (tmp_path / "run").exists()
 
 
+class not_ray:
+    """A TCP server on 127.0.0.1 that is not Ray: it answers each connection with `reply` (an
+    HTTP/1.1 server, say) or, for None, with silence until the client gives up."""
+
+    def __init__(self, reply: bytes | None) -> None:
+        self.reply = reply
+
+    def __enter__(self) -> int:
+        import socket
+        import threading
+
+        self.sock = socket.socket()
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.listen()
+        threading.Thread(target=self._serve, daemon=True).start()
+        return self.sock.getsockname()[1]
+
+    def _serve(self) -> None:
+        while True:
+            try:
+                connection, _ = self.sock.accept()
+            except OSError:
+                return
+            with connection:
+                connection.recv(1024)
+                if self.reply is not None:
+                    connection.sendall(self.reply)
+                else:
+                    connection.settimeout(30)
+                    try:
+                        connection.recv(1024)  # until the client closes
+                    except OSError:
+                        pass
+
+    def __exit__(self, *exc: object) -> None:
+        self.sock.close()
+
+
+@pytest.mark.parametrize("reply, said", [(b"HTTP/1.1 400 Bad Request\r\n\r\n", "not as Ray's GCS (gRPC) does"),
+                                         (None, "nothing in 0.5 s")])
+def test_an_address_that_is_not_ray_is_one_line_writes_nothing_and_never_calls_ray(
+        tmp_path, monkeypatch, reply, said):
+    from bestiary import cluster
+
+    monkeypatch.setattr(cluster, "_CONNECT_SECONDS", 0.5)
+
+    def init(*args, **kwargs):  # noqa: ANN002, ANN003
+        raise AssertionError("ray.init was called: it would wait half a minute")
+
+    monkeypatch.setattr(ray, "init", init)
+    with not_ray(reply) as port:
+        result = _cli("evolve", "--out", tmp_path / "run", "--evaluator", "ray", "--address", f"127.0.0.1:{port}")
+    assert result.exit_code == 1
+    line, = result.stderr.strip().splitlines()
+    assert line == (f"error: --address 127.0.0.1:{port}: something listens there but answers {said}: not a Ray "
+                    "cluster's address (`ray start --head` prints it)")
+    assert not (tmp_path / "run").exists()
+
+
+def test_a_cluster_that_refuses_the_connection_leaves_no_run_directory(tmp_path, monkeypatch):
+    from bestiary import cluster
+
+    monkeypatch.setattr(cluster, "reachable", lambda address: None)  # it answered; ray.init then fails
+    monkeypatch.setattr("bestiary.commands.cluster.reachable", lambda address: None)
+
+    def init(*args, **kwargs):  # noqa: ANN002, ANN003
+        raise ConnectionError("the GCS went away")
+
+    monkeypatch.setattr(ray, "init", init)
+    monkeypatch.setattr(ray, "is_initialized", lambda: False)
+    result = _cli("evolve", "--out", tmp_path / "run", "--evaluator", "ray", "--address", "127.0.0.1:9")
+    assert result.exit_code == 1
+    line, = result.stderr.strip().splitlines()
+    assert line == "error: --address 127.0.0.1:9: cannot connect to Ray (the GCS went away)"
+    assert not (tmp_path / "run").exists()
+
+
 class socket_free_port:
     """A port on 127.0.0.1 that nothing listens on (bound, never listening, while in use)."""
 

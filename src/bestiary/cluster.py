@@ -315,15 +315,28 @@ class RayEvaluator:
             self._checked.add(node["NodeID"])
 
 
+# The start of an HTTP/2 connection (RFC 9113 §3.4): the client preface and an empty SETTINGS frame.
+_HTTP2_PREFACE = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + bytes([0, 0, 0, 4, 0, 0, 0, 0, 0])
+
+
 def reachable(address: str) -> None:
-    """A ClusterError unless something listens at HOST:PORT (ray.init would wait a long time)."""
+    """A ClusterError, within _CONNECT_SECONDS, unless a gRPC server (as Ray's GCS is) answers at
+    HOST:PORT: for anything else ray.init would wait about half a minute, printing Ray's own errors."""
     host, port = _host_port(address)
     try:
-        socket.create_connection((host, port), timeout=_CONNECT_SECONDS).close()
+        with socket.create_connection((host, port), timeout=_CONNECT_SECONDS) as connection:
+            connection.sendall(_HTTP2_PREFACE)
+            answer = connection.recv(9)  # a server speaking HTTP/2 sends its SETTINGS frame first
+    except TimeoutError:
+        answer = None
     except OSError as e:
         reason = e.strerror or type(e).__name__
         raise ClusterError(f"--address {address}: cannot reach a Ray cluster there ({reason.lower()}); "
                            "start one with `ray start --head` or check the address") from None
+    if answer is None or len(answer) < 4 or answer[3] != 4:
+        said = f"nothing in {_CONNECT_SECONDS:g} s" if answer is None else "not as Ray's GCS (gRPC) does"
+        raise ClusterError(f"--address {address}: something listens there but answers {said}: not a Ray "
+                           "cluster's address (`ray start --head` prints it)")
 
 
 def _connect(ray: Any, address: str) -> bool:

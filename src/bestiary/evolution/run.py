@@ -206,8 +206,14 @@ def evolve(config: RunConfig, out: str | Path | None = None, evaluator: Evaluato
     meta = {"config": config_io.dumps(config), "reproducible": "1",
             "seed_genomes": json.dumps([None if g is None else genome_dumps(g) for g in seeds]),
             **_version_entries(versions.environment())}
-    _create(out, config, meta)
-    return _continue(out, evaluator, progress)
+    own = evaluator is None
+    evaluator = evaluator_for(config) if evaluator is None else evaluator  # first: a cluster that fails leaves nothing
+    try:
+        _create(out, config, meta)
+        return _continue(out, evaluator, progress)
+    finally:
+        if own:
+            evaluator.close()
 
 
 def resume(path: str | Path, evaluator: Evaluator | None = None, progress: Progress | None = None,
