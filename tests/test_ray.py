@@ -8,6 +8,7 @@ One local Ray (2 CPUs, loopback only) serves the whole module; it is shut down a
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import os
 import subprocess
@@ -194,10 +195,8 @@ class not_ray:
                     connection.sendall(self.reply)
                 else:
                     connection.settimeout(30)
-                    try:
+                    with contextlib.suppress(OSError):
                         connection.recv(1024)  # until the client closes
-                    except OSError:
-                        pass
 
     def __exit__(self, *exc: object) -> None:
         self.sock.close()
