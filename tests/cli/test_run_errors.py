@@ -179,9 +179,10 @@ def test_a_full_results_file_is_one_line_for_tournament_and_analyze(
         assert "cannot write the results file (the disk is full)" in error_line(result)
 
 
-@pytest.mark.parametrize("command", ["plot", "best"])
-def test_a_full_disk_for_an_output_file_is_one_line(copy: Path, tmp_path: Path, command: str,
-                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+@pytest.mark.parametrize("command, name, option", [("plot", "out.png", "--output"), ("best", "best.json", "--output"),
+                                                   ("contest", "c.mp4", "--video"), ("report", "report", "--output")])
+def test_a_full_disk_for_an_output_file_is_one_line(copy: Path, tmp_path: Path, command: str, name: str,
+                                                     option: str, monkeypatch: pytest.MonkeyPatch) -> None:
     import os
 
     real = os.replace
@@ -189,13 +190,17 @@ def test_a_full_disk_for_an_output_file_is_one_line(copy: Path, tmp_path: Path, 
     def full(src, dst):  # type: ignore[no-untyped-def]
         raise OSError(28, "No space left on device", str(dst))
 
+    target = tmp_path / name
+    args = {"contest": ["example:worm", "example:legs_many", "--seconds", "0.2"],
+            "report": [copy, "--no-videos"]}.get(command, [copy])
     monkeypatch.setattr(os, "replace", full)
-    target = tmp_path / ("out.png" if command == "plot" else "best.json")
-    result = run(command, copy, "--output", target)
+    result = run(command, *args, option, target)
     monkeypatch.setattr(os, "replace", real)
     assert result.exit_code == 1
-    assert f"--output: cannot write {target}: no space left on device" in error_line(result)
-    assert os.listdir(tmp_path) == ["copy"]  # nothing half-written left
+    assert f"{option}: cannot write {target}" in error_line(result)
+    assert error_line(result).endswith("no space left on device")
+    if command != "report":  # (a report's folder stays, for a rerun to bring up to date)
+        assert os.listdir(tmp_path) == ["copy"]  # nothing half-written left
 
 
 @pytest.fixture
