@@ -1,4 +1,4 @@
-"""The package's layers: data flows one way (README, Design), and no module imports upward.
+"""The package's layers: data flows one way (docs/design.md), and no module imports upward.
 
 Every `import`/`from ... import` of a bestiary module anywhere in a module (top level or inside
 a function) is read from the source with `ast`; an import of a module in a higher layer than
@@ -101,10 +101,10 @@ def test_the_check_sees_an_upward_import(tmp_path: Path) -> None:
         fake.unlink()
 
 
-def test_the_readme_draws_the_same_order() -> None:
-    """The README's design diagram lists the layers in this order (first mention of each)."""
-    readme = (PACKAGE.parents[1] / "README.md").read_text(encoding="utf-8")
-    diagram = readme.split("## Design", 1)[1].split("```", 2)[1]
+def test_the_design_page_draws_the_same_order() -> None:
+    """The design page's diagram (docs/design.md) lists the layers in this order (first mention of each)."""
+    page = (PACKAGE.parents[1] / "docs" / "design.md").read_text(encoding="utf-8")
+    diagram = page.split("# Design", 1)[1].split("```", 2)[1]
     heads = [line.split()[0].rstrip("/").removesuffix(".py") for line in diagram.splitlines()
              if line.strip() and not line[0].isspace()]  # an indented line continues the one above
     order = [layer_of(h) for h in heads]

@@ -7,7 +7,7 @@ several rates and configurations (genomes and change counts), `crossover`, `graf
 and `initial_population`, each output as a SHA-256 of its stored encoding.
 
 How it was generated, and must only ever be generated: by running this file
-(`python tests/evolution/test_breeding_fixture.py --write /work/notes/fullrun5`) with the code
+(`python tests/evolution/test_breeding_fixture.py --write RUN`, RUN a stored full run) with the code
 of main at commit 28cc193, BEFORE the breeding speed-up of branch `breed` changed any of the
 operators. Regenerating it with later code would make the test compare the code with itself;
 if breeding is meant to change its results, say so and regenerate it deliberately.
