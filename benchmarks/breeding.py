@@ -1,7 +1,7 @@
 """The driver's serial breeding: CPU seconds to breed the next generation of every species.
 
 Between generations the run breeds the next populations in the driver process while the
-workers wait (`run._continue` calls `reproduce.next_generation` once per species). This script
+workers wait (the driver, `bestiary.evolution.run`, calls `reproduce.next_generation` once per species). This script
 takes one stored generation of a finished run (genomes, fitnesses, viability, as the run loop
 loads them), breeds the next generation of every species from it exactly as the run does, and
 prints the CPU seconds per generation (median of `--repeats`). It also checks that what it bred
@@ -50,7 +50,7 @@ def extract(run_path: Path, generation: int, cache: Path) -> None:
 
 
 def members(rows: list[dict[str, Any]], species: int) -> list[list[Individual]]:
-    """The evaluated members per species, as `run._load_population` builds them."""
+    """The evaluated members per species, as `bestiary.evolution.record.load_population` builds them."""
     out: list[list[Individual]] = [[] for _ in range(species)]
     for row in rows:
         viable = bool(row["viable"])
