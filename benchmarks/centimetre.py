@@ -85,7 +85,6 @@ def cost(run: str, n: int) -> None:
     for i, (a, b) in enumerate(pairs):
         for name in names if i % 2 == 0 else names[::-1]:
             with clamped() if name == names[0] else contextlib.nullcontext():
-                C._PREPARED.clear()
                 gc.collect()
                 t = time.process_time()
                 r = C.contest(a, b, config)

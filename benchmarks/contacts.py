@@ -73,16 +73,14 @@ SPEEDS = (5.0, 10.0, 20.0, 50.0, 75.0, 100.0)
 
 @contextlib.contextmanager
 def using(contacts: build.Contacts) -> Iterator[None]:
-    """Models built inside use `contacts`. The contest's per-genome cache of relaxed creatures
-    (contest.prepare) does not know the contact settings: it is emptied on the way in and out."""
+    """Models built inside use `contacts` (contest.run_contest prepares every creature afresh, so
+    its relaxation sees them too)."""
     saved = build.CONTACTS
     build.CONTACTS = contacts
-    C._PREPARED.clear()
     try:
         yield
     finally:
         build.CONTACTS = saved
-        C._PREPARED.clear()
 
 
 def parse_candidate(text: str) -> tuple[str, build.Contacts]:

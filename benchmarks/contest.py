@@ -145,7 +145,6 @@ def breakdown(a, b, config: C.ContestConfig, bare_phases: list[float]) -> dict[s
     try:
         for k, (owner, attr) in originals.items():
             setattr(owner, attr, timed(k, saved[k]))
-        C._PREPARED.clear()
         t = time.perf_counter()
         C.contest(a, b, config)
         times["total"] = time.perf_counter() - t
@@ -254,7 +253,6 @@ def body_seconds(run_dir: str, n: int, seconds: float, passes: int = 1) -> None:
     parts = []
     for k in range(passes):
         for i, (a, b) in enumerate(pairs):
-            C._PREPARED.clear()  # the whole cost: both creatures prepared
             t = time.process_time()
             r = C.contest(a, b, config)
             least[i] = min(least[i], time.process_time() - t)
@@ -270,9 +268,8 @@ def body_seconds(run_dir: str, n: int, seconds: float, passes: int = 1) -> None:
 
 
 def _timed(fn) -> float:
-    """Wall seconds of fn(), with the per-genome preparation cache emptied first: the whole
-    cost of a contest includes preparing both creatures."""
-    C._PREPARED.clear()
+    """Wall seconds of fn(): the whole cost of a contest, preparing both creatures included
+    (contest.contest keeps no preparations)."""
     t = time.perf_counter()
     fn()
     return time.perf_counter() - t

@@ -295,7 +295,6 @@ def applied(lever: Lever, keep: list | None = None) -> Iterator[None]:
 
 def play(a, b, config: C.ContestConfig, lever: Lever, on_step=None) -> tuple[C.ContestResult, np.ndarray | None]:
     """One full contest, both creatures prepared under the lever: (result, final qpos)."""
-    C._PREPARED.clear()
     keep: list = []
     with applied(lever, keep):
         r = C.run_contest(a, b, config, on_step=on_step)
@@ -521,7 +520,6 @@ def profile(pairs, config) -> None:
     totals = np.zeros(int(mujoco.mjtTimer.mjNTIMER))
     try:
         for a, b in pairs:
-            C._PREPARED.clear()
             with bench.Spy() as spy:
                 C.run_contest(a, b, config, on_step=lambda m, d, s: spy.phases[-1]["ctrl"].append(d.ctrl.copy()))
             phase = spy.phases[-1]  # the contest
@@ -550,15 +548,12 @@ def split(pairs, config) -> None:
     costs = [0, 0]
     relax_steps: list[int] = []
     for a, b in pairs:
-        C._PREPARED.clear()
         t = time.process_time()
         r = C.contest(a, b, config)
         whole += time.process_time() - t
-        C._PREPARED.clear()
         t = time.process_time()
         ready = [C.prepare(g, config) for g in (a, b)]
         prep += time.process_time() - t
-        C._PREPARED.clear()
         bare += bench.bare_time(a, b, config)[0]  # every phase replayed with plain mj_step calls
         costs[0] += sum(x.cost for x in ready)
         costs[1] += r.cost

@@ -43,7 +43,7 @@ def relax(text: str, config: C.ContestConfig) -> tuple[str | None, float] | None
 
     C.Arena.relax = relax_
     try:
-        prepared = C._prepare_alone(io.loads(text), config)
+        prepared = C.prepare(io.loads(text), config)
     finally:
         C.Arena.relax = saved
     return (prepared.reason, peaks[0]) if peaks else None

@@ -123,17 +123,18 @@ def _reacher_pair():
 
 def _counting_preparations(monkeypatch):
     from bestiary import contest
+    from bestiary.compute import PREPARATIONS
 
     prepared = []
-    real = contest._prepare_alone
-    monkeypatch.setattr(contest, "_prepare_alone", lambda c, cfg: prepared.append(c) or real(c, cfg))
-    contest._PREPARED.clear()
+    real = contest.prepare
+    monkeypatch.setattr(contest, "prepare", lambda c, cfg: prepared.append(c) or real(c, cfg))
+    PREPARATIONS.clear()
     return prepared
 
 
 def test_a_match_carrying_its_checks_poses_relaxes_nobody_again_and_plays_the_same(monkeypatch):
     from bestiary import contest
-    from bestiary.compute import perform
+    from bestiary.compute import PREPARATIONS, perform
 
     a, b = _reacher_pair()
     config = contest.ContestConfig(seconds=1.0)
@@ -141,10 +142,10 @@ def test_a_match_carrying_its_checks_poses_relaxes_nobody_again_and_plays_the_sa
     poses = [perform(Check(g, config)).pose for g in (a, b)]
     assert all(p is not None and p.qpos is not None and p.cost > 0 for p in poses)
     assert len(prepared) == 2
-    contest._PREPARED.clear()  # as in a worker that checked neither genome
+    PREPARATIONS.clear()  # as in a worker that checked neither genome
     posed = perform(Match(a, b, config, poses=(poses[0], None)))
     assert prepared[2:] == [b]  # only the side without a pose was prepared here
-    contest._PREPARED.clear()
+    PREPARATIONS.clear()
     plain = perform(Match(a, b, config))
     assert posed == plain and posed.cost == plain.cost
     assert Match(a, b, config, poses=(poses[0], None)) == Match(a, b, config)  # poses are no part of a job

@@ -101,6 +101,20 @@ def test_a_reacher_beats_a_motionless_creature():
     assert swapped.fitness[1] == pytest.approx(r.fitness[0], abs=1e-6)
 
 
+def test_a_trial_is_play_of_prepared_values_and_a_preparation_serves_many_trials():
+    reacher, worm = example("reacher"), example("worm")
+    a, b = C.prepare(reacher, SHORT), C.prepare(worm, SHORT)
+    whole = C.contest(reacher, worm, SHORT)
+    assert C.play(a, b, SHORT) == whole and C.play(a, b, SHORT) == whole  # the values are not used up
+    later = dataclasses.replace(SHORT, seconds=1.0, placement_seed=2)  # another trial, the same preparation
+    assert C.preparation_config(later) == C.preparation_config(SHORT)
+    assert C.play(a, b, later) == C.contest(reacher, worm, later)
+    moved = C.Prepared.from_pose(reacher, a.pose)  # as a worker that did not prepare it takes it over
+    assert C.play(moved, b, SHORT) == whole
+    with pytest.raises(ValueError, match="task"):
+        C.play(a, b, dataclasses.replace(SHORT, task="walk"))  # walking takes one creature
+
+
 def test_the_same_contest_twice_is_bit_identical():
     a, b = arm(effector=7.0), example("reacher")
     rec1, rec2 = C.Recording(), C.Recording()

@@ -9,10 +9,11 @@ number of workers. Two kinds of job exist:
 - `Match`: a trial of the configured task (`ContestConfig.task`): a contest between two
   genomes, or a solo trial when `b` is None (`ContestResult`).
 
-A genome's preparation (repel and relaxation, `contest.prepare`) is kept per worker process; a
-Check's result also carries it as plain data (`Checked.pose`), and `CachingEvaluator` sends it
-along with the genome's later Matches (`Match.poses`), so whichever worker plays a contest
-takes the preparation over (`contest.adopt`) instead of relaxing the genome again. Poses never
+A genome's preparation (repel and relaxation, `contest.prepare`) is kept per process, in
+`PREPARATIONS` (the one cache of preparations, read and filled by `perform`); a Check's result
+also carries it as plain data (`Checked.pose`), and `CachingEvaluator` sends it along with the
+genome's later Matches (`Match.poses`), so whichever worker plays a contest takes the
+preparation over (`contest.Prepared.from_pose`) instead of relaxing the genome again. Poses never
 change a result (preparation is deterministic) and take no part in a job's equality.
 
 An evaluator is built around one *job function* mapping a job to its result; the default,
@@ -47,7 +48,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 from bestiary.genome.model import Genome
 
 if TYPE_CHECKING:
-    from bestiary.contest import ContestConfig, Pose
+    from bestiary.contest import ContestConfig, Pose, Prepared
 
 
 @dataclass(frozen=True)
@@ -85,23 +86,54 @@ JobFunction = Callable[[Job], Result]
 ProgressCallback = Callable[[int, int], None]  # (tasks done, tasks in the batch)
 
 
+class Preparations:
+    """This process's preparations (`contest.Prepared`), by genome and preparation configuration:
+    the `capacity` most recently used (a generation's one-to-beat is the usual hit). A
+    preparation is a function of its key, so keeping it never changes a result."""
+
+    def __init__(self, capacity: int = 4096) -> None:
+        self.capacity = capacity
+        self._kept: OrderedDict[tuple[Genome, ContestConfig], Prepared] = OrderedDict()
+
+    def get(self, genome: Genome, config: ContestConfig, pose: Pose | None = None) -> Prepared:
+        """The preparation of `genome` under `config`: kept, else taken over from `pose` (made by
+        another process), else prepared now; kept either way."""
+        from bestiary import contest
+
+        key = (genome, contest.preparation_config(config))
+        found = self._kept.get(key)
+        if found is None:
+            found = contest.Prepared.from_pose(genome, pose) if pose is not None else contest.prepare(genome, config)
+            self._kept[key] = found
+            while len(self._kept) > self.capacity:
+                self._kept.popitem(last=False)
+        else:
+            self._kept.move_to_end(key)
+        return found
+
+    def clear(self) -> None:
+        """Forget every preparation (as a fresh worker process)."""
+        self._kept.clear()
+
+
+PREPARATIONS = Preparations()  # this process's: every worker has its own
+
+
 def perform(task: Job) -> Result:
-    """The default task function: the real viability check and contest."""
+    """The default task function: the real viability check and trial, preparing each genome once
+    per process (`PREPARATIONS`)."""
     from bestiary import contest
+    from bestiary.contest import Ended
     from bestiary.develop import grow
 
     if isinstance(task, Check):
-        # by genome, so the preparation is kept for the genome's contests in this process
-        reason = contest.viability(task.genome, task.config)
-        ready = contest.prepare(task.genome, task.config)  # kept: no new work
+        ready = PREPARATIONS.get(task.genome, task.config)
+        reason = ready.reason if ready.ended is Ended.NOT_VIABLE else None  # as contest.viability
         parts = len((ready.phenotype.body if ready.phenotype is not None else grow(task.genome)).parts)
         return Checked(reason, parts, ready.pose)
-    for genome, pose in zip((task.a, task.b), task.poses):
-        if genome is not None and pose is not None:
-            contest.adopt(genome, task.config, pose)
-    if task.b is None:
-        return contest.solo(task.a, task.config)
-    return contest.contest(task.a, task.b, task.config)
+    a = PREPARATIONS.get(task.a, task.config, task.poses[0])
+    b = None if task.b is None else PREPARATIONS.get(task.b, task.config, task.poses[1])
+    return contest.play(a, b, task.config)
 
 
 CRASHED = "crashed the simulator (its worker process died)"

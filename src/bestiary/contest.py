@@ -5,9 +5,10 @@ The phases here are generic and know no task; the task (`ContestConfig.task`, a 
 `bestiary.tasks.get`) says what the world holds (its scene: ground, cube, gravity, water), how
 creatures are placed, what the photosensors' first colour sees, and how a trial is scored and
 turned into fitness. A trial, step by step. Steps 1 and 2 happen for each creature alone, in a
-world of the task's scene of its own (`prepare`: a function of the genome and the configuration,
-task included, so it is kept per genome and process); steps 3 to 5 in one MuJoCo model of all
-(world.arena: the scene, the creatures):
+world of the task's scene of its own (`prepare(genome, config) -> Prepared`: a function of the
+genome and the configuration, task included, so a caller may keep it: the evaluator does); steps
+3 to 5 in one MuJoCo model of all (world.arena: the scene, the creatures), `play(prepared_a,
+prepared_b, config) -> ContestResult`. `run_contest` (and `contest`, `solo`) does both:
 
 1. Viability, per creature (`viability`): no more parts than the bound, and no persistent
    interpenetration. The creature, parked far from the origin (`Arena.park`), is simulated passive,
@@ -48,7 +49,6 @@ exceed it, with ended "cut" and fitness 0 for both (the evolution's straggler ru
 from __future__ import annotations
 
 import math
-from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import cast
@@ -331,9 +331,10 @@ PARKING = 5.0  # m between the origin (the cube) and a parked creature, beyond t
 
 @dataclass(frozen=True, eq=False)
 class Prepared:
-    """One creature made ready to enter a contest, alone in its own arena (steps 1 and 2 of the
-    module docstring): a deterministic function of its genome and the configuration, so it is
-    computed once per genome and process and kept (`prepare`).
+    """One creature made ready to enter a trial, alone in its own arena (steps 1 and 2 of the
+    module docstring): `prepare`'s value, a deterministic function of the genome and the
+    configuration's preparation fields (`preparation_config`), so a caller may keep it and
+    enter it into any number of trials (`play`); the evaluator does (`compute.Preparations`).
 
     reason: None if it may enter, else why not; ended: NOT_VIABLE (development, part bound,
     MuJoCo, the repel run) or DISQUALIFIED (a guard during relaxation); qpos: its own qpos
@@ -347,15 +348,22 @@ class Prepared:
 
     @property
     def pose(self) -> Pose:
-        """What this preparation leaves for the creature's contests, as plain data."""
+        """What this preparation leaves for the creature's trials, as plain data."""
         return Pose(self.reason, self.ended, self.qpos, self.cost)
+
+    @classmethod
+    def from_pose(cls, genome: Genome, pose: Pose) -> Prepared:
+        """The preparation another process made of `genome` (its `pose`), with only the
+        development (cheap) done here: equal to `prepare(genome, config)` under the same
+        configuration, since preparation is deterministic."""
+        return cls(_develop(genome)[0], pose.reason, pose.ended, pose.qpos, pose.cost)
 
 
 @dataclass(frozen=True, eq=False)
 class Pose:
     """A preparation without its phenotype (`Prepared.pose`): small plain data that travels with
-    a genome's contest jobs (`compute.Match.poses`), so that a process which did not prepare the
-    genome itself takes it over (`adopt`) instead of repelling and relaxing it again."""
+    a genome's trial jobs (`compute.Match.poses`), so that a process which did not prepare the
+    genome itself takes it over (`Prepared.from_pose`) instead of repelling and relaxing it again."""
 
     reason: str | None
     ended: Ended | None
@@ -363,47 +371,16 @@ class Pose:
     cost: int
 
 
-_PREPARED: OrderedDict[tuple[Genome, ContestConfig], Prepared] = OrderedDict()
-PREPARED_CAPACITY = 4096  # genomes kept per process (the one-to-beat of a generation is the usual hit)
-
-
-def prepare(creature: Genome | Phenotype, config: ContestConfig) -> Prepared:
-    """Develop, check and relax one creature alone; cached per (genome, configuration), since
-    the result is a function of them (caches never change results)."""
-    if not isinstance(creature, Genome):
-        return _prepare_alone(creature, config)
-    key = (creature, _preparation_config(config))
-    found = _PREPARED.get(key)
-    if found is None:
-        found = _PREPARED[key] = _prepare_alone(creature, config)
-        while len(_PREPARED) > PREPARED_CAPACITY:
-            _PREPARED.popitem(last=False)
-    else:
-        _PREPARED.move_to_end(key)
-    return found
-
-
-def adopt(genome: Genome, config: ContestConfig, pose: Pose) -> None:
-    """Keep `pose`, prepared from `genome` under `config` by another process, as this process's
-    preparation of it; only development (cheap) runs here. Preparation is deterministic, so the
-    contests that follow are those this process would hold after preparing the genome itself."""
-    key = (genome, _preparation_config(config))
-    if key in _PREPARED:
-        return
-    phenotype = _develop(genome)[0]
-    _PREPARED[key] = Prepared(phenotype, pose.reason, pose.ended, pose.qpos, pose.cost)
-    while len(_PREPARED) > PREPARED_CAPACITY:
-        _PREPARED.popitem(last=False)
-
-
-def _preparation_config(config: ContestConfig) -> ContestConfig:
-    """The configuration with the fields that do not touch preparation set to their defaults."""
+def preparation_config(config: ContestConfig) -> ContestConfig:
+    """The configuration with the fields that do not touch preparation set to their defaults:
+    two configurations with the same preparation config prepare a genome alike."""
     d = ContestConfig()
     return replace(config, seconds=d.seconds, still_seconds=d.still_seconds, still_distance=d.still_distance,
                    max_cost=None, placement_seed=None)  # fmt: skip
 
 
-def _prepare_alone(creature: Genome | Phenotype, config: ContestConfig) -> Prepared:
+def prepare(creature: Genome | Phenotype, config: ContestConfig) -> Prepared:
+    """Develop, check and relax one creature alone (steps 1 and 2 of the module docstring)."""
     phenotype, reason = _develop(creature)
     if phenotype is None:
         return Prepared(None, reason, Ended.NOT_VIABLE)
@@ -426,13 +403,11 @@ def _prepare_alone(creature: Genome | Phenotype, config: ContestConfig) -> Prepa
     return Prepared(phenotype, None, None, qpos, budget.spent)
 
 
-def _prepare(creatures: tuple[Genome | Phenotype, ...], config: ContestConfig, budget: _Budget,
-             reasons: list[str | None], visual: bool = False) -> tuple[Arena | None, Ended | None]:  # fmt: skip
-    """Preparation of each creature (`prepare`) and placement: (the arena at the start, None),
-    or (None, the ending) with `reasons` filled in for the creatures that are out; `visual`:
-    an arena to be drawn. The preparations' cost is booked; raises _Cut if it already exceeds
-    the budget."""
-    ready = [prepare(c, config) for c in creatures]
+def _enter(ready: Sequence[Prepared], config: ContestConfig, budget: _Budget, reasons: list[str | None],
+           visual: bool = False) -> tuple[Arena | None, Ended | None]:  # fmt: skip
+    """Placement of prepared creatures (step 3): (the arena at the start, None), or (None, the
+    ending) with `reasons` filled in for the creatures that are out; `visual`: an arena to be
+    drawn. The preparations' cost is booked; raises _Cut if it already exceeds the budget."""
     budget.spent += sum(r.cost for r in ready)
     for k, r in enumerate(ready):
         reasons[k] = r.reason
@@ -458,8 +433,8 @@ def _compile_problem(phenotype: Phenotype, config: ContestConfig) -> str | None:
 
 def viability(creature: Genome | Phenotype, config: ContestConfig = ContestConfig()) -> str | None:
     """None if the creature may compete, else why not: "too many parts", "persistent
-    interpenetration (depth)", a development error, or a guard reason from the repel run. (Its
-    relaxation is prepared too, and kept for its contests: `prepare`.)"""
+    interpenetration (depth)", a development error, or a guard reason from the repel run. (It
+    prepares the creature: `prepare` gives the relaxed pose as well.)"""
     ready = prepare(creature, config)
     return ready.reason if ready.ended is Ended.NOT_VIABLE else None
 
@@ -470,7 +445,8 @@ def build_arena(a: Genome | Phenotype, b: Genome | Phenotype | None = None,
     for export (`arena.spec.to_xml()`) or rendering, so decorated to be drawn unless not
     `visual`. Raises ValueError with the reasons if a creature cannot enter."""
     reasons: list[str | None] = [None, None]
-    world, ended = _prepare((a,) if b is None else (a, b), config, _Budget(None), reasons, visual)
+    ready = [prepare(c, config) for c in ((a,) if b is None else (a, b))]
+    world, ended = _enter(ready, config, _Budget(None), reasons, visual)
     if world is None:
         raise ValueError("; ".join(f"creature {arena.PREFIXES[k]}: {r}" for k, r in enumerate(reasons) if r))
     return world
@@ -500,14 +476,24 @@ def run_contest(
     record: Recording | None = None,
     on_step: StepCallback | None = None,
 ) -> ContestResult:
-    """Development, viability, relaxation, placement, simulation and scoring.
+    """A whole trial: `play(prepare(a), prepare(b))`, every phase from development to scoring.
 
     Each side is a genome (developed here) or an already developed phenotype; b None runs a
-    solo (the only kind of trial the walk and swim tasks have: ValueError for two creatures). `record` receives the arena and qpos frames; `on_step(model, data, step)` is called
-    after every contest physics step (a viewer, or a test tampering with the state). A bad
-    creature is a disqualification, never an exception.
+    solo (the only kind of trial the walk and swim tasks have: ValueError for two creatures).
+    `record` and `on_step` as in `play`. A bad creature is a disqualification, never an exception.
     """
+    _check_task(config, b is None)
+    return play(prepare(a, config), None if b is None else prepare(b, config), config, record, on_step)
+
+
+def play(a: Prepared, b: Prepared | None, config: ContestConfig = ContestConfig(),
+         record: Recording | None = None, on_step: StepCallback | None = None) -> ContestResult:
+    """The trial of prepared creatures (`prepare`, steps 3 to 5 of the module docstring):
+    placement, simulation and scoring; b None for a solo. The preparations' cost counts in the
+    result's. `record` receives the arena and qpos frames; `on_step(model, data, step)` is called
+    after every trial physics step (a viewer, or a test tampering with the state)."""
     solo = b is None
+    _check_task(config, solo)
     budget = _Budget(config.max_cost)
     reasons: list[str | None] = [None, None]
 
@@ -528,15 +514,18 @@ def run_contest(
             constraint_work=_pair(work),
         )
 
-    if problem := tasks.problem(config.task, 1 if solo else 2):
-        raise ValueError(f"task: {problem}")
-    try:  # a recorded contest is drawn: its arena is decorated (the same physics)
-        world, ended = _prepare((a,) if b is None else (a, b), config, budget, reasons, visual=record is not None)
+    try:  # a recorded trial is drawn: its arena is decorated (the same physics)
+        world, ended = _enter((a,) if b is None else (a, b), config, budget, reasons, visual=record is not None)
         if world is None:
             return result(ended or Ended.NOT_VIABLE)
         return _contest(world, config, budget, reasons, result, record, on_step)
     except _Cut:
         return result(Ended.CUT, fit=(0.0, 0.0))
+
+
+def _check_task(config: ContestConfig, solo: bool) -> None:
+    if problem := tasks.problem(config.task, 1 if solo else 2):
+        raise ValueError(f"task: {problem}")
 
 
 def _contest(world: Arena, config: ContestConfig, budget: _Budget, reasons: list[str | None], result,

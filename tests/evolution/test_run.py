@@ -521,20 +521,20 @@ class _NoCache:
 
 def test_a_cached_and_an_uncached_run_are_identical(tmp_path, monkeypatch):
     # real contests: results by task (the run's evaluator cache) and preparations by genome
-    # (contest.prepare) are reused in one run, recomputed every time in the other
+    # (compute.PREPARATIONS) are reused in one run, recomputed every time in the other
     from bestiary import contest
-    from bestiary.compute import perform
+    from bestiary.compute import PREPARATIONS, perform
 
     config = replace(SMALL, population=6, generations=4, contest=replace(SMALL.contest, seconds=1.0))
     prepared = []
-    real = contest._prepare_alone
-    monkeypatch.setattr(contest, "_prepare_alone", lambda c, cfg: prepared.append(c) or real(c, cfg))
-    contest._PREPARED.clear()
+    real = contest.prepare
+    monkeypatch.setattr(contest, "prepare", lambda c, cfg: prepared.append(c) or real(c, cfg))
+    PREPARATIONS.clear()
     cached = evolve(config, tmp_path / "cached", evaluator=SerialEvaluator(perform))
     reused = len(prepared)
-    monkeypatch.setattr(contest, "PREPARED_CAPACITY", 0)
+    monkeypatch.setattr(PREPARATIONS, "capacity", 0)
     monkeypatch.setattr("bestiary.evolution.run.CachingEvaluator", _NoCache)
-    contest._PREPARED.clear()
+    PREPARATIONS.clear()
     prepared.clear()
     uncached = evolve(config, tmp_path / "uncached", evaluator=SerialEvaluator(perform))
     assert snapshot(cached.path) == snapshot(uncached.path)

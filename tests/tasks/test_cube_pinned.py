@@ -6,6 +6,13 @@ physics: the brains' clock, the motors' activation, slower joints), with the cas
 3 ms to the default 4 ms, which 3 ms does not divide (`python tests/tasks/test_cube_pinned.py
 --write` rewrites them: only do that for a deliberate change of physics or scoring, and say so
 in the commit).
+
+A case's pin is one result, or a list of the results different CPUs give (`--add` appends this
+machine's where it differs): the same binaries take other instruction paths on other CPUs
+(OpenBLAS picks its kernels per CPU), which moves the last bits of a few numbers, and a contest
+that hinges on a near miss amplifies them. The jittered pair does: its result on an AMD EPYC
+(AVX2) differs from the one the pins were first written on. Every variant is still matched bit
+for bit.
 """
 
 from __future__ import annotations
@@ -44,13 +51,29 @@ def _compute(name: str) -> dict:
 
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_cube_results_are_unchanged(name):
-    expected = json.loads(PINS.read_text())[name]
+    pinned = json.loads(PINS.read_text())[name]
+    variants = pinned if isinstance(pinned, list) else [pinned]
     got = _compute(name)
-    assert {key: got[key] for key in expected} == expected  # fields added since may be extra
+    assert any({key: got[key] for key in expected} == expected for expected in variants), got  # fields added since may be extra
+
+
+def _add_this_machine() -> None:
+    """Append this machine's result to each case whose pins it matches none of."""
+    pins = json.loads(PINS.read_text())
+    for name in sorted(CASES):
+        got = _compute(name)
+        variants = pins[name] if isinstance(pins[name], list) else [pins[name]]
+        if not any({key: got[key] for key in v} == v for v in variants):
+            pins[name] = [*variants, got]
+            print(f"{name}: this machine's result added")
+    PINS.write_text(json.dumps(pins, indent=1) + "\n")
 
 
 if __name__ == "__main__":
-    if sys.argv[1:] != ["--write"]:
-        sys.exit("usage: python tests/tasks/test_cube_pinned.py --write")
-    PINS.write_text(json.dumps({n: _compute(n) for n in sorted(CASES)}, indent=1) + "\n")
+    if sys.argv[1:] == ["--write"]:
+        PINS.write_text(json.dumps({n: _compute(n) for n in sorted(CASES)}, indent=1) + "\n")
+    elif sys.argv[1:] == ["--add"]:
+        _add_this_machine()
+    else:
+        sys.exit("usage: python tests/tasks/test_cube_pinned.py --write | --add")
     print(f"wrote {PINS}")

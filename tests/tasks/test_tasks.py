@@ -91,10 +91,14 @@ def test_a_seeded_walk_start_is_turned_and_shifted_but_stays_on_the_ground():
 
 
 def test_preparation_is_kept_per_task():
+    from bestiary.compute import Preparations
+
+    kept = Preparations()
     g = example("legs_many")
-    cube, walk, swim = (C.prepare(g, C.ContestConfig(task=t)) for t in tasks.NAMES)
-    assert C.prepare(g, C.ContestConfig(task="swim")) is swim  # kept
+    cube, walk, swim = (kept.get(g, C.ContestConfig(task=t)) for t in tasks.NAMES)
+    assert kept.get(g, C.ContestConfig(task="swim", seconds=2.0)) is swim  # kept: the same preparation
     assert swim is not cube and walk is not cube
+    assert np.array_equal(C.prepare(g, C.ContestConfig(task="swim")).qpos, swim.qpos)  # what it keeps is prepare's
     # in water without gravity the creature does not sag onto a ground: another relaxed pose
     assert not np.allclose(swim.qpos[7:], cube.qpos[7:], atol=1e-5)
 

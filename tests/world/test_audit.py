@@ -95,11 +95,7 @@ def test_a_light_limb_hammering_its_joint_limit_pumped_energy_before_the_joints_
     assert honest.disqualified == (None, None) and honest.constraint_work[0] < 0.0
     monkeypatch.setattr(C.build, "MAX_JOINT_SPEED", 20.0)
     monkeypatch.setattr(C.build, "MAX_JOINT_ACCEL", 1e4)
-    C._PREPARED.clear()  # preparations of the version-13 joints are kept apart from the others
-    try:
-        pumping = C.solo(genome, walk)
-    finally:
-        C._PREPARED.clear()
+    pumping = C.solo(genome, walk)  # prepared afresh, with the version-13 joints
     assert pumping.disqualified[0] == PUMPED
 
 

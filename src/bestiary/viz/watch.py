@@ -1,8 +1,8 @@
 """A contest live in MuJoCo's interactive viewer, the brains driving, in real time.
 
-The contest is `contest.run_contest` itself: its per-step callback copies each physics state
-into the viewer's own copy of the arena (`contest.build_arena`, the same model) and paces the
-loop against the wall clock, so what is shown is exactly the contest that scores. The viewer
+The contest is `contest.play` itself (of the creatures `contest.prepare` made ready): its
+per-step callback copies each physics state into the viewer's own copy of the arena
+(`contest.build_arena`, the same model) and paces the loop against the wall clock, so what is shown is exactly the contest that scores. The viewer
 (`mujoco.viewer.launch_passive`) keeps its mouse controls (rotate, pan, zoom); the camera starts
 framed on the cube and the nearer creature and follows them until the mouse moves it.
 
@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bestiary.contest import ContestConfig, ContestResult, build_arena, run_contest
+from bestiary.contest import ContestConfig, ContestResult, build_arena, play, prepare
 from bestiary.genome.model import Genome
 from bestiary.viz.render import PREFIXES, Framing, Scene
 
@@ -156,11 +156,12 @@ class _View:
     # --- the contest's side ---
 
     def run(self, a: Genome, b: Genome | None) -> ContestResult | None:
+        ready = prepare(a, self.config), None if b is None else prepare(b, self.config)  # once, for every restart
         while True:
             self.controls.restart = False
             self.start_clock()
             try:
-                result = run_contest(a, b, self.config, on_step=self.step)
+                result = play(*ready, self.config, on_step=self.step)
             except _Restart:
                 continue
             except _Stop:
@@ -179,7 +180,7 @@ class _View:
         self.step_until: float | None = None
 
     def step(self, model, data, step: int) -> None:
-        """run_contest's on_step: after each physics step, pace, obey the keys, show the state."""
+        """play's on_step: after each physics step, pace, obey the keys, show the state."""
         c = self.controls
         if c.restart:
             raise _Restart
