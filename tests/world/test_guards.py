@@ -306,3 +306,32 @@ def test_a_lift_is_caught_within_a_second_with_no_slack_to_hide_in(kit):
     lifted = _tampered(a, b, 0, _lift, ContestConfig())
     assert lifted.disqualified[0] == guards.reason(guards.ENERGY_LEAK)
     assert lifted.sim_time <= 1.0
+
+
+# --- the guards as records ---
+
+
+def test_the_guards_bits_reasons_and_thresholds_come_from_one_table():
+    from bestiary.genome import io
+    from bestiary.world import guard_config, guards, tables
+
+    table = guard_config.GUARDS
+    assert [guards.bit(g.name) for g in table] == [1 << k for k in range(len(table))]
+    assert [guards.reason(guards.bit(g.name)) for g in table] == [g.reason for g in table]
+    assert guards.reason(guards.bit("TOO_DEEP") | guards.bit("PUMPED")) == table[6].reason  # the first set bit
+    config = GuardConfig(max_speed=41.0, constraint_tolerance=3.5, max_penetration=0.03)
+    world = C.build_arena(io.load("example:worm"), None, C.ContestConfig(guard=config), visual=False)
+    for guard in table:  # every threshold a guard names reaches the compiled loop's float table
+        for name in guard.thresholds:
+            assert world.ticker.F[tables.threshold(name)] == getattr(config, name), name
+
+
+def test_a_guard_past_the_bit_budget_or_with_an_unknown_threshold_is_refused_when_built():
+    from bestiary.world.guard_config import GUARDS, Guard, guard_bits
+
+    with pytest.raises(ValueError, match="9 guards, but a loop result holds 8 bits a creature .* NINTH does not fit"):
+        guard_bits((*GUARDS, Guard("NINTH", "one too many")))
+    with pytest.raises(ValueError, match=r"GUARDS\[0\] \(SLOW\): max_slowness is no GuardConfig field"):
+        guard_bits((Guard("SLOW", "too slow", ("max_slowness",)),))
+    with pytest.raises(ValueError, match="the name NON_FINITE is given twice"):
+        guard_bits((GUARDS[0], GUARDS[0]))

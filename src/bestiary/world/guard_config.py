@@ -1,9 +1,18 @@
-"""The guards' thresholds (`GuardConfig`; what they guard: world.guards), apart from MuJoCo so
-that a trial's configuration (bestiary.trial) loads without it."""
+"""The guards as records (`GUARDS`: name, reason, thresholds; bits come from their order) and
+their thresholds (`GuardConfig`), apart from MuJoCo so that a trial's configuration
+(bestiary.trial) loads without it. What each guard checks: world.guards.
+
+Adding a guard touches two files: a record at the end of `GUARDS` here (with a GuardConfig field
+for each new threshold), and its check in world.guard_checks, which takes its bit as
+`guards.bit(name)` and each threshold's slot in the float table as `tables.threshold(field)`.
+The bits are built when this module loads: a guard past the budget (`BITS_PER_CREATURE`), a name
+given twice or a threshold GuardConfig lacks is an error then.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, fields
 
 from bestiary import checks
 from bestiary.checks import bounded
@@ -50,3 +59,54 @@ class GuardConfig:
 
     def __post_init__(self) -> None:
         checks.enforce(self)
+
+
+BITS_PER_CREATURE = 8  # a loop result holds creature c's guard bits at bits 8c..8c+7
+
+
+@dataclass(frozen=True)
+class Guard:
+    """One guard: `name` (its bit's constant, e.g. world.guards.PUMPED), the `reason` a creature
+    it disqualifies gets, and the GuardConfig fields its check reads."""
+
+    name: str
+    reason: str
+    thresholds: tuple[str, ...] = ()
+
+
+# In bit order: a creature's first set bit names its reason. The slow checks' interval (every
+# `interval` brain updates) paces several of them.
+GUARDS: tuple[Guard, ...] = (
+    Guard("NON_FINITE", "non-finite state"),
+    Guard("TOO_FAST", "absurd speed", ("max_speed",)),
+    Guard("TOO_SPINNING", "absurd angular speed", ("max_spin",)),
+    Guard("TOO_ENERGETIC", "absurd kinetic energy", ("max_kinetic",)),
+    Guard("ENERGY_LEAK", "energy leak (gained more energy than its motors supplied)",
+          ("balance_tolerance", "balance_fraction")),
+    Guard("PASSIVE_LEAK", "energy leak (passive creature gained energy)", ("passive_tolerance",)),
+    Guard("TOO_DEEP", "held interpenetration (a part stayed deeper than max_penetration in the ground or the cube)",
+          ("max_penetration",)),
+    Guard("PUMPED", "energy pumped through contacts or joint limits", ("constraint_tolerance",)),
+)
+
+
+def guard_bits(table: Sequence[Guard]) -> dict[str, int]:
+    """Each guard's bit (1, 2, 4, ... in table order), checking the table: ValueError for a guard
+    past the BITS_PER_CREATURE budget, a name given twice, or a threshold that is no GuardConfig
+    field."""
+    if len(table) > BITS_PER_CREATURE:
+        raise ValueError(f"GUARDS: {len(table)} guards, but a loop result holds {BITS_PER_CREATURE} bits a "
+                         f"creature (BITS_PER_CREATURE); {table[BITS_PER_CREATURE].name} does not fit")
+    known = {f.name for f in fields(GuardConfig)}
+    names: dict[str, int] = {}
+    for k, guard in enumerate(table):
+        if guard.name in names:
+            raise ValueError(f"GUARDS[{k}]: the name {guard.name} is given twice")
+        missing = [t for t in guard.thresholds if t not in known]
+        if missing:
+            raise ValueError(f"GUARDS[{k}] ({guard.name}): {missing[0]} is no GuardConfig field")
+        names[guard.name] = 1 << k
+    return names
+
+
+BITS = guard_bits(GUARDS)

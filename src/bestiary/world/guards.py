@@ -1,7 +1,7 @@
 """Guards against numerical blow-ups and energy leaks (paper §6: evolution exploits every leak).
 
-This module holds what the guards are: their thresholds (`GuardConfig`, at home in
-world.guard_config, free of MuJoCo), their bits and reasons. Their compiled code is
+This module says what the guards are; their records (name, reason, thresholds: the bits come
+from their order) and thresholds (`GuardConfig`) are at home in world.guard_config, free of MuJoCo. Their compiled code is
 world.guard_checks (energies in world.energy), run inside the loop of world.loop every step; an
 offending creature is disqualified with the reason and nothing is reset or raised.
 
@@ -55,39 +55,32 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from bestiary.world.guard_config import GuardConfig  # noqa: F401  (its home; imported from here too)
+from bestiary.world.guard_config import BITS, BITS_PER_CREATURE, GUARDS, GuardConfig  # noqa: F401  (their home)
 
-# Per-creature guard bits
-NON_FINITE = 1
-TOO_FAST = 2
-TOO_SPINNING = 4
-TOO_ENERGETIC = 8
-ENERGY_LEAK = 16
-PASSIVE_LEAK = 32
-TOO_DEEP = 64
-PUMPED = 128
+# Per-creature guard bits, from the table (world.guard_config.GUARDS); a new guard's check takes
+# its bit as bit(name) and needs no line here
+NON_FINITE = BITS["NON_FINITE"]
+TOO_FAST = BITS["TOO_FAST"]
+TOO_SPINNING = BITS["TOO_SPINNING"]
+TOO_ENERGETIC = BITS["TOO_ENERGETIC"]
+ENERGY_LEAK = BITS["ENERGY_LEAK"]
+PASSIVE_LEAK = BITS["PASSIVE_LEAK"]
+TOO_DEEP = BITS["TOO_DEEP"]
+PUMPED = BITS["PUMPED"]
 
-# A loop result holds creature c's guard bits at bits 8c..8c+7 (world.loop.Ticker.bits)
-BITS_PER_CREATURE = 8
 ALL_BITS = (1 << 2 * BITS_PER_CREATURE) - 1  # every guard bit of both creatures: `result & ALL_BITS`
 
-_REASONS = {
-    NON_FINITE: "non-finite state",
-    TOO_FAST: "absurd speed",
-    TOO_SPINNING: "absurd angular speed",
-    TOO_ENERGETIC: "absurd kinetic energy",
-    ENERGY_LEAK: "energy leak (gained more energy than its motors supplied)",
-    PASSIVE_LEAK: "energy leak (passive creature gained energy)",
-    TOO_DEEP: "held interpenetration (a part stayed deeper than max_penetration in the ground or the cube)",
-    PUMPED: "energy pumped through contacts or joint limits",
-}
+
+def bit(name: str) -> int:
+    """The bit of the guard named `name` in world.guard_config.GUARDS."""
+    return BITS[name]
 
 
 def reason(bits: int) -> str:
     """The disqualification reason of non-zero guard bits (the first that is set)."""
-    for bit, text in _REASONS.items():
-        if bits & bit:
-            return text
+    for guard in GUARDS:
+        if bits & BITS[guard.name]:
+            return guard.reason
     raise ValueError(f"bits: {bits} holds no guard bit")
 
 

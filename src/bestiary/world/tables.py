@@ -5,8 +5,8 @@ world.loop) reads everything it needs about a model from three flat arrays that 
 once per `Ticker`: an int table I, a float table F and a state array S. I starts with a header
 (`_NPARTS` .. `_PROJECT`): sizes, offsets into the flat view of mjData's buffer (`_B_`, in the
 order of `BUFFER_FIELDS`), contact columns (`_C_`), and where each sub-table starts in I
-(`_O_`), in F (`_F_`) and in S (`_S_`). F starts with its own header (`_DT` .. `_GRAVITY_NOW`),
-S with `_ANCHOR_STEP` and `_PEAK`. The slot names keep their leading underscore: they are the
+(`_O_`), in F (`_F_`) and in S (`_S_`). F starts with its own header (`_DT` .. `_ACT_MEAN`, then
+each float threshold of GuardConfig at `threshold(name)`), S with `_ANCHOR_STEP` and `_PEAK`. The slot names keep their leading underscore: they are the
 compiled code's own vocabulary, not the package's API.
 
 A loop result holds creature c's guard bits at bits 8c..8c+7 (world.guards.ALL_BITS) and the
@@ -16,6 +16,7 @@ flags REST, STILL and WARNED above them.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import fields
 
 import mujoco
 import numpy as np
@@ -49,9 +50,22 @@ _C_DIST = 0  # the contact view's column of `dist` (world.mjdata.contact_views s
 _P_BODY, _P_CRE, _P_ROW, _P_MIRROR, _P_Q, _PCOLS = 0, 1, 2, 3, 4, 7
 # creature table columns
 _K_Q0, _K_Q1, _K_V0, _K_V1, _K_A0, _K_A1, _K_OPP, _K_SENS, _K_EFF, _K_ROOT, _KCOLS = range(11)
-# float table header
-(_DT, _MAXSPEED, _MAXSPIN, _MAXKIN, _PASSIVE, _BALANCE, _FRACTION, _STILL, _REST, _GRAVITY,
- _GRAVITY_NOW, _MAXDEPTH, _DRIFT, _CONTROL_DT, _ACT_KEEP, _ACT_MEAN, _PUMP, _FHEADER) = range(18)  # fmt: skip
+# float table header: the loop's own values, then every float threshold of GuardConfig by name
+(_DT, _STILL, _REST, _GRAVITY, _GRAVITY_NOW, _CONTROL_DT, _ACT_KEEP, _ACT_MEAN, _F_THRESHOLDS) = range(9)  # fmt: skip
+THRESHOLDS = tuple(f.name for f in fields(GuardConfig) if f.type in (float, "float"))
+_THRESHOLD = {name: _F_THRESHOLDS + k for k, name in enumerate(THRESHOLDS)}
+_FHEADER = _F_THRESHOLDS + len(THRESHOLDS)
+
+
+def threshold(name: str) -> int:
+    """The float table's slot of the GuardConfig threshold `name` (a guard's check reads F[slot])."""
+    return _THRESHOLD[name]
+
+
+_MAXSPEED, _MAXSPIN, _MAXKIN, _PASSIVE = (threshold(n) for n in ("max_speed", "max_spin", "max_kinetic",
+                                                                  "passive_tolerance"))
+_BALANCE, _FRACTION, _MAXDEPTH = (threshold(n) for n in ("balance_tolerance", "balance_fraction", "max_penetration"))
+_DRIFT, _PUMP = threshold("integrator_drift"), threshold("constraint_tolerance")
 # state header
 # _OUTSIDE: world.drift.keep; _CPEAK: the constraint audit's largest net work, J/kg (world.guard_checks)
 _ANCHOR_STEP, _PEAK, _OUTSIDE, _CPEAK, _SHEADER = 0, 1, 2, 3, 4
@@ -138,13 +152,10 @@ def pack(
                   np.array([c.mass for c in creatures]), model.dof_armature.astype(float),
                   model.dof_damping.astype(float), np.linalg.norm(half.reshape(-1, 3), axis=1)]  # fmt: skip
     f_head = np.zeros(_FHEADER)
-    f_head[_DT], f_head[_MAXSPEED], f_head[_MAXSPIN] = dt, guard.max_speed, guard.max_spin
-    f_head[_MAXKIN], f_head[_PASSIVE] = guard.max_kinetic, guard.passive_tolerance
-    f_head[_BALANCE], f_head[_FRACTION] = guard.balance_tolerance, guard.balance_fraction
+    f_head[_DT] = dt
+    for name, slot in _THRESHOLD.items():
+        f_head[slot] = getattr(guard, name)
     f_head[_STILL], f_head[_REST] = still_distance, relax_rest
-    f_head[_MAXDEPTH] = guard.max_penetration
-    f_head[_DRIFT] = guard.integrator_drift
-    f_head[_PUMP] = guard.constraint_tolerance
     f_head[_CONTROL_DT] = substeps * dt
     if activation_timeconst > 0.0:  # the exact first-order filter over one step: kept share, and its mean
         keep = float(np.exp(-dt / activation_timeconst))
