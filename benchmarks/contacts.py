@@ -39,7 +39,7 @@ this prints (evidence: benchmarks/PHYSICS.md, section 5):
 A candidate is "name: field=value ..." over the fields of `build.Contacts` (tuples comma
 separated, booleans true/false); fields not given keep the chosen values. Candidates are
 applied by swapping `build.CONTACTS`, which `build.configure`, `build.add_ground` and
-`arena.add_cube` read when a model is built.
+`cubes.add_cube` read when a model is built.
 """
 
 from __future__ import annotations
@@ -60,6 +60,7 @@ from bestiary.develop import develop
 from bestiary.genome.drive import oscillating
 from bestiary.genome.model import Genome, Node
 from bestiary.genome.random import random_genome
+from bestiary.tasks import cube as cubes
 from bestiary.world import arena, build
 
 TODAY = build.Contacts(timeconst=0.02, dampratio=1.0, solimp=(0.9, 0.95, 0.001), part_timeconst=0.02,
@@ -200,7 +201,7 @@ def press(timestep: float, onto: str) -> float:
     world = one_box_world(0.1, timestep)
     m, d = world.model, world.data
     c = world.creatures[0]
-    z = 0.05 if onto == "ground" else arena.CUBE_EDGE + 0.05
+    z = 0.05 if onto == "ground" else cubes.CUBE_EDGE + 0.05
     d.qpos[c.qpos.start : c.qpos.start + 3] = (-2.0 if onto == "ground" else 0.0, 0.0, z)
     mujoco.mj_forward(m, d)
     d.xfrc_applied[c.root, 2] = -c.mass * MOTOR_PRESS
@@ -244,7 +245,7 @@ class DepthProbe:
                     owner[b] = k
         self.owner = owner[m.geom_bodyid]  # per geom: creature 0/1, or -1
         self.ground = m.geom("ground").id
-        self.cube = m.geom(arena.CUBE).id
+        self.cube = m.geom(cubes.CUBE).id
         self.parts = np.flatnonzero(owner >= 0)
         boxes = [m.body_geomadr[b] for b in self.parts]
         self.reach = np.linalg.norm(m.geom_size[boxes], axis=1)
@@ -326,8 +327,8 @@ def throw(timestep: float, speed: float, target: str, edge: float = 0.05, phase:
     m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_GRAVITY  # a straight throw
     reach = edge * math.sqrt(3) / 2 if tilted else edge / 2
     gap = 0.02 + phase * speed * timestep
-    cube = m.body(arena.CUBE).id
-    half = arena.CUBE_EDGE / 2
+    cube = m.body(cubes.CUBE).id
+    half = cubes.CUBE_EDGE / 2
     if target == "cube":
         pos, vel = (-half - reach - gap, 0.0, half), (speed, 0.0, 0.0)
     else:
@@ -485,7 +486,7 @@ def main() -> None:
             print(f"\n(b) a part pressed with {MOTOR_PRESS:g} m/s^2 x its mass: depth mm (target <= 20)")
             for name, c in settings:
                 with using(c):
-                    depth = [press(dt, onto) for onto in ("ground", arena.CUBE)]
+                    depth = [press(dt, onto) for onto in ("ground", cubes.CUBE)]
                 print(f"  {name:<{width}}  onto the ground {depth[0] * 1e3:6.2f}  onto the cube {depth[1] * 1e3:6.2f}")
             print(f"\n    deepest penetration under saturated motors, {args.pairs} oscillating pairs, mm: "
                   "max / median over contests without a disqualification, at any step (peak) and held 50 ms "

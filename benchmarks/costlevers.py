@@ -58,6 +58,7 @@ from contest import evolved_pairs  # noqa: E402  (benchmarks/contest.py)
 from bestiary import contest as C  # noqa: E402
 from bestiary import tasks  # noqa: E402
 from bestiary.brain import Brain  # noqa: E402
+from bestiary.tasks import cube as cubes
 from bestiary.world import arena, build  # noqa: E402
 from bestiary.world.loop import Ticker  # noqa: E402
 
@@ -197,8 +198,8 @@ def _cube_float(world: C.Arena) -> None:
     """For scale only: the cube floats where it stands (gravity compensated) and never touches
     the ground; creatures still push it."""
     m = world.model
-    cube = m.geom(arena.CUBE).id
-    m.body_gravcomp[m.body(arena.CUBE).id] = 1.0
+    cube = m.geom(cubes.CUBE).id
+    m.body_gravcomp[m.body(cubes.CUBE).id] = 1.0
     m.geom_contype[cube] = 8  # no bit of the ground's conaffinity
     m.geom_conaffinity[cube] = build.CREATURE_BITS[0] | build.CREATURE_BITS[1]
     mujoco.mj_forward(m, world.data)
@@ -211,7 +212,7 @@ def _of_without_cube(saved):
         if len(phenotypes) != 1:
             return saved(phenotypes, config, visual)
         task = tasks.get(config.task)
-        spec = arena.arena_spec(phenotypes, config.timestep, dataclasses.replace(task.scene, cube=False))
+        spec = arena.arena_spec(phenotypes, config.timestep, task.scene)  # without the task's cube
         model = spec.compile()
         data = mujoco.MjData(model)
         creatures = (build.index_creature(model, phenotypes[0].body, arena.PREFIXES[0]),)
@@ -350,7 +351,7 @@ def census(a, b, config: C.ContestConfig, lever: Lever) -> tuple[Census, C.Conte
 
     def kinds(m):
         owner = owners(m)  # -1 world static, 0/1 creature, 2 cube
-        owner[m.geom(arena.CUBE).id] = 2
+        owner[m.geom(cubes.CUBE).id] = 2
         state["proxy"] = {g for g in range(m.ngeom) if "/clip" in m.geom(g).name}
         return owner
 

@@ -43,8 +43,8 @@ from typing import Any
 from _common import add_run_options, evolved, run_config
 
 from bestiary.analysis import analyze
+from bestiary.tasks.cube import CUBE_EDGE
 from bestiary.viz.plot import SPECIES_NAMES
-from bestiary.world.arena import CUBE_EDGE
 
 REACH = CUBE_EDGE / 2 + 0.1  # m from the cube's centre: within 0.1 m of a face
 

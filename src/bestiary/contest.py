@@ -2,7 +2,7 @@
 and the viability checks (§7).
 
 The phases here are generic and know no task; the task (`ContestConfig.task`, a name for
-`bestiary.tasks.get`) says what the world holds (its scene: ground, cube, gravity, water), how
+`bestiary.tasks.get`) says what the world holds (its scene: ground, gravity, water; its own bodies: the cube), how
 creatures are placed, what the photosensors' first colour sees, and how a trial is scored and
 turned into fitness. A trial, step by step. Steps 1 and 2 happen for each creature alone, in a
 world of the task's scene of its own (`prepare(genome, config) -> Prepared`: a function of the
@@ -206,7 +206,7 @@ class Arena:
     data: mujoco.MjData
     creatures: tuple[build.CreatureIndex, ...]
     phenotypes: tuple[Phenotype, ...]
-    cube_body: int  # -1 without a cube
+    target_body: int  # the photosensors' first target (Task.target); -1 for none
     ticker: Ticker
     brains: tuple[Brain, ...]
     task: Task
@@ -217,18 +217,24 @@ class Arena:
         """The arena of these creatures; `visual`: decorated to be drawn (arena.decorate), which
         changes nothing of the physics."""
         task = tasks.get(config.task)
-        spec = arena.arena_spec(phenotypes, config.timestep, task.scene, visual)
+        spec = arena.arena_spec(phenotypes, config.timestep, task.scene, visual, task.build)
         model = spec.compile()
         data = mujoco.MjData(model)
         creatures = tuple(build.index_creature(model, p.body, arena.PREFIXES[k]) for k, p in enumerate(phenotypes))
         brains = tuple(Brain(p.wiring) for p in phenotypes)
-        cube = model.body(arena.CUBE).id if task.scene.cube else -1
-        world = cls(spec, model, data, creatures, phenotypes, cube, None, brains, task)  # type: ignore[arg-type]
-        world.ticker = Ticker(model, data, creatures, brains, task.target(world), config.guard,
+        world = cls(spec, model, data, creatures, phenotypes, -1, None, brains, task)  # type: ignore[arg-type]
+        world.target_body = task.target(world)
+        world.ticker = Ticker(model, data, creatures, brains, world.target_body, config.guard,
                               still_distance=config.still_distance, still_seconds=config.still_seconds,
                               relax_rest=config.relax_rest, relax_settle=config.relax_settle,
                               substeps=config.substeps)  # fmt: skip
         return world
+
+    @property
+    def cube_body(self) -> int:
+        """The cube's body, -1 in a world without one (kept for one release: the cube is the cube
+        task's own, `bestiary.tasks.cube.cube_body`; the loop's is `target_body`)."""
+        return mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "cube")
 
     def corners(self, k: int) -> np.ndarray:
         """(n_parts, 8, 3) world corners of creature k's boxes (from the current kinematics)."""
@@ -425,7 +431,7 @@ def _enter(ready: Sequence[Prepared], config: ContestConfig, budget: _Budget, re
 def _compile_problem(phenotype: Phenotype, config: ContestConfig) -> str | None:
     """Why MuJoCo cannot build this creature on its own, or None."""
     try:
-        arena.solo_spec(phenotype, config.timestep, tasks.get(config.task).scene).compile()
+        arena.solo_spec(phenotype, config.timestep, tasks.get(config.task).scene).compile()  # the creature alone
     except Exception as exc:
         return f"cannot simulate: {exc}".replace("\n", " ")
     return None

@@ -13,6 +13,7 @@ from bestiary import contest as C
 from bestiary import tasks
 from bestiary.genome import io
 from bestiary.genome.model import PHOTO_SENSOR_0, Genome, Node
+from bestiary.tasks import cube as cubes
 from bestiary.tasks.base import Measure, ScoreKind
 from bestiary.tasks.swim import SWIM_DEPTH, WATER_DENSITY, WATER_VISCOSITY, Swim
 from bestiary.world import arena, build
@@ -66,7 +67,7 @@ def test_swim_has_water_and_neither_ground_nor_gravity_walk_has_ground_and_no_cu
     assert tuple(m.opt.gravity) == (0.0, 0.0, 0.0)
     assert (m.opt.density, m.opt.viscosity) == (WATER_DENSITY, WATER_VISCOSITY)
     assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "ground") == -1
-    assert swim.cube_body == -1 and mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, arena.CUBE) == -1
+    assert swim.cube_body == -1 and mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, cubes.CUBE) == -1
     walk = C.build_arena(example("worm"), None, WALK)
     assert walk.cube_body == -1 and walk.model.opt.gravity[2] == pytest.approx(-build.GRAVITY)
     assert walk.model.opt.density == 0.0 and walk.model.geom("ground").id >= 0
@@ -201,7 +202,7 @@ class _Vacuum(Swim):
     """Swim's scene without the water: nothing outside the creature can move its mass."""
 
     name = "vacuum"
-    scene = arena.Scene(ground=False, cube=False, gravity=0.0)
+    scene = arena.Scene(ground=False, gravity=0.0)
 
 
 def test_water_moves_a_flailing_creature_and_vacuum_does_not(monkeypatch):

@@ -11,6 +11,7 @@ import pytest
 
 from bestiary.contest import ContestConfig, build_arena
 from bestiary.genome.model import JointType
+from bestiary.tasks import cube as cubes
 from bestiary.world import arena
 
 FAST = ContestConfig(relax_seconds=1.0)
@@ -31,17 +32,17 @@ def test_every_creature_starts_on_the_ground_against_its_plane(placed):
     for k in range(2):
         corners = placed.corners(k)
         assert _lowest(placed, k) == pytest.approx(0.0, abs=1e-9)
-        assert arena.plane_clearance(corners, k) == pytest.approx(0.0, abs=1e-9)
+        assert cubes.plane_clearance(corners, k) == pytest.approx(0.0, abs=1e-9)
         # behind the plane means every corner, not just the foremost
         toward = 1.0 if k == 0 else -1.0
-        normal = np.array([toward * math.sin(arena.PLANE_ANGLE), 0.0, math.cos(arena.PLANE_ANGLE)])
-        assert (corners.reshape(-1, 3) @ normal + arena.PLANE_DISTANCE * math.sin(arena.PLANE_ANGLE) <= 1e-9).all()
+        normal = np.array([toward * math.sin(cubes.PLANE_ANGLE), 0.0, math.cos(cubes.PLANE_ANGLE)])
+        assert (corners.reshape(-1, 3) @ normal + cubes.PLANE_DISTANCE * math.sin(cubes.PLANE_ANGLE) <= 1e-9).all()
 
 
 def test_creatures_start_on_opposite_sides_centred_on_the_axis(placed):
     d = placed.data
     com = [d.subtree_com[c.root] for c in placed.creatures]
-    assert com[0][0] < -arena.PLANE_DISTANCE and com[1][0] > arena.PLANE_DISTANCE
+    assert com[0][0] < -cubes.PLANE_DISTANCE and com[1][0] > cubes.PLANE_DISTANCE
     assert com[0][1] == pytest.approx(0.0, abs=1e-9) and com[1][1] == pytest.approx(0.0, abs=1e-9)
 
 
@@ -77,7 +78,7 @@ def test_a_placement_seed_jitters_the_start_and_keeps_it_wedged(kit):
             com = world.data.subtree_com[world.creatures[k].root]
             assert 0 < abs(com[1]) <= arena.JITTER_SHIFT
             assert _lowest(world, k) == pytest.approx(0.0, abs=1e-9)
-            assert arena.plane_clearance(world.corners(k), k) == pytest.approx(0.0, abs=1e-9)
+            assert cubes.plane_clearance(world.corners(k), k) == pytest.approx(0.0, abs=1e-9)
 
 
 def test_placement_is_exact_for_a_tilted_box():
@@ -87,13 +88,13 @@ def test_placement_is_exact_for_a_tilted_box():
     c, s = math.cos(math.pi / 4), math.sin(math.pi / 4)
     rot = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]).reshape(1, 9)
     corners = arena.box_corners(np.zeros((1, 3)), rot, half)
-    yaw, offset = arena.placement(corners, np.zeros(3), 0)
+    yaw, offset = cubes.placement(corners, np.zeros(3), 0)
     placed = corners.reshape(-1, 3) + offset
     assert yaw == 0.0
     assert placed[:, 2].min() == pytest.approx(0.0)
-    assert arena.plane_clearance(placed, 0) == pytest.approx(0.0, abs=1e-12)
+    assert cubes.plane_clearance(placed, 0) == pytest.approx(0.0, abs=1e-12)
     # the front corner rises to sqrt(2) and sits at x = -D - sqrt(2); the box's centre half that
-    assert offset[0] == pytest.approx(-arena.PLANE_DISTANCE - math.sqrt(2.0) / 2 - math.sqrt(2.0) / 2)
+    assert offset[0] == pytest.approx(-cubes.PLANE_DISTANCE - math.sqrt(2.0) / 2 - math.sqrt(2.0) / 2)
 
 
 def test_box_distance_is_the_exact_point_to_surface_distance():

@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 
 from bestiary.contest import ContestConfig
-from bestiary.world import arena, build
+from bestiary.tasks import cube as cubes
+from bestiary.world import build
 
 TIMESTEPS = tuple(sorted({0.001, 0.002, ContestConfig().timestep, 0.004}))  # the default, and 1, 2 and 4 ms
 # The hardest a motor presses a part: its armature alone limits a joint to MAX_JOINT_ACCEL
@@ -95,9 +96,9 @@ def test_a_skidding_part_stops_where_coulomb_says_and_barely_hops(kit, dt):
 
 
 @pytest.mark.parametrize("dt", TIMESTEPS)
-@pytest.mark.parametrize("onto", ["ground", arena.CUBE])
+@pytest.mark.parametrize("onto", ["ground", cubes.CUBE])
 def test_a_part_pressed_as_hard_as_a_motor_can_sinks_less_than_2_cm(kit, dt, onto):
-    position = (-2.0, 0.0, 0.05) if onto == "ground" else (0.0, 0.0, arena.CUBE_EDGE + 0.05)
+    position = (-2.0, 0.0, 0.05) if onto == "ground" else (0.0, 0.0, cubes.CUBE_EDGE + 0.05)
     world, m, d, part = _box_world(kit, 0.1, dt, position)
     d.xfrc_applied[part.root, 2] = -part.mass * MOTOR_PRESS
     surface = m.geom(onto).id
@@ -116,7 +117,7 @@ def _throw(kit, dt: float, speed: float, target: str, gap: float) -> tuple[float
     at the ground, from `gap` metres away (no gravity). Returns (how far its centre got
     beyond the cube's centre plane or under the ground (m, > 0: through), deepest overlap m)."""
     half = 0.025
-    cube_half = 0.5 * arena.CUBE_EDGE
+    cube_half = 0.5 * cubes.CUBE_EDGE
     if target == "cube":
         position, velocity = (-cube_half - half - gap, 0.0, cube_half), (speed, 0.0, 0.0)
     else:
@@ -146,7 +147,7 @@ def test_nothing_thrown_at_the_root_speed_limit_passes_through_the_cube(kit, dt)
     for phase in (0.0, 0.25, 0.5, 0.75):  # where in a step the box reaches the face
         beyond, depth = _throw(kit, dt, speed, "cube", gap=0.01 + phase * speed * dt)
         assert beyond < 0.0, f"through the cube from phase {phase}"  # MuJoCo's defaults: through
-        assert depth < 0.5 * arena.CUBE_EDGE  # deeper, the contact could push it out the far side
+        assert depth < 0.5 * cubes.CUBE_EDGE  # deeper, the contact could push it out the far side
 
 
 @pytest.mark.parametrize("dt", TIMESTEPS)
@@ -155,4 +156,4 @@ def test_the_ground_stops_at_the_root_speed_limit_what_the_cube_stops(kit, dt):
     for phase in (0.0, 0.5):
         beyond, depth = _throw(kit, dt, speed, "ground", gap=0.01 + phase * speed * dt)
         assert beyond < 0.0  # it does not stay under the ground
-        assert depth < 0.5 * arena.CUBE_EDGE  # MuJoCo's defaults: 0.35 m deep
+        assert depth < 0.5 * cubes.CUBE_EDGE  # MuJoCo's defaults: 0.35 m deep

@@ -53,8 +53,16 @@ def problem(name: object, creatures: int | None = None) -> str | None:
     return None
 
 
+def check_task(task: Task | str) -> None:
+    """The task contract, checked on real trials (bestiary.tasks.check): a TaskContractError names
+    what `task` (a Task, or a registered task's name) does wrong; every registered task passes."""
+    from bestiary.tasks.check import check_task as check
+
+    check(get(task) if isinstance(task, str) else task)
+
+
 def _unknown(name: object) -> str:
     return f"{name!r} is not one of {', '.join(NAMES)}"
 
 
-__all__ = ["CREATURES", "DEFAULT", "NAMES", "get", "problem"]
+__all__ = ["CREATURES", "DEFAULT", "NAMES", "check_task", "get", "problem"]

@@ -2,22 +2,25 @@
 
 A trial (bestiary.contest) has generic phases that know no task: development, viability,
 relaxation, the compiled loop with its guards and its early stop after a second without
-movement. A `Task` supplies the rest, in five members:
+movement. A `Task` supplies the rest, in six members:
 
-- `scene`: what the world holds besides the creatures (ground, cube, gravity, the medium's
-  density and viscosity: world.arena.Scene). Preparation (repel, relaxation) runs in it too, so
-  the preparation cache is keyed by the task.
+- `scene`: the world's ground, gravity and medium (density, viscosity: world.arena.Scene), and
+  `build(spec)`: the task's own bodies, added to the world before the creatures (the cube task's
+  cube). Preparation (repel, relaxation) runs in that world too, so preparations are kept per
+  task.
 - `creatures`: how many creatures a trial takes (the cube: 1 or 2; walk and swim: 1).
 - `place(world, placement_seed)`: after preparation, set each creature's free joint (qpos)
   to its start; the trial then zeroes velocities and controls and records each creature's
   centre of mass there (`World.start_com`).
-- `target(world)`: the body the photosensors' first colour points at (sensors 9..11), or -1
-  for none (they read zeros); the second colour is always the opponent.
+- `target(world)`: the body the photosensors' first colour points at (sensors 9..11): the
+  compiled loop's *target*; -1 for none (they read zeros). The second colour is always the
+  opponent.
 - `measure(world)` and `fitness(scores)`: the per-creature score at the end of a trial (in
   `score_kind`'s unit, e.g. "distance to the cube (m)") and its fitness (>= 0, for selection).
 
 Tasks are stateless singletons named by `name`; a trial is asked for one by name
-(`ContestConfig.task`, `bestiary.tasks.get`).
+(`ContestConfig.task`, `bestiary.tasks.get`). `bestiary.tasks.check_task(task)` is the contract
+test every registered task passes.
 """
 
 from __future__ import annotations
@@ -40,7 +43,6 @@ class World(Protocol):
     model: mujoco.MjModel
     data: mujoco.MjData
     creatures: tuple[CreatureIndex, ...]
-    cube_body: int  # -1 without a cube
     start_com: np.ndarray  # (creatures, 3): each centre of mass at the start, after `place`
 
     def corners(self, k: int) -> np.ndarray:
@@ -94,9 +96,12 @@ class Task(ABC):
         """Set each prepared creature's free joint in `world.data.qpos` to its start (the
         kinematics are current on entry); a seed perturbs the start (arena.jitter)."""
 
+    def build(self, spec: mujoco.MjSpec) -> None:  # noqa: B027  (optional: most tasks add nothing)
+        """Add the task's own bodies to the world (before the creatures); none by default."""
+
     def target(self, world: World) -> int:
-        """The photosensors' first target body: the cube if the scene has one, else -1."""
-        return world.cube_body
+        """The photosensors' first target body (a body of `build`'s), or -1 for none (the default)."""
+        return -1
 
     @abstractmethod
     def measure(self, world: World) -> Measure:

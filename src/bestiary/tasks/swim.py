@@ -34,7 +34,7 @@ class Swim(Travel):
 
     name = "swim"
     creatures = CREATURES["swim"]
-    scene = arena.Scene(ground=False, cube=False, gravity=0.0, density=WATER_DENSITY, viscosity=WATER_VISCOSITY)
+    scene = arena.Scene(ground=False, gravity=0.0, density=WATER_DENSITY, viscosity=WATER_VISCOSITY)
     score_kind = ScoreKind("distance swum", "m", lower_is_better=False)
     fitness_label = "fitness (distance swum, m)"
     start_height = SWIM_DEPTH

@@ -22,7 +22,7 @@ class Walk(Travel):
 
     name = "walk"
     creatures = CREATURES["walk"]
-    scene = arena.Scene(ground=True, cube=False)
+    scene = arena.GROUND
     score_kind = ScoreKind("distance walked", "m", lower_is_better=False)
     fitness_label = "fitness (distance walked, m)"
 

@@ -1,6 +1,7 @@
 """The simulation loop: sensors, brains, motors and guards around MuJoCo's step, compiled.
 
-`Ticker` runs the physics steps of a phase for the creatures (and cube) of one model. One
+`Ticker` runs the physics steps of a phase for the creatures (and the task's bodies) of one model;
+`target_body` is the body their photosensors' first colour points at (the task's target, -1 for none). One
 physics step is MuJoCo's step cut into its stages (`_stages`): the position stage
 (mj_fwdPosition: kinematics, collisions, the constraints), the momentum projection
 (world.momentum) and in ACTIVE mode the energy projection (world.drift) onto the velocities,
@@ -182,7 +183,7 @@ def _brain_arrays(brain: Brain | None) -> tuple[np.ndarray, np.ndarray, int, int
 
 
 class Ticker:
-    """The simulation loop for the creatures (and cube) of one model.
+    """The simulation loop for the creatures (and the task's bodies) of one model.
 
     `start()` begins a phase (zero motor work, energies, anchors); `advance(mode, step0, n)`
     runs physics steps step0 .. step0+n-1 of the phase (module docstring) and returns
@@ -201,7 +202,7 @@ class Ticker:
         data: mujoco.MjData,
         creatures: Sequence[CreatureIndex],
         brains: Sequence[Brain],
-        cube_body: int,
+        target_body: int,
         guard: GuardConfig,
         still_distance: float = 0.01,
         still_seconds: float = 1.0,
@@ -237,7 +238,7 @@ class Ticker:
         arrays = [_brain_arrays(b) for b in brains] + [_brain_arrays(None)] * (2 - len(creatures))
         (self.fa, self.ia, _, _), (self.fb, self.ib, _, _) = arrays[0], arrays[1]
         self.I, self.F, self.S = tables.pack(
-            model, creatures, [(a[2], a[3]) for a in arrays[: len(creatures)]], cube_body, guard, offsets, columns,
+            model, creatures, [(a[2], a[3]) for a in arrays[: len(creatures)]], target_body, guard, offsets, columns,
             still_distance, still_seconds, relax_rest, relax_settle, conserve_momentum, conserve_energy, substeps,
             activation_timeconst)  # fmt: skip
         self._tmp = np.zeros(15)  # scratch of the momentum projection

@@ -2,11 +2,11 @@
 
 Sensor layout per part (genome.model): joint angles 0..2 (radians, MuJoCo's hinge qpos: 0 in
 the developed pose; missing DOFs and the root read 0), contacts 3..8 for faces
-+x,-x,+y,-y,+z,-z (+1 touching, -1 not), 9..11 unit direction to the cube centre in the part's
-frame (zeros when the task has no cube: `Ticker(cube_body=-1)`), 12..14 unit direction to the
++x,-x,+y,-y,+z,-z (+1 touching, -1 not), 9..11 unit direction to the target's centre (the task's:
+the cube) in the part's frame (zeros when the task has none: `Ticker(target_body=-1)`), 12..14 unit direction to the
 opponent's centre of mass in the part's frame (zeros when there is no opponent, in `solo`).
 
-Contacts: every contact of a part counts (ground, cube, opponent, its own parts, and the
+Contacts: every contact of a part counts (ground, the task's bodies, opponent, its own parts, and the
 collision proxy against its parent or child). The face is the one whose outward normal is
 closest to the contact normal expressed in the part's frame (MuJoCo's contact normal points
 from geom1 to geom2: it is the outward normal of geom1's surface and minus geom2's). The
@@ -36,7 +36,6 @@ from bestiary.world.tables import (
     _C_EXCLUDE,
     _C_FRAME,
     _C_GEOM,
-    _CUBE,
     _K_OPP,
     _K_SENS,
     _KCOLS,
@@ -51,6 +50,7 @@ from bestiary.world.tables import (
     _P_ROW,
     _PCOLS,
     _S_TOUCH,
+    _TARGET,
 )  # fmt: skip
 
 # Constants of genome.model, as literals. The compiled loop's cache is rebuilt when a source file
@@ -111,7 +111,7 @@ def sense(buf, cf, ci, ncon, I, S, fa, fb):
     """Write every part's 15 sensors into its brain's float buffer."""
     n_parts = I[_NPARTS]
     xpos, xmat, qpos, subcom = I[_B_XPOS], I[_B_XMAT], I[_B_QPOS], I[_B_SUBCOM]
-    parts, geom_part, cre, cube = I[_O_PARTS], I[_O_GEOMPART], I[_O_CRE], I[_CUBE]
+    parts, geom_part, cre, target = I[_O_PARTS], I[_O_GEOMPART], I[_O_CRE], I[_TARGET]
     touch = I[_S_TOUCH]
     for k in range(6 * n_parts):
         S[touch + k] = -1.0
@@ -147,11 +147,11 @@ def sense(buf, cf, ci, ncon, I, S, fa, fb):
             f[at + CONTACT_SENSOR_0 + k] = S[touch + 6 * p + k]
         x = xpos + 3 * b
         r = xmat + 9 * b
-        if cube >= 0:
-            t = xpos + 3 * cube
+        if target >= 0:
+            t = xpos + 3 * target
             _direction(f, at + PHOTO_SENSOR_0, buf, r, buf[t] - buf[x], buf[t + 1] - buf[x + 1],
                        buf[t + 2] - buf[x + 2], mirrored)  # fmt: skip
-        else:  # no first target (a task without the cube)
+        else:  # no first target (a task without one)
             for k in range(3):
                 f[at + PHOTO_SENSOR_0 + k] = 0.0
         o = I[crow + _K_OPP]

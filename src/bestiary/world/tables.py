@@ -36,7 +36,7 @@ WARNED = REST << 2  # MuJoCo raised a warning (see guards.warning_reason)
 
 # int table header: sizes, then offsets into mjData's buffer view, contact columns, and where
 # each sub-table starts in the int table (_O_), float table (_F_) and state array (_S_)
-(_NPARTS, _NCRE, _NBODY, _NV, _CUBE, _INTERVAL, _STILL_STEPS, _SETTLE, _SUBSTEPS, _NOTHER,
+(_NPARTS, _NCRE, _NBODY, _NV, _TARGET, _INTERVAL, _STILL_STEPS, _SETTLE, _SUBSTEPS, _NOTHER,
  _B_QPOS, _B_QVEL, _B_XPOS, _B_XMAT, _B_SUBCOM, _B_QFRC, _B_CTRL, _B_XIPOS, _B_XIMAT, _B_CVEL,
  _B_QCON, _B_QAPP, _B_XFRC, _B_QPAS, _B_QDMP, _B_QBIAS,
  _C_GEOM, _C_EXCLUDE, _C_FRAME,
@@ -80,7 +80,7 @@ def pack(
     model: mujoco.MjModel,
     creatures: Sequence[CreatureIndex],
     brain_slots: Sequence[tuple[int, int]],
-    cube_body: int,
+    target_body: int,
     guard: GuardConfig,
     offsets: dict[str, int],
     columns: dict[str, int],
@@ -122,7 +122,7 @@ def pack(
             # every geom of a part's body (its box and any proxy) senses for that part
             geom_part[model.body_geomadr[b] : model.body_geomadr[b] + model.body_geomnum[b]] = first + i
 
-    # the DOFs of moving bodies no creature owns (the cube): the constraint audit counts them in
+    # the DOFs of moving bodies no creature owns (a task's, the cube): the constraint audit counts them in
     # the world's total (guard_checks)
     mine = np.zeros(model.nv, bool)
     for c in creatures:
@@ -132,7 +132,7 @@ def pack(
                   owner, model.body_rootid.astype(np.int64), other_dofs]  # fmt: skip
     header = np.zeros(_IHEADER, np.int64)
     header[_NPARTS], header[_NCRE], header[_NBODY], header[_NV] = n_parts, n_cre, model.nbody, model.nv
-    header[_CUBE] = max(int(cube_body), -1)  # -1: no first photosensor target, it reads zeros
+    header[_TARGET] = max(int(target_body), -1)  # -1: no first photosensor target, it reads zeros
     header[_INTERVAL] = guard.interval
     header[_PROJECT] = int(conserve_momentum) | 2 * int(conserve_energy)  # world.momentum, world.drift
     header[_STILL_STEPS] = round(still_seconds / dt)
