@@ -211,6 +211,7 @@ class Arena:
     brains: tuple[Brain, ...]
     task: Task
     start_com: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # set by `place`
+    seconds: float = 0.0  # the trial's planned length (ContestConfig.seconds), s
 
     @classmethod
     def of(cls, phenotypes: tuple[Phenotype, ...], config: ContestConfig, visual: bool = False) -> Arena:
@@ -223,11 +224,14 @@ class Arena:
         creatures = tuple(build.index_creature(model, p.body, arena.PREFIXES[k]) for k, p in enumerate(phenotypes))
         brains = tuple(Brain(p.wiring) for p in phenotypes)
         world = cls(spec, model, data, creatures, phenotypes, -1, None, brains, task)  # type: ignore[arg-type]
-        world.target_body = task.target(world)
-        world.ticker = Ticker(model, data, creatures, brains, world.target_body, config.guard,
+        world.seconds = config.seconds
+        world.target_body = target = task.target(world)
+        path = task.path(config)
+        world.ticker = Ticker(model, data, creatures, brains, target, config.guard,
                               still_distance=config.still_distance, still_seconds=config.still_seconds,
                               relax_rest=config.relax_rest, relax_settle=config.relax_settle,
-                              substeps=config.substeps)  # fmt: skip
+                              substeps=config.substeps, track=task.tracks, path=path,
+                              mocap=int(model.body_mocapid[target]) if path is not None else -1)  # fmt: skip
         return world
 
     @property
@@ -235,6 +239,10 @@ class Arena:
         """The cube's body, -1 in a world without one (kept for one release: the cube is the cube
         task's own, `bestiary.tasks.cube.cube_body`; the loop's is `target_body`)."""
         return mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "cube")
+
+    def tracked(self) -> np.ndarray:
+        """(creatures, 2): what the trial so far tracked for the task (world.track)."""
+        return self.ticker.tracked()
 
     def corners(self, k: int) -> np.ndarray:
         """(n_parts, 8, 3) world corners of creature k's boxes (from the current kinematics)."""

@@ -17,10 +17,10 @@ SOLO_WALK = dict(task="walk", pattern="solo", species=1, population=4, generatio
 
 
 @pytest.mark.parametrize("fields, message", [
-    ({"task": "fly"}, "task: 'fly' is not one of cube, walk, swim"),
+    ({"task": "fly"}, "task: 'fly' is not one of cube, walk, swim, jump, follow"),
     ({"task": "walk"}, "task: 'walk' takes 1 creature, not 2 (pattern 'all-vs-best' pairs two; use pattern = \"solo\")"),
     ({"task": "swim", "pattern": "solo"}, "pattern: 'solo' needs species = 1, not 2"),
-    ({"task": 3}, "task: 3 is not one of cube, walk, swim"),
+    ({"task": 3}, "task: 3 is not one of cube, walk, swim, jump, follow"),
 ])
 def test_a_bad_task_is_a_config_error_naming_it(fields, message):
     with pytest.raises(ConfigError) as e:

@@ -31,14 +31,14 @@ def example(name: str) -> Genome:
 
 
 def test_the_three_tasks_are_registered_by_name():
-    assert tasks.NAMES == ("cube", "walk", "swim")
+    assert tasks.NAMES == ("cube", "walk", "swim", "jump", "follow")
     for name in tasks.NAMES:
         assert tasks.get(name).name == name
     assert tasks.get("walk").creatures == (1,) and tasks.get("cube").creatures == (1, 2)
 
 
 def test_an_unknown_task_is_one_line_naming_the_allowed_ones():
-    with pytest.raises(ValueError, match=r"^task: 'fly' is not one of cube, walk, swim$"):
+    with pytest.raises(ValueError, match=r"^task: 'fly' is not one of cube, walk, swim, jump, follow$"):
         tasks.get("fly")
     with pytest.raises(ValueError, match=r"task: 'fly' is not one of"):
         C.solo(example("still"), C.ContestConfig(task="fly"))
@@ -96,7 +96,7 @@ def test_preparation_is_kept_per_task():
 
     kept = Preparations()
     g = example("legs_many")
-    cube, walk, swim = (kept.get(g, C.ContestConfig(task=t)) for t in tasks.NAMES)
+    cube, walk, swim = (kept.get(g, C.ContestConfig(task=t)) for t in ("cube", "walk", "swim"))
     assert kept.get(g, C.ContestConfig(task="swim", seconds=2.0)) is swim  # kept: the same preparation
     assert swim is not cube and walk is not cube
     assert np.array_equal(C.prepare(g, C.ContestConfig(task="swim")).qpos, swim.qpos)  # what it keeps is prepare's

@@ -35,8 +35,8 @@ def contest_command(
                                                 "with --solo, or for --task walk or swim).",
                                                 show_default=False)] = None,
     solo: Annotated[bool, typer.Option(help="One creature alone with the cube.")] = False,
-    task: Annotated[TaskName, typer.Option(help="What the trial asks: the contest for the cube, or walking or "
-                                           "swimming alone (one genome).")] = TaskName(DEFAULT),
+    task: Annotated[TaskName, typer.Option(help="What the trial asks: the contest for the cube, or walking, "
+                                           "swimming, jumping or following a light alone (one genome).")] = TaskName(DEFAULT),
     seconds: Annotated[float, typer.Option(help="Simulated contest time, seconds.")] = 8.0,
     seed: Annotated[Optional[int], typer.Option(help="Turn and shift each start a little, seeded, to test "
                                                 "a strategy's robustness.", show_default="the exact start")] = None,

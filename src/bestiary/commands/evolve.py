@@ -77,8 +77,8 @@ def evolve_command(
     species: Annotated[Optional[int], _option("Number of species.", _D.species)] = None,
     population: Annotated[Optional[int], _option("Individuals per species.", _D.population)] = None,
     generations: Annotated[Optional[int], _option("Generations to run.", _D.generations)] = None,
-    task: Annotated[Optional[TaskName], _option("What a trial asks: the contest for the cube, or walking or "
-                                                "swimming alone (then the pattern is solo, one species, "
+    task: Annotated[Optional[TaskName], _option("What a trial asks: the contest for the cube, or walking, "
+                                                "swimming, jumping or following a light alone (then the pattern is solo, one species, "
                                                 "unless given).", _D.task)] = None,
     pattern: Annotated[Optional[Pattern], _option("Competition pattern.", _D.pattern)] = None,
     opponents: Annotated[Optional[int], _option("k, the opponents per individual for k-random.",
@@ -156,7 +156,7 @@ def evolve_command(
     out = out if out is not None else default_out()
     try:
         # The banner waits for the run's first event: by then every check has passed.
-        with _Bars(banner=f"Evolving into {out}: {_summary(run_config)}") as bars:
+        with _Bars(banner=f"Evolving into {out}: {_summary(run_config)}", unit=_unit(run_config)) as bars:
             run = evolve(run_config, out, progress=bars)
     except StoreWriteError as e:
         raise _write_failed(e, out) from None
@@ -198,7 +198,8 @@ def resume_command(
             note(f"{run} is complete ({before.generations} generations); nothing to do.")
             return
         pool = resumed_evaluator(config, evaluator.value if evaluator else None, address, workers)
-        with _Bars(banner=f"Resuming {run} at generation {before.generations}: {_summary(config)}") as bars, \
+        with _Bars(banner=f"Resuming {run} at generation {before.generations}: {_summary(config)}",
+                   unit=_unit(config)) as bars, \
                 closing(pool) if pool is not None else nullcontext():
             done = resume(run, pool, progress=bars, generations=generations, workers=workers, force=force)
     except StoreWriteError as e:
@@ -280,7 +281,7 @@ def _follow_status(path: Path, updates: Any, out: Any) -> None:
         if not looks:
             out.print(Text.assemble((str(path), "bold"), f": {_summary(opened.config)}"))
         for m in metrics[shown:]:
-            print(_generation_line(m), flush=True)
+            print(_generation_line(m, _unit(opened.config)), flush=True)
         shown = len(metrics)
     if opened is not None:
         out.print(Text(f"{shown} of {opened.config.generations} generations complete."))
@@ -354,6 +355,13 @@ def _number(value: float | None, digits: int = 3) -> str:
     return "-" if value is None or not math.isfinite(value) else f"{value:.{digits}f}"
 
 
+def _unit(config: Any) -> str:
+    """The unit of the run's task's score ("m", "m/s")."""
+    from bestiary import tasks
+
+    return tasks.get(config.task).score_kind.unit
+
+
 def _summary(config: Any) -> str:
     from bestiary.viz.report import summary
 
@@ -379,8 +387,8 @@ class _Bars(Progress):
     generation lines and nothing else.
     """
 
-    def __init__(self, banner: str = "") -> None:
-        self.banner = banner
+    def __init__(self, banner: str = "", unit: str = "m") -> None:
+        self.banner, self.unit = banner, unit
         console = common.console(stderr=True)
         self.bar = RichBar(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), _Rate(),
                            TextColumn("elapsed"), TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn(),
@@ -415,16 +423,16 @@ class _Bars(Progress):
         if self.task is not None:
             self.bar.remove_task(self.task)
             self.task = None
-        print(_generation_line(metrics), flush=True)  # sys.stdout: the bar's proxy while it draws on the terminal
+        print(_generation_line(metrics, self.unit), flush=True)  # sys.stdout: the bar's proxy while it draws on the terminal
 
 
-def _generation_line(metrics: dict[str, Any]) -> str:
+def _generation_line(metrics: dict[str, Any], unit: str = "m") -> str:
     """One generation of Run.metrics as a line: each species' best fitness, best distance to the
-    cube and mean parts, then the contests, the cut and the time taken."""
+    cube (or the task's score, in `unit`) and mean parts, then the contests, the cut and the time taken."""
     parts = []
     for s in range(len(metrics["best_fitness"])):
         parts.append(f"{_letter(s)}: best {metrics['best_fitness'][s]:.3f}, "
-                     f"dist {_number(metrics['best_distance'][s])} m, "
+                     f"dist {_number(metrics['best_distance'][s])} {unit}, "
                      f"parts {_number(metrics['mean_parts'][s], 1)}")
     cut = f", {metrics['cut']} cut" if metrics["cut"] else ""
     return (f"gen {metrics['generation']:>3}  " + "  |  ".join(parts)

@@ -26,7 +26,7 @@ def watch_command(
                                                 "with --solo).", show_default=False)] = None,
     solo: Annotated[bool, typer.Option(help="One creature alone with the cube.")] = False,
     task: Annotated[Optional[TaskName], typer.Option(help="What the trial asks: the contest for the cube, or "
-                                                     "walking or swimming alone (one genome).",
+                                                     "walking, swimming, jumping or following a light alone (one genome).",
                                                      show_default="cube, or the run's")] = None,
     gen: Annotated[Optional[int], typer.Option("--gen", "-g", help="With a run directory: the generation "
                                                "whose champions meet.", show_default="the last complete")] = None,

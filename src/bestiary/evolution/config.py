@@ -67,7 +67,7 @@ class RunConfig:
     species, population: how many species and the fixed size of each (individuals compete only
         against other species when there are several).
     generations: generations to evaluate (numbered 0 to generations - 1).
-    task: what a trial asks (bestiary.tasks: "cube", "walk", "swim"); walk and swim take one
+    task: what a trial asks (bestiary.tasks: "cube", "walk", "swim", "jump", "follow"); all but the cube take one
         creature, so they need pattern "solo" (each individual alone) and one species.
     pattern: competition pattern (see `patterns`); opponents: k for "k-random" (at most the
         possible opponents: population - 1 with one species, else the other species' members).

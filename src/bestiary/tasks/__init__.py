@@ -1,10 +1,11 @@
 """Tasks: what a trial asks of its creatures (the contract is `base.Task`).
 
     tasks.get("walk")          # a Task
-    tasks.NAMES                # ("cube", "walk", "swim")
+    tasks.NAMES                # ("cube", "walk", "swim", "jump", "follow")
 
 cube: the contest for the cube of paper §2 (and its solo against a phantom); walk: distance
-walked on flat ground, alone; swim: distance swum in water, alone.
+walked on flat ground, alone; swim: distance swum in water, alone; jump: height the lowest point
+reaches; follow: mean speed toward a light that moves.
 
 This registry is the one list of tasks. Importing it is light (the CLI lists the names, and a
 configuration's task is checked, without loading MuJoCo); a task's module is imported when the
@@ -19,11 +20,18 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from bestiary.tasks.base import Task
 
-_REGISTRY = {"cube": "bestiary.tasks.cube:Cube", "walk": "bestiary.tasks.walk:Walk",
-             "swim": "bestiary.tasks.swim:Swim"}  # fmt: skip
-# How many creatures a trial of each takes: the home of each task's `creatures`, here so that a
-# configuration is checked (`problem`) without loading the task's module, nor MuJoCo
-CREATURES: dict[str, tuple[int, ...]] = {"cube": (1, 2), "walk": (1,), "swim": (1,)}
+# name -> (where its class is, how many creatures a trial of it takes: the home of each task's
+# `creatures`, here so that a configuration is checked, `problem`, without loading the task's
+# module, nor MuJoCo). A new task is one file and one line here.
+_TABLE: dict[str, tuple[str, tuple[int, ...]]] = {
+    "cube": ("bestiary.tasks.cube:Cube", (1, 2)),
+    "walk": ("bestiary.tasks.walk:Walk", (1,)),
+    "swim": ("bestiary.tasks.swim:Swim", (1,)),
+    "jump": ("bestiary.tasks.jump:Jump", (1,)),
+    "follow": ("bestiary.tasks.follow:Follow", (1,)),
+}
+_REGISTRY = {name: where for name, (where, _) in _TABLE.items()}
+CREATURES: dict[str, tuple[int, ...]] = {name: counts for name, (_, counts) in _TABLE.items()}
 NAMES: tuple[str, ...] = tuple(_REGISTRY)
 DEFAULT = "cube"
 _TASKS: dict[str, Task] = {}  # name -> the task, once loaded
@@ -42,7 +50,7 @@ def get(name: str) -> Task:
 
 def problem(name: object, creatures: int | None = None) -> str | None:
     """What is wrong with `name` as a task (of `creatures` creatures, if given), without the
-    field's name ("'fly' is not one of cube, walk, swim"), or None."""
+    field's name ("'fly' is not one of cube, walk, swim, jump, follow"), or None."""
     if not isinstance(name, str) or name not in _REGISTRY:
         return _unknown(name)
     if creatures is None:

@@ -2,7 +2,7 @@
 
 A trial (bestiary.contest) has generic phases that know no task: development, viability,
 relaxation, the compiled loop with its guards and its early stop after a second without
-movement. A `Task` supplies the rest, in six members:
+movement. A `Task` supplies the rest:
 
 - `scene`: the world's ground, gravity and medium (density, viscosity: world.arena.Scene), and
   `build(spec)`: the task's own bodies, added to the world before the creatures (the cube task's
@@ -15,6 +15,10 @@ movement. A `Task` supplies the rest, in six members:
 - `target(world)`: the body the photosensors' first colour points at (sensors 9..11): the
   compiled loop's *target*; -1 for none (they read zeros). The second colour is always the
   opponent.
+- `tracks` and `path(config)`: what the compiled loop follows each step of a trial for the task
+  (world.track: the highest the lowest corner rose, the travel toward the target; read back as
+  `World.tracked`), and the positions a moving target (a mocap body of `build`'s) takes step by
+  step: the task acts during a step without Python.
 - `measure(world)` and `fitness(scores)`: the per-creature score at the end of a trial (in
   `score_kind`'s unit, e.g. "distance to the cube (m)") and its fitness (>= 0, for selection).
 
@@ -28,7 +32,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import ClassVar, Protocol
+from typing import Any, ClassVar, Protocol
 
 import mujoco
 import numpy as np
@@ -43,10 +47,16 @@ class World(Protocol):
     model: mujoco.MjModel
     data: mujoco.MjData
     creatures: tuple[CreatureIndex, ...]
+    target_body: int  # the photosensors' first target (`Task.target`), -1 for none
     start_com: np.ndarray  # (creatures, 3): each centre of mass at the start, after `place`
+    seconds: float  # the trial's planned length (ContestConfig.seconds), s: it may end earlier
 
     def corners(self, k: int) -> np.ndarray:
         """(n_parts, 8, 3) world corners of creature k's boxes, from the current kinematics."""
+        ...
+
+    def tracked(self) -> np.ndarray:
+        """(creatures, 2): what the trial tracked for the task (`Task.tracks`, world.track)."""
         ...
 
 
@@ -90,6 +100,7 @@ class Task(ABC):
     score_kind: ClassVar[ScoreKind]
     fitness_label: ClassVar[str]  # what the fitness is, for plots: "relative fitness", ...
     relative: ClassVar[bool] = False  # fitness relative to an opponent: in [0, 2], a tie at 1
+    tracks: ClassVar[int] = 0  # world.track's flags: what the loop follows each step for the task
 
     @abstractmethod
     def place(self, world: World, placement_seed: int | None) -> None:
@@ -102,6 +113,11 @@ class Task(ABC):
     def target(self, world: World) -> int:
         """The photosensors' first target body (a body of `build`'s), or -1 for none (the default)."""
         return -1
+
+    def path(self, config: Any) -> np.ndarray | None:
+        """Where the target (a mocap body) is at each physics step of a trial of `config` (a
+        ContestConfig), (steps + 1, 3) m; None (the default) for a target that stays put."""
+        return None
 
     @abstractmethod
     def measure(self, world: World) -> Measure:

@@ -103,8 +103,6 @@ def _scored(task: Task, result: ContestResult, count: int, where: str) -> None:
     scores = result.distance[:count]
     if not all(math.isfinite(s) for s in scores):
         raise TaskContractError(f"{where}: the score is not finite ({scores})")
-    if task.score_kind.lower_is_better is False and min(scores) < 0:
-        raise TaskContractError(f"{where}: a score to maximise came out negative ({scores})")
     fitness = result.fitness[:count]
     if not all(math.isfinite(f) and f >= 0 for f in fitness):
         raise TaskContractError(f"{where}: fitness must be finite and >= 0 ({fitness})")

@@ -48,7 +48,7 @@ from bestiary import brain as _brain_module
 from bestiary.brain import Brain
 from bestiary.brain import step_kernel as _brain_step  # the brain's compiled kernel
 from bestiary.genome.model import SENSORS_PER_PART
-from bestiary.world import activation, drift, energy, guard_checks, guards, mjdata, momentum, sensors, tables
+from bestiary.world import activation, drift, energy, guard_checks, guards, mjdata, momentum, sensors, tables, track
 from bestiary.world.build import ACTIVATION_TIMECONST, CreatureIndex
 from bestiary.world.guards import ALL_BITS, BITS_PER_CREATURE, GuardConfig
 from bestiary.world.tables import (
@@ -74,7 +74,7 @@ __all__ = ["ACTIVE", "PASSIVE", "REPEL", "REST", "STILL", "WARNED", "Ticker"]
 
 # every module whose compiled code or constants the entries hold (this one is numba's own key)
 COMPILED_MODULES: tuple[ModuleType, ...] = (_brain_module, guards, tables, mjdata, sensors, energy, momentum, drift,
-                                            guard_checks, activation)
+                                            guard_checks, activation, track)
 
 
 def source_tag(modules: Sequence[ModuleType]) -> str:
@@ -91,7 +91,7 @@ def _make_entries(tag: str):
     docstring; referencing `tag` makes it a closure variable of each)."""
 
     @numba.njit(cache=True)
-    def advance(fns, model, data, ncon, warn, buf, cf, ci, I, F, S, tmp, vel, fa, ia, fb, ib,
+    def advance(fns, model, data, ncon, warn, buf, cf, ci, I, F, S, tmp, vel, fa, ia, fb, ib, mocap, path,
                 mode, step0, n, stop, final):  # fmt: skip
         if len(tag) == 0:
             return 0, 0
@@ -102,11 +102,14 @@ def _make_entries(tag: str):
         result, done = 0, n
         for k in range(n):
             step = step0 + k
+            if mode == ACTIVE:
+                track.move_target(I, mocap, path, step)  # the task's path, if it has one
             status = _stages(fns, model, data, ncon, warn, buf, cf, ci, I, F, S, tmp, mode, step)
             if status & halt:
                 result, done = status, k
                 break
             if mode == ACTIVE:
+                track.follow(buf, I, F, S, step)  # what the task tracks, if anything
                 if step % substeps == 0:  # the brains' clock: every `substeps` physics steps
                     sensors.sense(buf, cf, ci, ncon[0], I, S, fa, fb)
                     for c in range(I[_NCRE]):
@@ -193,7 +196,9 @@ class Ticker:
     creature c's brain; it is stepped only in ACTIVE mode, every `substeps` physics steps.
     `conserve_momentum` and `conserve_energy` switch the two projections (world.momentum,
     world.drift) off, for audits; `activation_timeconst` (s) is the motors' activation lag
-    (world.activation; 0: none, for audits).
+    (world.activation; 0: none, for audits). `track` (world.track's flags) says what the trial
+    follows for the task (`tracked()`), and `path` ((steps, 3) positions, m) moves the target, the
+    mocap body `mocap`, step by step in ACTIVE mode.
     """
 
     def __init__(
@@ -212,6 +217,9 @@ class Ticker:
         conserve_energy: bool = True,
         substeps: int = 1,
         activation_timeconst: float = ACTIVATION_TIMECONST,
+        track: int = 0,
+        path: np.ndarray | None = None,
+        mocap: int = -1,
     ) -> None:
         if not 1 <= len(creatures) <= 2 or len(brains) != len(creatures):
             raise ValueError("creatures: one or two, with one brain each")
@@ -240,7 +248,9 @@ class Ticker:
         self.I, self.F, self.S = tables.pack(
             model, creatures, [(a[2], a[3]) for a in arrays[: len(creatures)]], target_body, guard, offsets, columns,
             still_distance, still_seconds, relax_rest, relax_settle, conserve_momentum, conserve_energy, substeps,
-            activation_timeconst)  # fmt: skip
+            activation_timeconst, track, mocap if path is not None else -1)  # fmt: skip
+        self._mocap = data.mocap_pos
+        self._path = np.zeros((0, 3)) if path is None else np.ascontiguousarray(path, dtype=np.float64)
         self._tmp = np.zeros(15)  # scratch of the momentum projection
         # the joint velocities at a step's start (world.energy.work), then world.drift's scratch
         # and its copy of the state a call left
@@ -268,6 +278,13 @@ class Ticker:
         how close the phase came to `constraint_tolerance`."""
         return float(self.S[_CPEAK])
 
+    def tracked(self) -> np.ndarray:
+        """What the trial so far tracked for the task (world.track), per creature: (the highest its
+        lowest corner rose, m; its travel toward the target, m)."""
+        at, n = self.I[tables._S_TRACK], len(self.creatures)
+        rows = self.S[at : at + tables._TCOLS * n].reshape(n, tables._TCOLS)
+        return rows[:, [tables._T_LOW, tables._T_TOWARD]].copy()
+
     def drift_shed(self) -> np.ndarray:
         """The kinetic energy each creature's energy projection has removed in the phase so far, J
         (world.drift): the integrator's own energy error, taken back."""
@@ -279,7 +296,7 @@ class Ticker:
         ncon, warn = self._struct
         result, done = _advance(mjdata.FUNCTIONS, self.model._address, self.data._address, ncon, warn,
                                 self.buf, self.cf, self.ci, self.I, self.F, self.S, self._tmp, self._vel, self.fa, self.ia,
-                                self.fb, self.ib, mode, step0, n, stop, final)  # fmt: skip
+                                self.fb, self.ib, self._mocap, self._path, mode, step0, n, stop, final)  # fmt: skip
         return int(result), int(done)
 
     def energies(self) -> tuple[float, np.ndarray, np.ndarray]:

@@ -43,8 +43,12 @@ WARNED = REST << 2  # MuJoCo raised a warning (see guards.warning_reason)
  _O_PARTS, _O_GEOMPART, _O_CRE, _O_OWNER, _O_ROOTID, _O_OTHER,
  _F_BMASS, _F_BINERTIA, _F_HALF, _F_CMASS, _F_ARMATURE, _F_DAMPING, _F_REACH,
  _S_WORK, _S_MOTOR, _S_OWN0, _S_KIN, _S_POT, _S_QUIET, _S_ANCHOR, _S_TOUCH, _S_MOM, _S_LOW, _S_DEEP, _S_HELD,
- _S_INTEG, _S_XLOW, _S_SHED, _S_ACT, _S_CWORK,
- _PROJECT, _IHEADER) = range(61)  # fmt: skip
+ _S_INTEG, _S_XLOW, _S_SHED, _S_ACT, _S_CWORK, _S_TRACK,
+ _PROJECT, _TRACK, _MOCAP, _IHEADER) = range(64)  # fmt: skip
+# what the loop tracks each step of a trial for the task (world.track), per creature in S at
+# _S_TRACK + _TCOLS * c: the highest its lowest corner rose, its travel toward the target, and
+# its centre of mass at the last step
+_T_LOW, _T_TOWARD, _T_COM, _TCOLS = 0, 1, 2, 5
 _C_DIST = 0  # the contact view's column of `dist` (world.mjdata.contact_views starts at it)
 # part table columns
 _P_BODY, _P_CRE, _P_ROW, _P_MIRROR, _P_Q, _PCOLS = 0, 1, 2, 3, 4, 7
@@ -92,11 +96,15 @@ def pack(
     conserve_energy: bool,
     substeps: int,
     activation_timeconst: float,
+    track: int = 0,
+    mocap: int = -1,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The tables (I, F, S) of one model's creatures (one or two, checked by the caller).
 
     substeps: physics steps per brain update (the brain's clock is substeps x the model's
-    timestep); activation_timeconst: the effectors' first-order activation, s (0: none).
+    timestep); activation_timeconst: the effectors' first-order activation, s (0: none);
+    track: what world.track follows each step of a trial (its flags); mocap: the target's mocap
+    index when the task moves it along a path (-1: none).
 
     brain_slots[c]: where creature c's sensors and effectors start in its brain's float buffer;
     offsets: each BUFFER_FIELDS array's offset in the flat view of mjData's buffer; columns:
@@ -135,6 +143,7 @@ def pack(
     header[_TARGET] = max(int(target_body), -1)  # -1: no first photosensor target, it reads zeros
     header[_INTERVAL] = guard.interval
     header[_PROJECT] = int(conserve_momentum) | 2 * int(conserve_energy)  # world.momentum, world.drift
+    header[_TRACK], header[_MOCAP] = track, mocap
     header[_STILL_STEPS] = round(still_seconds / dt)
     header[_SUBSTEPS] = substeps
     header[_NOTHER] = len(other_dofs)
@@ -167,11 +176,11 @@ def pack(
         at_f += len(section)
 
     # LOW, then DEEP and HELD per part (the held-interpenetration guard follows parts), then INTEG,
-    # XLOW, SHED, ACT per actuator (the effectors' activations) and CWORK (the constraints' work
-    # on each creature, then on the other moving bodies)
-    sizes = [n_cre] * 6 + [24 * n_parts, 6 * n_parts, 9 * n_cre] + [n_cre] + [n_parts] * 2 + [n_cre] * 3 + [model.nu, n_cre + 1]
+    # XLOW, SHED, ACT per actuator (the effectors' activations), CWORK (the constraints' work
+    # on each creature, then on the other moving bodies) and TRACK (world.track)
+    sizes = [n_cre] * 6 + [24 * n_parts, 6 * n_parts, 9 * n_cre] + [n_cre] + [n_parts] * 2 + [n_cre] * 3 + [model.nu, n_cre + 1] + [_TCOLS * n_cre]
     at_s = _SHEADER
-    for slot, size in zip(range(_S_WORK, _S_CWORK + 1), sizes):
+    for slot, size in zip(range(_S_WORK, _S_TRACK + 1), sizes):
         header[slot] = at_s
         at_s += size
     return np.concatenate([header, *sections_i]), np.concatenate([f_head, *sections_f]), np.zeros(at_s)
