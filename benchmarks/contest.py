@@ -242,13 +242,17 @@ def evolved_pairs(run_dir: str, n: int, back: int = 0) -> list[tuple]:
 def body_seconds(run_dir: str, n: int, seconds: float, passes: int = 1) -> None:
     """Simulated body-seconds per CPU-second over full contests (no early stop) of evolved
     creatures: the contest's simulated time times the parts of both creatures (creature bodies
-    only: not the cube, and not the preparation's repel and relaxation, whose CPU is counted
-    all the same). With `passes` > 1 the pairs are played that many times over and each pair
-    counts its least CPU (a shared machine's noise is one-sided)."""
+    only: not the cube, and not the preparation's repel and relaxation). Two CPU figures: the
+    whole contest, preparing both creatures (`contest.contest`), and the contest of creatures
+    prepared beforehand (`contest.play`), as a run's evaluator plays them: it prepares a genome
+    once per worker and enters it into all its contests. With `passes` > 1 the pairs are played
+    that many times over and each pair counts its least CPU (a shared machine's noise is one-sided)."""
     config = C.ContestConfig(seconds=seconds, still_seconds=seconds)  # never "still": full length
     pairs = evolved_pairs(run_dir, n)
     C.contest(*pairs[0], config)  # compile / load caches outside the timing
+    ready = [(C.prepare(a, config), C.prepare(b, config)) for a, b in pairs]
     least = [float("inf")] * len(pairs)
+    least_play = [float("inf")] * len(pairs)
     simulated = 0.0
     parts = []
     for k in range(passes):
@@ -256,15 +260,21 @@ def body_seconds(run_dir: str, n: int, seconds: float, passes: int = 1) -> None:
             t = time.process_time()
             r = C.contest(a, b, config)
             least[i] = min(least[i], time.process_time() - t)
+            t = time.process_time()
+            played = C.play(*ready[i], config)
+            least_play[i] = min(least_play[i], time.process_time() - t)
+            assert played == r, "a prepared contest must play as the whole one"
             if k == 0:
                 parts.append(len(develop(a).body.parts) + len(develop(b).body.parts))
                 simulated += r.sim_time * parts[-1]  # creature bodies, in the contest
-    cpu = sum(least)
+    cpu, cpu_play = sum(least), sum(least_play)
     print(f"{len(pairs)} full {seconds:g} s contests of evolved creatures from {run_dir} "
           f"(parts per contest: median {np.median(parts):.0f}, max {max(parts)}"
           + (f"; each pair's least CPU of {passes} passes" if passes > 1 else "") + "):")
     print(f"  {simulated / cpu:,.0f} simulated creature-body-seconds per CPU-second, contest time only "
           f"({cpu / len(pairs) * 1e3:.0f} ms CPU per contest, preparation included; target >= 1,500; the rapier3d peer: 764)")
+    print(f"  {simulated / cpu_play:,.0f} with the creatures prepared beforehand, as a run's evaluator plays them "
+          f"({cpu_play / len(pairs) * 1e3:.0f} ms CPU per contest)")
 
 
 def _timed(fn) -> float:
