@@ -12,15 +12,14 @@ ends early because the creature came to rest is not shorter for it). Fitness: th
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from typing import Any
 
 import mujoco
 import numpy as np
 
 from bestiary.tasks import CREATURES
-from bestiary.tasks.base import Measure, ScoreKind, Task, World
-from bestiary.tasks.travel import centre
+from bestiary.tasks.base import Measure, ScoreKind, World
+from bestiary.tasks.travel import Alone
 from bestiary.world import arena, track
 
 LIGHT = "light"
@@ -29,7 +28,7 @@ LIGHT_HEIGHT = 0.3  # m above the ground
 LIGHT_SPEED = 0.25  # m/s along its circle
 
 
-class Follow(Task):
+class Follow(Alone):
     """Mean speed toward a moving light."""
 
     name = "follow"
@@ -52,13 +51,7 @@ class Follow(Task):
         angle = LIGHT_SPEED * t / RADIUS
         return np.column_stack([RADIUS * np.cos(angle), RADIUS * np.sin(angle), np.full_like(t, LIGHT_HEIGHT)])
 
-    def place(self, world: World, placement_seed: int | None) -> None:
-        centre(world, 0, None, placement_seed)
-
     def measure(self, world: World) -> Measure:
         # over the whole planned trial: one that ends early (the creatures still) gains nothing by stopping
         speed = float(world.tracked()[0, 1]) / world.seconds if world.seconds > 0 else 0.0
         return Measure((speed,), (speed,), (0.0,))
-
-    def fitness(self, scores: Sequence[float]) -> tuple[float, float]:
-        return max(0.0, float(scores[0])), 0.0

@@ -9,15 +9,13 @@ metres (>= 0).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 from bestiary.tasks import CREATURES
-from bestiary.tasks.base import Measure, ScoreKind, Task, World
-from bestiary.tasks.travel import centre
+from bestiary.tasks.base import Measure, ScoreKind, World
+from bestiary.tasks.travel import Alone
 from bestiary.world import arena, track
 
 
-class Jump(Task):
+class Jump(Alone):
     """Height jumped: the highest the lowest point of the creature rose."""
 
     name = "jump"
@@ -27,12 +25,6 @@ class Jump(Task):
     fitness_label = "fitness (height jumped, m)"
     tracks = track.LOWEST
 
-    def place(self, world: World, placement_seed: int | None) -> None:
-        centre(world, 0, None, placement_seed)
-
     def measure(self, world: World) -> Measure:
         height = max(0.0, float(world.tracked()[0, 0]))
         return Measure((height,), (height,), (0.0,))
-
-    def fitness(self, scores: Sequence[float]) -> tuple[float, float]:
-        return max(0.0, float(scores[0])), 0.0

@@ -36,23 +36,28 @@ def centre(world: World, k: int, height: float | None, placement_seed: int | Non
                                                      np.array([-com[0], shift - com[1], dz]))
 
 
-class Travel(Task):
-    """Distance travelled by the centre of mass, alone (module docstring)."""
+class Alone(Task):
+    """A task of one creature placed at the origin (`centre`) whose fitness is its score, >= 0:
+    the base of travelling, jumping and following (tasks.jump, tasks.follow)."""
 
     start_height: ClassVar[float | None] = None  # m: the start's centre of mass; None: lowest corner on the ground
+
+    def place(self, world: World, placement_seed: int | None) -> None:
+        for k in range(len(world.creatures)):
+            centre(world, k, self.start_height, placement_seed)
+
+    def fitness(self, scores: Sequence[float]) -> tuple[float, float]:
+        return max(0.0, float(scores[0])), 0.0
+
+
+class Travel(Alone):
+    """Distance travelled by the centre of mass, alone (module docstring)."""
 
     @staticmethod
     @abstractmethod
     def travelled(move: np.ndarray) -> float:
         """The score of a centre of mass that moved by `move` (dx, dy, dz), m."""
 
-    def place(self, world: World, placement_seed: int | None) -> None:
-        for k in range(len(world.creatures)):
-            centre(world, k, self.start_height, placement_seed)
-
     def measure(self, world: World) -> Measure:
         dist = tuple(self.travelled(com_travel(world, k)) for k in range(len(world.creatures)))
         return Measure(dist, dist, (0.0,) * len(dist))
-
-    def fitness(self, scores: Sequence[float]) -> tuple[float, float]:
-        return max(0.0, float(scores[0])), 0.0
