@@ -23,9 +23,9 @@ run: $(STAMP_RUN)
 	MUJOCO_GL=egl $(BIN)/bestiary evolve
 
 test: $(STAMP_TEST) xvfb
-	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff check src tests benchmarks studies
 	$(BIN)/mypy
-	$(BIN)/mypy benchmarks/*.py  # the benchmark scripts, as scripts (they import each other by path)
+	$(BIN)/mypy benchmarks/*.py studies/*.py  # the benchmark and study scripts, as scripts (they import each other by path)
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --quiet --site-dir $(VENV)/site  # the docs site, warnings as errors
 	MUJOCO_GL=egl $(BIN)/python -m pytest -q -n 2 --dist loadgroup  # loadgroup: tests/test_ray.py shares one Ray
 

@@ -11,8 +11,8 @@ result is caught here too.
 The stored run is only read: the generation it needs (and the next one, for the check) is
 extracted once into `--cache` (a small JSON file) and read from there afterwards.
 
-    python benchmarks/breeding.py --run runs/fullrun        # generation 90 of a full run
-    python benchmarks/breeding.py --run runs/x --generation 5 --repeats 3 --profile
+    python studies/breeding.py --run runs/fullrun        # generation 90 of a full run
+    python studies/breeding.py --run runs/x --generation 5 --repeats 3 --profile
 """
 
 from __future__ import annotations

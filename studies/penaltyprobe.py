@@ -18,7 +18,7 @@ For each own contact, every `--every` steps of the contest phase:
   contacts on the busier of its two parts (their springs act on that part in parallel);
 - the depth MuJoCo's own soft contact has there now (-dist).
 
-    python benchmarks/penaltyprobe.py --run RUN [--pairs 3] [--every 25] [--omega-dt 0.5]
+    python studies/penaltyprobe.py --run RUN [--pairs 3] [--every 25] [--omega-dt 0.5]
 """
 
 from __future__ import annotations
@@ -30,9 +30,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path[:0] = [str(Path(__file__).resolve().parent), str(Path(__file__).resolve().parents[1] / "benchmarks")]
 
-from costlevers import LEVERS, distinct_pairs, owners, play  # noqa: E402  (benchmarks/costlevers.py)
+from costlevers import LEVERS, distinct_pairs, owners, play  # noqa: E402  (studies/costlevers.py)
 
 from bestiary import contest as C  # noqa: E402
 

@@ -9,7 +9,7 @@ relaxation, under today's default contest settings):
 Per set: how many the guard disqualifies now, and the largest energy gain beyond the honest
 forces' work (`Ticker.balance_peak`, J/kg) against `passive_tolerance`.
 
-    python benchmarks/relaxation.py RUN [RUN ...]
+    python studies/relaxation.py RUN [RUN ...]
 """
 
 from __future__ import annotations

@@ -10,9 +10,9 @@ each round prints every variant's CPU ratio against the settings in use. A count
 (untimed, one step at a time) gives constraint rows, contacts and Newton iterations per step,
 the contact census by kind, and whether the result (winner, fitness, final qpos) changes.
 
-    python benchmarks/costlevers.py --run RUN --pairs 8 [--rounds 2] [--levers euler,own-start]
-    python benchmarks/costlevers.py --run RUN --pairs 4 --profile   # MuJoCo's timers per stage
-    python benchmarks/costlevers.py --run RUN --spread 60,100,140,180 --levers dense,sparse   # by world size
+    python studies/costlevers.py --run RUN --pairs 8 [--rounds 2] [--levers euler,own-start]
+    python studies/costlevers.py --run RUN --pairs 4 --profile   # MuJoCo's timers per stage
+    python studies/costlevers.py --run RUN --spread 60,100,140,180 --levers dense,sparse   # by world size
 
 Levers (`LEVERS`): null (patched, changes nothing: the noise floor); euler (mjINT_EULER, joint
 damping implicit: the motors have no velocity terms, so the same equations as implicitfast);
@@ -51,14 +51,14 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path[:0] = [str(Path(__file__).resolve().parent), str(Path(__file__).resolve().parents[1] / "benchmarks")]
 
 from contest import evolved_pairs  # noqa: E402  (benchmarks/contest.py)
 
 from bestiary import contest as C  # noqa: E402
 from bestiary import tasks  # noqa: E402
 from bestiary.brain import Brain  # noqa: E402
-from bestiary.tasks import cube as cubes
+from bestiary.tasks import cube as cubes  # noqa: E402
 from bestiary.world import arena, build  # noqa: E402
 from bestiary.world.loop import Ticker  # noqa: E402
 

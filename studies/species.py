@@ -21,8 +21,8 @@ a generation with S species of N (39 for 2 x 20, 114 for 4 x 10), so the contest
 printed; `--pattern random` (one random opponent from another species: ceil(S N / 2) contests, 20
 for both) equalises them too.
 
-    python benchmarks/species.py --seeds 0 1 --generations 12 --seconds 4 --workers 1 --out runs/species
-    python benchmarks/species.py --configs 2x20 4x10 8x5 --pattern random
+    python studies/species.py --seeds 0 1 --generations 12 --seconds 4 --workers 1 --out runs/species
+    python studies/species.py --configs 2x20 4x10 8x5 --pattern random
 
 Runs are kept with --out (one directory per configuration and seed, {S}x{N}-seed{K}): a complete
 run there is reused, an incomplete one resumed; every judging contest is cached in
@@ -40,13 +40,14 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from _common import evolved, run_config
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+from _common import evolved, run_config  # noqa: E402  (benchmarks/_common.py)
 
-from bestiary.analysis import Entrant, Referee, panel
-from bestiary.analysis.tournament import round_robin
-from bestiary.evolution.config import ConfigError
-from bestiary.evolution.patterns import Pattern
-from bestiary.viz.plot import SPECIES_NAMES
+from bestiary.analysis import Entrant, Referee, panel  # noqa: E402
+from bestiary.analysis.tournament import round_robin  # noqa: E402
+from bestiary.evolution.config import ConfigError  # noqa: E402
+from bestiary.evolution.patterns import Pattern  # noqa: E402
+from bestiary.viz.plot import SPECIES_NAMES  # noqa: E402
 
 CACHE_NAME = "species.db"
 

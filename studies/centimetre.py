@@ -12,7 +12,7 @@ prints:
   developed as at version 12 and as now, interleaved in one process (order alternated per pair):
   CPU per contest, parts per contest and how many winners stay the same.
 
-    python benchmarks/centimetre.py --run RUN [--pairs 6] [--generations 50 99]
+    python studies/centimetre.py --run RUN [--pairs 6] [--generations 50 99]
 """
 
 from __future__ import annotations
@@ -27,9 +27,9 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path[:0] = [str(Path(__file__).resolve().parent), str(Path(__file__).resolve().parents[1] / "benchmarks")]
 
-from costlevers import distinct_pairs  # noqa: E402  (benchmarks/costlevers.py)
+from costlevers import distinct_pairs  # noqa: E402  (studies/costlevers.py)
 
 from bestiary import contest as C  # noqa: E402
 from bestiary.develop import body as B  # noqa: E402

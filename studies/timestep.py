@@ -2,7 +2,7 @@
 at each timestep, interleaved in one process (the order turned every round), as ratios against
 the first timestep given.
 
-    python benchmarks/timestep.py --run RUN [--pairs 10] [--rounds 3] [--timesteps 0.003 0.004]
+    python studies/timestep.py --run RUN [--pairs 10] [--rounds 3] [--timesteps 0.003 0.004]
 
 The pairs are `contest.evolved_pairs` of the run's last generation; contests run as a run plays
 them (early stop included), so each timestep's own results decide how long they last.
@@ -15,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path[:0] = [str(Path(__file__).resolve().parent), str(Path(__file__).resolve().parents[1] / "benchmarks")]
 
 from contest import evolved_pairs  # noqa: E402  (benchmarks/contest.py)
 

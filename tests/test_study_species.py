@@ -1,4 +1,4 @@
-"""benchmarks/species.py: its arithmetic (configurations, the per-configuration means) and one
+"""studies/species.py: its arithmetic (configurations, the per-configuration means) and one
 tiny real call of the script."""
 
 from __future__ import annotations
@@ -13,14 +13,13 @@ from types import ModuleType
 
 import pytest
 
-BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
+STUDIES = Path(__file__).resolve().parents[1] / "studies"
 
 
 @pytest.fixture(scope="module")
 def species() -> Iterator[ModuleType]:
     """The script as a module (registered while in use: its dataclasses look their module up)."""
-    sys.path.insert(0, str(BENCHMARKS))  # the script imports its sibling _common
-    spec = importlib.util.spec_from_file_location("benchmark_species", BENCHMARKS / "species.py")
+    spec = importlib.util.spec_from_file_location("study_species", STUDIES / "species.py")  # it finds benchmarks/_common itself
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module
@@ -29,7 +28,6 @@ def species() -> Iterator[ModuleType]:
         yield module
     finally:
         sys.modules.pop(spec.name, None)
-        sys.path.remove(str(BENCHMARKS))
 
 
 def test_a_configuration_is_species_x_population(species: ModuleType) -> None:
@@ -64,7 +62,7 @@ def test_labels_name_configuration_seed_and_species(species: ModuleType) -> None
 
 
 def run_script(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, str(BENCHMARKS / "species.py"), *args], cwd=cwd,
+    return subprocess.run([sys.executable, str(STUDIES / "species.py"), *args], cwd=cwd,
                           capture_output=True, text=True, timeout=300)
 
 

@@ -4,7 +4,7 @@ many fitnesses differ; then every disqualification reason of each run, counted.
 For checking that a change left results alone (caches, speed-ups: the runs must be identical)
 or seeing what a physics change altered (benchmarks/PHYSICS.md; README, the full runs).
 
-    python benchmarks/samerun.py RUN_A RUN_B
+    python studies/samerun.py RUN_A RUN_B
 """
 
 from __future__ import annotations
