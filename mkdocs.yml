@@ -1,6 +1,5 @@
 site_name: Bestiary
 site_description: Evolve 3D virtual creatures that compete for a cube (Sims 1994), on MuJoCo.
-repo_url: https://github.com/bestiary/bestiary
 docs_dir: docs
 strict: true
 theme:
