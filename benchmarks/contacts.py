@@ -127,9 +127,9 @@ def box(edge: float) -> Genome:
     return Genome(nodes=(Node(dimensions=(edge, edge, edge)),))
 
 
-def one_box_world(edge: float, timestep: float) -> C.Arena:
+def one_box_world(edge: float, timestep: float) -> C.World:
     """Ground, cube and a one-part creature: a box of `edge` metres (creature "a")."""
-    world = C.Arena.of((develop(box(edge)),), C.ContestConfig(timestep=timestep))
+    world = C.World.of((develop(box(edge)),), C.ContestConfig(timestep=timestep))
     mujoco.mj_forward(world.model, world.data)
     return world
 
@@ -149,9 +149,9 @@ def creep(timestep: float, pushes=PUSHES, push_seconds: float = 4.0, window: flo
     return out
 
 
-def settled_box(dims: tuple[float, float, float], timestep: float, settle: float) -> C.Arena:
+def settled_box(dims: tuple[float, float, float], timestep: float, settle: float) -> C.World:
     """A one-box creature of `dims` metres resting on the ground after `settle` seconds."""
-    world = C.Arena.of((develop(Genome(nodes=(Node(dimensions=dims),))),), C.ContestConfig(timestep=timestep))
+    world = C.World.of((develop(Genome(nodes=(Node(dimensions=dims),))),), C.ContestConfig(timestep=timestep))
     m, d = world.model, world.data
     c = world.creatures[0]
     d.qpos[c.qpos.start : c.qpos.start + 3] = (-2.0, 0.0, 0.5 * dims[2])

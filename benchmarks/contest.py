@@ -137,7 +137,7 @@ def breakdown(a, b, config: C.ContestConfig, bare_phases: list[float]) -> dict[s
 
     originals = {
         "develop": (C, "develop"),
-        "build": (C.Arena, "of"),
+        "build": (C.World, "of"),
         "score": (type(tasks.get(config.task)), "measure"),  # the task's scoring at the end
         "phases": (loop.Ticker, "advance"),
     }
@@ -411,7 +411,7 @@ def strength_study(seed: int, genomes: int = 600) -> None:
 
 def limit_study() -> None:
     """How far past its limit a full-strength motor drives a joint (no gravity, free root)."""
-    from bestiary.contest import Arena
+    from bestiary.contest import World
     from bestiary.genome.model import FACES, Connection, Genome, Input, JointType, Node, Source
 
     print("joint limit l = 0.5 rad driven at full strength: overshoot, then steady violation (rad)")
@@ -420,7 +420,7 @@ def limit_study() -> None:
                               ("0.5 m block on a 0.5 m root", 0.5, (0.5, 0.5, 0.5))):  # fmt: skip
         node = Node(dimensions=child, joint=JointType.REVOLUTE, limits=(0.5,), effectors=(Input(Source.CONSTANT, 10.0),))
         genome = Genome(nodes=(Node(dimensions=(root,) * 3, connections=(Connection(child=1, face=FACES.index("+x")),)), node))
-        world = Arena.of((develop(genome),), C.ContestConfig())
+        world = World.of((develop(genome),), C.ContestConfig())
         m, d = world.model, world.data
         m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_GRAVITY)
         ground = m.geom("ground").id

@@ -61,7 +61,7 @@ def drift(genome, conserve: bool, seconds: float = 8.0) -> tuple[float, float, f
     the soft own contacts and limits of some random creatures do net positive work on them,
     which the audit would stop (section 2 counts it)."""
     config = C.ContestConfig(guard=dataclasses.replace(C.ContestConfig().guard, constraint_tolerance=1e6))
-    world = C.Arena.of((develop(genome),), config)
+    world = C.World.of((develop(genome),), config)
     m, d = world.model, world.data
     world.park()
     m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_GRAVITY)
@@ -110,7 +110,7 @@ def _listed(items: list) -> str:
 def energy(sets: dict, config: C.ContestConfig) -> None:
     print(f"2. energy: the balance guard (tolerance {config.guard.balance_tolerance:g} J/kg), timestep {config.timestep * 1e3:g} ms")
     worlds = []
-    saved = C.Arena.of
+    saved = C.World.of
 
     def of(phenotypes, cfg, *more):
         worlds.append(saved(phenotypes, cfg, *more))
@@ -122,7 +122,7 @@ def energy(sets: dict, config: C.ContestConfig) -> None:
 
     balance, relaxation = guards.reason(guards.ENERGY_LEAK), guards.reason(guards.PASSIVE_LEAK)
     pumped = guards.reason(guards.PUMPED)
-    C.Arena.of = of
+    C.World.of = of
     try:
         for name, pairs in sets.items():
             t = time.perf_counter()
@@ -170,7 +170,7 @@ def energy(sets: dict, config: C.ContestConfig) -> None:
                   f"(median {np.median(at):.2f} s, worst {at.max():.2f} s; by {how}; later: {_listed(late)}) "
                   f"[{time.perf_counter() - t:.0f} s]", flush=True)
     finally:
-        C.Arena.of = saved
+        C.World.of = saved
 
 
 def _deepest(m: mujoco.MjModel, d: mujoco.MjData, world, depth: list[float]) -> None:
@@ -193,13 +193,13 @@ def airborne(sets: dict, config: C.ContestConfig, shortest: float = 0.1) -> None
     print(f"3. airborne phases of ordinary contests, stretches of at least {shortest:g} s touching nothing but "
           "itself (CoM velocity off ballistic m/s | spin change rad/s)")
     worlds = []
-    saved = C.Arena.of
+    saved = C.World.of
 
     def of(phenotypes, cfg, *more):
         worlds.append(saved(phenotypes, cfg, *more))
         return worlds[-1]
 
-    C.Arena.of = of
+    C.World.of = of
     try:
         for name, pairs in sets.items():
             stretches, seconds = 0, 0.0
@@ -246,7 +246,7 @@ def airborne(sets: dict, config: C.ContestConfig, shortest: float = 0.1) -> None
                   f"{worst_w[1]:.1e} rad/s | the state between a step and the next projection (one step's "
                   f"integrator error): {worst_v[0]:.1e} m/s, {worst_w[0]:.1e} rad/s", flush=True)
     finally:
-        C.Arena.of = saved
+        C.World.of = saved
 
 
 def main() -> None:

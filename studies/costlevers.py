@@ -2,7 +2,7 @@
 
 Each lever is a variant of the world, applied from outside the project's code (a patched
 `build.choose_jacobian`, the last world option a spec gets, for world options; a hook after
-`Arena.place` for per-contest changes of the compiled model); the defaults in src/ are untouched. For the same evolved pairs of a stored run
+`World.place` for per-contest changes of the compiled model); the defaults in src/ are untouched. For the same evolved pairs of a stored run
 (`contest.evolved_pairs`), full contests (no early stop, both creatures prepared, as
 `benchmarks/contest.py --run` times them) are played for every variant, interleaved
 (variant order rotated per pair), and CPU time (time.process_time) is summed per round:
@@ -71,7 +71,7 @@ class Lever:
 
     name: str
     option: Callable[[mujoco.MjSpec], None] | None = None
-    placed: Callable[[C.Arena], None] | None = None
+    placed: Callable[[C.World], None] | None = None
     prep_without_cube: bool = False  # the preparation arenas (one creature, parked) hold no cube
     prep_config: Callable[[C.ContestConfig], C.ContestConfig] | None = None  # preparation's own settings
 
@@ -113,7 +113,7 @@ def owners(m: mujoco.MjModel) -> np.ndarray:
     return out
 
 
-def own_pairs_touching(world: C.Arena) -> np.ndarray:
+def own_pairs_touching(world: C.World) -> np.ndarray:
     """Ids of the explicit pairs (own parts, clipped proxies) with a contact in the current state."""
     m, d = world.model, world.data
     mujoco.mj_forward(m, d)
@@ -127,18 +127,18 @@ def own_pairs_touching(world: C.Arena) -> np.ndarray:
     return np.array(sorted(found), dtype=int)
 
 
-def _own_start(world: C.Arena) -> None:
+def _own_start(world: C.World) -> None:
     ids = own_pairs_touching(world)
     world.model.pair_margin[ids] = _OFF
     mujoco.mj_forward(world.model, world.data)
 
 
-def _own_all(world: C.Arena) -> None:
+def _own_all(world: C.World) -> None:
     world.model.pair_margin[:] = _OFF
     mujoco.mj_forward(world.model, world.data)
 
 
-def _own_start_gap(world: C.Arena) -> None:
+def _own_start_gap(world: C.World) -> None:
     """Own pairs touching at the start collide only once 2 mm deeper than they start: a negative
     margin of their starting depth + 2 mm (MuJoCo's constraint is then zero at that depth)."""
     m, d = world.model, world.data
@@ -167,10 +167,10 @@ def tree_distance(m: mujoco.MjModel, b1: int, b2: int) -> int:
     return steps + up[b]
 
 
-def _near_off(most: int) -> Callable[[C.Arena], None]:
+def _near_off(most: int) -> Callable[[C.World], None]:
     """Own pairs (clipped proxies included) at most `most` joints apart never collide: for scale."""
 
-    def set_(world: C.Arena) -> None:
+    def set_(world: C.World) -> None:
         m = world.model
         for i in range(m.npair):
             b1, b2 = int(m.geom_bodyid[m.pair_geom1[i]]), int(m.geom_bodyid[m.pair_geom2[i]])
@@ -181,11 +181,11 @@ def _near_off(most: int) -> Callable[[C.Arena], None]:
     return set_
 
 
-def _light_off(grams: float) -> Callable[[C.Arena], None]:
+def _light_off(grams: float) -> Callable[[C.World], None]:
     """Own pairs (clipped proxies included) whose two parts both weigh less than `grams` never
     collide: evolved heaps are mostly clusters of centimetre parts (benchmarks/PHYSICS.md)."""
 
-    def set_(world: C.Arena) -> None:
+    def set_(world: C.World) -> None:
         m = world.model
         mass = m.body_mass[m.geom_bodyid[m.pair_geom1]], m.body_mass[m.geom_bodyid[m.pair_geom2]]
         m.pair_margin[np.maximum(*mass) < grams / 1000] = _OFF
@@ -194,7 +194,7 @@ def _light_off(grams: float) -> Callable[[C.Arena], None]:
     return set_
 
 
-def _cube_float(world: C.Arena) -> None:
+def _cube_float(world: C.World) -> None:
     """For scale only: the cube floats where it stands (gravity compensated) and never touches
     the ground; creatures still push it."""
     m = world.model
@@ -206,7 +206,7 @@ def _cube_float(world: C.Arena) -> None:
 
 
 def _of_without_cube(saved):
-    """Arena.of, except that an arena of one creature (preparation: repel, relaxation) has no cube."""
+    """World.of, except that an arena of one creature (preparation: repel, relaxation) has no cube."""
 
     def of(cls, phenotypes, config, visual=False):
         if len(phenotypes) != 1:
@@ -259,8 +259,8 @@ LEVERS = {
 @contextlib.contextmanager
 def applied(lever: Lever, keep: list | None = None) -> Iterator[None]:
     """The lever in force (and, with `keep`, the contest's arena appended to it after the contest)."""
-    saved_choose, saved_place, saved_contest = build.choose_jacobian, C.Arena.place, C._contest
-    saved_of = C.Arena.__dict__["of"]
+    saved_choose, saved_place, saved_contest = build.choose_jacobian, C.World.place, C._contest
+    saved_of = C.World.__dict__["of"]
     saved_prepare = C.prepare
 
     def choose_jacobian(spec):  # the last option the world sets (arena_spec, solo_spec): then the lever's
@@ -280,18 +280,18 @@ def applied(lever: Lever, keep: list | None = None) -> Iterator[None]:
     if lever.option:
         build.choose_jacobian = choose_jacobian
     if lever.placed:
-        C.Arena.place = place
+        C.World.place = place
     if keep is not None:
         C._contest = contest_
     if lever.prep_without_cube:
-        C.Arena.of = _of_without_cube(C.Arena.of)
+        C.World.of = _of_without_cube(C.World.of)
     if lever.prep_config:
         C.prepare = lambda creature, config: saved_prepare(creature, lever.prep_config(config))
     try:
         yield
     finally:
-        build.choose_jacobian, C.Arena.place, C._contest = saved_choose, saved_place, saved_contest
-        C.Arena.of, C.prepare = saved_of, saved_prepare
+        build.choose_jacobian, C.World.place, C._contest = saved_choose, saved_place, saved_contest
+        C.World.of, C.prepare = saved_of, saved_prepare
 
 
 def play(a, b, config: C.ContestConfig, lever: Lever, on_step=None) -> tuple[C.ContestResult, np.ndarray | None]:
@@ -355,7 +355,7 @@ def census(a, b, config: C.ContestConfig, lever: Lever) -> tuple[Census, C.Conte
         state["proxy"] = {g for g in range(m.ngeom) if "/clip" in m.geom(g).name}
         return owner
 
-    def start(world: C.Arena) -> None:
+    def start(world: C.World) -> None:
         state["owner"] = kinds(world.model)
         touching = own_pairs_touching(world)
         m = world.model

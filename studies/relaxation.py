@@ -34,18 +34,18 @@ def relax(text: str, config: C.ContestConfig) -> tuple[str | None, float] | None
     reach relaxation (not viable). The preparation is `contest`'s own, its relaxation's peak read
     from the ticker as it ends."""
     peaks: list[float] = []
-    saved = C.Arena.relax
+    saved = C.World.relax
 
-    def relax_(world: C.Arena, config: C.ContestConfig, budget) -> list[str | None]:
+    def relax_(world: C.World, config: C.ContestConfig, budget) -> list[str | None]:
         reasons = saved(world, config, budget)
         peaks.append(world.ticker.balance_peak())
         return reasons
 
-    C.Arena.relax = relax_
+    C.World.relax = relax_
     try:
         prepared = C.prepare(io.loads(text), config)
     finally:
-        C.Arena.relax = saved
+        C.World.relax = saved
     return (prepared.reason, peaks[0]) if peaks else None
 
 

@@ -11,7 +11,7 @@ genome and the configuration, task included, so a caller may keep it: the evalua
 prepared_b, config) -> ContestResult`. `run_contest` (and `contest`, `solo`) does both:
 
 1. Viability, per creature (`viability`): no more parts than the bound, and no persistent
-   interpenetration. The creature, parked far from the origin (`Arena.park`), is simulated passive,
+   interpenetration. The creature, parked far from the origin (`World.park`), is simulated passive,
    without gravity or ground contact, for `repel_seconds`, letting contacts push intersecting
    parts apart; if two parts of one creature then still overlap deeper than
    `interpenetration` metres (MuJoCo contacts, including the clipped proxies of joined parts,
@@ -191,8 +191,10 @@ def _too_many(phenotype: Phenotype, config: ContestConfig) -> str | None:
 
 
 @dataclass(eq=False)
-class Arena:
-    """One trial's world (the task's scene, one or two creatures) and where everything lives in it.
+class World:
+    """One trial's world (the task's scene and bodies, one or two creatures) and where everything
+    lives in it; what a task sees of it is `tasks.base.World`, and its MuJoCo model is built by
+    `world.arena`.
 
     Preparation (`prepare`) runs the repel and relaxation in an arena of one creature, parked
     (PARKING metres from the origin plus its own size) where nothing else can touch it.
@@ -214,7 +216,7 @@ class Arena:
     seconds: float = 0.0  # the trial's planned length (ContestConfig.seconds), s
 
     @classmethod
-    def of(cls, phenotypes: tuple[Phenotype, ...], config: ContestConfig, visual: bool = False) -> Arena:
+    def of(cls, phenotypes: tuple[Phenotype, ...], config: ContestConfig, visual: bool = False) -> World:
         """The arena of these creatures; `visual`: decorated to be drawn (arena.decorate), which
         changes nothing of the physics."""
         task = tasks.get(config.task)
@@ -339,6 +341,8 @@ class Arena:
         self.spec.add_key(name="start", qpos=d.qpos.copy())
 
 
+Arena = World  # the old name, kept for one release (CHANGELOG.md)
+
 OVERLAP = "persistent interpenetration"  # the viability reason of own parts that repelling could not separate
 PARKING = 5.0  # m between the origin (the cube) and a parked creature, beyond twice its own reach
 
@@ -402,7 +406,7 @@ def prepare(creature: Genome | Phenotype, config: ContestConfig) -> Prepared:
     if reason:
         return Prepared(phenotype, reason, Ended.NOT_VIABLE)
     try:
-        world = Arena.of((phenotype,), config)
+        world = World.of((phenotype,), config)
     except Exception:  # e.g. MuJoCo refusing to compile an absurd body
         return Prepared(phenotype, _compile_problem(phenotype, config) or "cannot simulate", Ended.NOT_VIABLE)
     budget = _Budget(None)
@@ -418,7 +422,7 @@ def prepare(creature: Genome | Phenotype, config: ContestConfig) -> Prepared:
 
 
 def _enter(ready: Sequence[Prepared], config: ContestConfig, budget: _Budget, reasons: list[str | None],
-           visual: bool = False) -> tuple[Arena | None, Ended | None]:  # fmt: skip
+           visual: bool = False) -> tuple[World | None, Ended | None]:  # fmt: skip
     """Placement of prepared creatures (step 3): (the arena at the start, None), or (None, the
     ending) with `reasons` filled in for the creatures that are out; `visual`: an arena to be
     drawn. The preparations' cost is booked; raises _Cut if it already exceeds the budget."""
@@ -429,7 +433,7 @@ def _enter(ready: Sequence[Prepared], config: ContestConfig, budget: _Budget, re
         return None, Ended.NOT_VIABLE if any(r.ended is Ended.NOT_VIABLE for r in ready) else Ended.DISQUALIFIED
     if budget.limit is not None and budget.spent > budget.limit:
         raise _Cut
-    world = Arena.of(tuple(cast(Phenotype, r.phenotype) for r in ready), config, visual)  # all entered: developed
+    world = World.of(tuple(cast(Phenotype, r.phenotype) for r in ready), config, visual)  # all entered: developed
     for c, r in zip(world.creatures, ready):
         world.data.qpos[c.qpos] = r.qpos
     world.place(config.placement_seed)
@@ -454,7 +458,7 @@ def viability(creature: Genome | Phenotype, config: ContestConfig = ContestConfi
 
 
 def build_arena(a: Genome | Phenotype, b: Genome | Phenotype | None = None,
-                config: ContestConfig = ContestConfig(), visual: bool = True) -> Arena:  # fmt: skip
+                config: ContestConfig = ContestConfig(), visual: bool = True) -> World:  # fmt: skip
     """The arena at the start of a trial of a and b (or of a alone), relaxed and placed:
     for export (`arena.spec.to_xml()`) or rendering, so decorated to be drawn unless not
     `visual`. Raises ValueError with the reasons if a creature cannot enter."""
@@ -542,7 +546,7 @@ def _check_task(config: ContestConfig, solo: bool) -> None:
         raise ValueError(f"task: {problem}")
 
 
-def _contest(world: Arena, config: ContestConfig, budget: _Budget, reasons: list[str | None], result,
+def _contest(world: World, config: ContestConfig, budget: _Budget, reasons: list[str | None], result,
              record: Recording | None, on_step: StepCallback | None) -> ContestResult:  # fmt: skip
     m, d = world.model, world.data
     for brain in world.brains:

@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from bestiary.contest import Arena, ContestConfig, ContestResult, run_contest
+from bestiary.contest import ContestConfig, ContestResult, World, run_contest
 from bestiary.develop import develop
 from bestiary.develop.phenotype import Phenotype
 from bestiary.genome import io
@@ -36,15 +36,15 @@ def limb(joint=JointType.REVOLUTE, limit=1.0, root=(0.4, 0.4, 0.2), child=(0.3, 
     return Genome(nodes=tuple(nodes))
 
 
-def scene(*creatures: Genome | Phenotype, config: ContestConfig = ContestConfig()) -> Arena:
+def scene(*creatures: Genome | Phenotype, config: ContestConfig = ContestConfig()) -> World:
     """An arena with the creatures in their developed poses (not relaxed or placed)."""
     phenotypes = tuple(c if isinstance(c, Phenotype) else develop(c) for c in creatures)
-    world = Arena.of(phenotypes, config)
+    world = World.of(phenotypes, config)
     mujoco.mj_forward(world.model, world.data)
     return world
 
 
-def set_root(world: Arena, k: int, position, quat=(1.0, 0.0, 0.0, 0.0)) -> None:
+def set_root(world: World, k: int, position, quat=(1.0, 0.0, 0.0, 0.0)) -> None:
     """Put creature k's root at `position` (metres) with orientation `quat`, at rest."""
     c = world.creatures[k]
     world.data.qpos[c.qpos.start : c.qpos.start + 3] = position
@@ -52,13 +52,13 @@ def set_root(world: Arena, k: int, position, quat=(1.0, 0.0, 0.0, 0.0)) -> None:
     world.data.qvel[c.dofs] = 0.0
 
 
-def lower_onto_ground(world: Arena, k: int, depth: float = 1e-3) -> None:
+def lower_onto_ground(world: World, k: int, depth: float = 1e-3) -> None:
     """Move creature k down (or up) until its lowest corner is `depth` metres in the ground."""
     mujoco.mj_forward(world.model, world.data)
     world.data.qpos[world.creatures[k].qpos.start + 2] -= world.corners(k)[..., 2].min() + depth
 
 
-def set_cube(world: Arena, position) -> None:
+def set_cube(world: World, position) -> None:
     m = world.model
     adr = m.jnt_qposadr[m.body_jntadr[world.cube_body]]
     world.data.qpos[adr : adr + 3] = position
@@ -71,7 +71,7 @@ def quat(axis, angle: float) -> np.ndarray:
     return q
 
 
-def in_space(world: Arena) -> None:
+def in_space(world: World) -> None:
     """No gravity and no ground: the creatures float free."""
     m = world.model
     m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_GRAVITY)
@@ -79,7 +79,7 @@ def in_space(world: Arena) -> None:
     m.geom_contype[ground] = m.geom_conaffinity[ground] = 0
 
 
-def flailer() -> Arena:
+def flailer() -> World:
     """A heavy block swinging a long arm on a spherical joint, every motor a saturated 3 Hz square
     wave, 2 m up: the harshest drive of the momentum and energy tests."""
     genome = limb(joint=JointType.SPHERICAL, limit=2.0, root=(0.3, 0.3, 0.3), child=(0.8, 0.15, 0.1))
@@ -92,17 +92,17 @@ def played(a, b, config: ContestConfig, on_step=None, worlds: list | None = None
     """run_contest(a, b, config, on_step) and the arenas it made, appended to `worlds` as they are
     made (an on_step reads the contest's own as worlds[-1])."""
     worlds = [] if worlds is None else worlds
-    saved = Arena.of
+    saved = World.of
 
     def of(phenotypes, cfg, *more):
         worlds.append(saved(phenotypes, cfg, *more))
         return worlds[-1]
 
-    Arena.of = of  # type: ignore[method-assign]
+    World.of = of  # type: ignore[method-assign]
     try:
         return run_contest(a, b, config, on_step=on_step), worlds
     finally:
-        Arena.of = saved  # type: ignore[method-assign]
+        World.of = saved  # type: ignore[method-assign]
 
 
 def stored(name: str) -> Genome:

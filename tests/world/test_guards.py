@@ -63,7 +63,7 @@ def test_a_start_pose_pressing_on_soft_constraints_is_not_a_passive_leak(kit):
     by its contacts and joint limits. Before physics version 10 the passive guard disqualified it."""
     genome = kit.stored("spring-start")
     config = ContestConfig(repel_seconds=0.8)  # its parts take longer to part since physics version 14
-    world = C.Arena.of((develop(genome),), config)
+    world = C.World.of((develop(genome),), config)
     world.park()
     assert world.repel(config, C._Budget(None)) == [None]
     world.lower()  # as relaxation starts
@@ -95,7 +95,7 @@ def _tampered(a, b, creature: int, change, config, start: int = 1, worlds: list 
     """The contest of a and b in which, from step `start` on, `change(data, c)` tampers with
     one creature (c: its CreatureIndex) after every step; `worlds` collects the arenas made."""
     worlds = [] if worlds is None else worlds
-    saved = C.Arena.of
+    saved = C.World.of
 
     def of(phenotypes, cfg, *more):
         worlds.append(saved(phenotypes, cfg, *more))
@@ -105,11 +105,11 @@ def _tampered(a, b, creature: int, change, config, start: int = 1, worlds: list 
         if step >= start:
             change(data, worlds[-1].creatures[creature])
 
-    C.Arena.of = of
+    C.World.of = of
     try:
         return run_contest(a, b, config, on_step=on_step)
     finally:
-        C.Arena.of = saved
+        C.World.of = saved
 
 
 def _lift(data, c):

@@ -60,11 +60,11 @@ def test_the_tag_changes_when_a_module_source_changes(tmp_path, monkeypatch):
 
 _WARM = """
 import mujoco
-from bestiary.contest import Arena, ContestConfig
+from bestiary.contest import World, ContestConfig
 from bestiary.develop import develop
 from bestiary.genome.model import Genome, Node
 from bestiary.world import energy, guard_checks, loop, momentum, sensors
-world = Arena.of((develop(Genome(nodes=(Node(dimensions=(0.4, 0.3, 0.2)),))),), ContestConfig())
+world = World.of((develop(Genome(nodes=(Node(dimensions=(0.4, 0.3, 0.2)),))),), ContestConfig())
 mujoco.mj_forward(world.model, world.data)
 world.ticker.start()
 world.ticker.advance(loop.ACTIVE, 0, 30)

@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from bestiary.contest import Arena, ContestConfig
+from bestiary.contest import ContestConfig, World
 from bestiary.develop import develop
 from bestiary.genome.drive import oscillating
 from bestiary.genome.model import JointType
@@ -23,7 +23,7 @@ from bestiary.world import guards, momentum
 from bestiary.world.loop import ACTIVE, Ticker
 
 
-def _flail(world: Arena, seconds: float, conserve: bool = True) -> tuple[float, float, float]:
+def _flail(world: World, seconds: float, conserve: bool = True) -> tuple[float, float, float]:
     """Run creature 0 for `seconds`; (largest centre-of-mass velocity change m/s, largest spin
     change rad/s, centre-of-mass displacement beyond its initial velocity's, m)."""
     m, d = world.model, world.data

@@ -42,7 +42,7 @@ from bestiary.world.build import CreatureIndex
 
 
 class World(Protocol):
-    """What a task sees of a trial's world (bestiary.contest.Arena)."""
+    """What a task sees of a trial's world: the protocol of bestiary.contest.World."""
 
     model: mujoco.MjModel
     data: mujoco.MjData

@@ -19,7 +19,7 @@ from bestiary.tasks.base import ScoreKind, Task
 from bestiary.world import arena
 
 if TYPE_CHECKING:
-    from bestiary.contest import Arena, ContestResult
+    from bestiary.contest import ContestResult, World
 
 EXAMPLES = ("legs_many", "worm")  # the creatures the trials are run with
 SECONDS = 1.0  # of each trial
@@ -76,14 +76,14 @@ def _trials(task: Task, count: int, where: str) -> None:
         raise TaskContractError(f"{where}: the same trial twice gave different results ({first} / {again})")
 
 
-def _target(world: Arena, where: str) -> None:
+def _target(world: World, where: str) -> None:
     target = world.target_body
     owned = {int(b) for c in world.creatures for b in c.bodies}
     if target != -1 and not (0 < target < world.model.nbody and target not in owned):
         raise TaskContractError(f"{where}: target {target} is neither -1 nor a body of the task's own")
 
 
-def _placement(task: Task, world: Arena, where: str) -> None:
+def _placement(task: Task, world: World, where: str) -> None:
     d = world.data
     if not (np.isfinite(d.qpos).all() and not d.qvel.any()):
         raise TaskContractError(f"{where}: placement leaves a creature moving or not finite")
