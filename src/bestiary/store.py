@@ -249,7 +249,9 @@ class Store:
     def check(self) -> None:
         """StoreError "run.db is damaged (...)" unless every page and b-tree of the file is sound
         (SQLite's quick_check) and every value in the tables is of its column's type (a file
-        edited by hand can hold text where a number belongs). Reads the whole file, twice."""
+        edited by hand can hold text where a number belongs). Reads the whole file, twice: 0.4 s for
+        a 170 MB full run with the file in the disk cache, 1.2 s without
+        (benchmarks/results/storecheck.txt)."""
         try:
             problems = [row[0] for row in self._db.execute("PRAGMA quick_check(3)")]
             if problems != ["ok"]:
