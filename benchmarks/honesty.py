@@ -39,7 +39,7 @@ from bestiary.develop import develop
 from bestiary.genome.drive import oscillating
 from bestiary.genome.model import Genome
 from bestiary.genome.random import random_genome
-from bestiary.world import guards, tables
+from bestiary.world import guards
 from bestiary.world.loop import ACTIVE, Ticker
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -148,7 +148,7 @@ def energy(sets: dict, config: C.ContestConfig) -> None:
                 net_peaks.append(ticker.pump_peak())
                 nets += [float(j) / mass for j, mass in zip(ticker.constraint_work(), masses)]
                 shed += [float(j) / mass for j, mass in zip(ticker.drift_shed(), masses)]
-                if ticker.S[tables._OUTSIDE]:
+                if ticker.changed_outside():
                     raise RuntimeError(f"pair {i}: the state changed outside the loop in an honest contest")
                 r = C.run_contest(a, b, config, on_step=lift)
                 caught.append(r.sim_time if r.disqualified[0] else np.inf)
@@ -222,8 +222,8 @@ def airborne(sets: dict, config: C.ContestConfig, shortest: float = 0.1) -> None
                         touching = bool((mine & ~((who[:, 0] == k) & (who[:, 1] == k)) & live).any())
                         # after step `step`: its contacts are those it was computed with
                         if not touching:
-                            ref = world.ticker.I[tables._S_MOM] + 9 * k  # the loop's reference momenta
-                            p_ref, l_ref = world.ticker.S[ref : ref + 3] / c.mass, world.ticker.S[ref + 3 : ref + 6]
+                            p_ref, l_ref = world.ticker.momentum_reference(k)  # the loop's reference momenta
+                            p_ref = p_ref / c.mass
                             now = (step, np.concatenate([d.subtree_linvel[c.root], p_ref]),
                                    np.concatenate([d.subtree_angmom[c.root], l_ref]))
                             first = state.get(k, (now, None, None))[0]

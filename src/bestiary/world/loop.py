@@ -278,6 +278,18 @@ class Ticker:
         how close the phase came to `constraint_tolerance`."""
         return float(self.S[_CPEAK])
 
+    def changed_outside(self) -> bool:
+        """Whether the state was changed outside the loop since the phase's last steps (world.drift
+        notices it and starts its books anew): a caller tampering with qpos or qvel, as a lift test
+        does; an honest contest never does."""
+        return bool(self.S[tables._OUTSIDE])
+
+    def momentum_reference(self, creature: int) -> tuple[np.ndarray, np.ndarray]:
+        """The linear and angular momentum (kg m/s, kg m^2/s) the momentum projection holds
+        creature `creature` to now: what gravity and its contacts have given it (world.momentum)."""
+        at = self.I[tables._S_MOM] + 9 * creature
+        return self.S[at : at + 3].copy(), self.S[at + 3 : at + 6].copy()
+
     def tracked(self) -> np.ndarray:
         """What the trial so far tracked for the task (world.track), per creature: (the highest its
         lowest corner rose, m; its travel toward the target, m)."""
