@@ -46,8 +46,8 @@ xvfb:
 
 # The quick figures (a few minutes in all); the hour-long ones (fullrun.py, outcome.py, species.py,
 # progress.py) are run by hand with the commands in the README's table.
-BENCH_QUICK := "brain.py" "contest.py --pairs 4 --repeat 1" "evolve.py --quick" \
-	"honesty.py --creatures 10 --pairs 10" "contacts.py --timestep 0.003 --pairs 10 --repeat 1"
+BENCH_QUICK := "contest.py --brain --steps 20000" "contest.py --pairs 4 --repeat 1" "evolve.py --quick" \
+	"honesty.py --creatures 10 --pairs 10" "honesty.py --contacts --timestep 0.003 --pairs 10 --repeat 1"
 
 bench: $(STAMP_RUN)
 	@for b in $(BENCH_QUICK); do echo "== benchmarks/$$b"; MUJOCO_GL=egl $(BIN)/python benchmarks/$$b || exit 1; done

@@ -47,3 +47,20 @@ def evolved(config: RunConfig, out: Path) -> tuple[Run, bool]:
     if run.complete:
         return run, True
     return resume(out, progress=Dots()), False
+
+
+def delegate(flag: str, module: str) -> bool:
+    """Run the helper `module`'s main with the rest of the command line when `flag` is the first
+    argument (a maintained benchmark answering a related question under one script); True if so."""
+    if sys.argv[1:2] != [flag]:
+        return False
+    import importlib
+
+    sys.argv = [f"{sys.argv[0]} {flag}", *sys.argv[2:]]
+    importlib.import_module(module).main()
+    return True
+
+
+def add_delegated(parser: argparse.ArgumentParser, flag: str, what: str) -> None:
+    """Show a delegated `flag` in --help (it is only understood as the first argument)."""
+    parser.add_argument(flag, action="store_true", help=f"as the first argument: {what} instead (its own options follow)")

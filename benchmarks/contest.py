@@ -31,6 +31,7 @@ import time
 
 import mujoco
 import numpy as np
+from _common import add_delegated, delegate
 
 from bestiary import contest as C
 from bestiary import tasks
@@ -156,7 +157,10 @@ def breakdown(a, b, config: C.ContestConfig, bare_phases: list[float]) -> dict[s
 
 
 def main() -> None:
+    if delegate("--brain", "_brain"):
+        return
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    add_delegated(parser, "--brain", "µs per brain step and ms per development of a seeded 20-part creature")
     parser.add_argument("--pairs", type=int, default=12)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--seconds", type=float, default=8.0)
@@ -169,6 +173,8 @@ def main() -> None:
     parser.add_argument("--evolved-ratio", action="store_true",
                         help="with --run: the whole / mj_step table over --pairs of its evolved pairs (full contests)")
     args = parser.parse_args()
+    if args.brain:
+        parser.error("--brain: give it as the first argument")
     if args.physics:
         physics_study(args.pairs, args.seed)
         return

@@ -33,6 +33,7 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+from _common import add_delegated, delegate
 
 from bestiary import contest as C
 from bestiary.develop import develop
@@ -250,7 +251,10 @@ def airborne(sets: dict, config: C.ContestConfig, shortest: float = 0.1) -> None
 
 
 def main() -> None:
+    if delegate("--contacts", "_contacts"):
+        return
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    add_delegated(parser, "--contacts", "contacts: friction creep, penetration, tunnelling and cost per contact setting")
     parser.add_argument("--creatures", type=int, default=30)
     parser.add_argument("--pairs", type=int, default=40)
     parser.add_argument("--run", nargs="+", default=[], help="stored runs whose last generations supply evolved pairs")
@@ -261,6 +265,8 @@ def main() -> None:
     parser.add_argument("--skip-momentum", action="store_true")
     parser.add_argument("--skip-airborne", action="store_true")
     args = parser.parse_args()
+    if args.contacts:
+        parser.error("--contacts: give it as the first argument")
     if not args.skip_momentum:
         momentum(viable(args.creatures, args.seed))
     creatures = viable(2 * args.pairs, args.seed + 1)

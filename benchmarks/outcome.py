@@ -40,7 +40,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from _common import add_run_options, evolved, run_config
+from _common import add_delegated, add_run_options, delegate, evolved, run_config
 
 from bestiary.analysis import analyze
 from bestiary.tasks.cube import CUBE_EDGE
@@ -98,7 +98,10 @@ def report(seed: int, k: int, run: Any, result: Any, took: str) -> list[str]:
 
 
 def main() -> None:
+    if delegate("--progress", "_progress"):
+        return
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    add_delegated(parser, '--progress', "progress: each species' best distance to the cube per generation, three seeds of 2 x 60")
     add_run_options(parser, population=100, generations=40)
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
     parser.add_argument("--hall-of-fame", type=int, nargs="+", default=[0], metavar="K",
@@ -106,6 +109,8 @@ def main() -> None:
     parser.add_argument("--every", type=int, default=1, help="analyse every K-th generation's champions")
     parser.add_argument("--out", type=Path, help="keep the runs here (seed{S}-k{K}); reused when complete")
     args = parser.parse_args()
+    if args.progress:
+        parser.error("--progress: give it as the first argument")
     if args.species != 2:
         parser.error("--species: the analyses compare two species; use 2")
     print(f"outcome: 2 species x {args.population}, {args.generations} generations, all-vs-best, "

@@ -31,10 +31,10 @@ this prints (evidence: benchmarks/PHYSICS.md, section 5):
     (deterministic proxies), disqualifications, and CPU time relative to the first setting at
     the first timestep, measured interleaved in this one process, best of `--repeat` rounds.
 
-    python benchmarks/contacts.py                                  # today vs chosen, 2, 3, 4 ms
-    python benchmarks/contacts.py --candidate "stiff: timeconst=0.004 solimp=0.99,0.99,0.001"
-    python benchmarks/contacts.py --sweep --only friction,tunnel    # the levers one by one
-    python benchmarks/contacts.py --pairs 40 --timestep 0.002 0.004 --repeat 3
+    python benchmarks/honesty.py --contacts                                  # today vs chosen, 2, 3, 4 ms
+    python benchmarks/honesty.py --contacts --candidate "stiff: timeconst=0.004 solimp=0.99,0.99,0.001"
+    python benchmarks/honesty.py --contacts --sweep --only friction,tunnel    # the levers one by one
+    python benchmarks/honesty.py --contacts --pairs 40 --timestep 0.002 0.004 --repeat 3
 
 A candidate is "name: field=value ..." over the fields of `build.Contacts` (tuples comma
 separated, booleans true/false); fields not given keep the chosen values. Candidates are

@@ -8,9 +8,9 @@ over the generations (the relative fitness of the best need not rise: it is meas
 a co-evolving opponent, as in the paper's Figure 8). The best distance cannot fall below 0.25 m,
 the cube's half edge (a part touching a face), except by the control credit (at most 0.1 m).
 
-    python benchmarks/progress.py                       # 2 x 60, 30 generations, seeds 0 1 2
-    python benchmarks/progress.py --quick               # 2 x 10, 5 generations, 2 s contests
-    python benchmarks/progress.py --population 20 --generations 10 --seeds 0
+    python benchmarks/outcome.py --progress                       # 2 x 60, 30 generations, seeds 0 1 2
+    python benchmarks/outcome.py --progress --quick               # 2 x 10, 5 generations, 2 s contests
+    python benchmarks/outcome.py --progress --population 20 --generations 10 --seeds 0
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Brain and development speed: microseconds per brain step (two substeps), milliseconds per develop.
 
-    .venv/bin/python benchmarks/brain.py [--steps 200000]
+    .venv/bin/python benchmarks/contest.py --brain [--steps 200000]
 
 The creature is the first seeded random genome that develops into about 20 parts and about 100
 neurons, so the figure is the same creature every run.
