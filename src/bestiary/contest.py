@@ -65,9 +65,15 @@ from bestiary.tasks.base import Task
 
 # The cube task's scoring, also here where it always was (the README's API)
 from bestiary.tasks.cube import CONTROL_CREDIT, control_credit, fitness, score, solo_fitness  # noqa: E402, F401
-from bestiary.trial import ContestConfig, ContestResult, Ended  # at home there (no MuJoCo); imported from here too
+from bestiary.trial import (  # at home there (no MuJoCo); imported from here too
+    Behaviour,
+    ContestConfig,
+    ContestResult,
+    Ended,
+)
 from bestiary.world import arena, build, guards
 from bestiary.world.loop import ACTIVE, PASSIVE, REPEL, REST, STILL, WARNED, Ticker
+from bestiary.world.track import DESCRIBE
 
 
 @dataclass(eq=False)
@@ -214,6 +220,7 @@ class World:
     task: Task
     start_com: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # set by `place`
     seconds: float = 0.0  # the trial's planned length (ContestConfig.seconds), s
+    cube_start: np.ndarray = field(default_factory=lambda: np.zeros(3))  # the target's position at the start (`place`)
 
     @classmethod
     def of(cls, phenotypes: tuple[Phenotype, ...], config: ContestConfig, visual: bool = False) -> World:
@@ -338,6 +345,7 @@ class World:
         d.time = 0.0
         mujoco.mj_forward(m, d)
         self.start_com = np.array([d.subtree_com[c.root] for c in self.creatures])
+        self.cube_start = d.xpos[self.target_body].copy() if self.target_body >= 0 else np.zeros(3)
         self.spec.add_key(name="start", qpos=d.qpos.copy())
 
 
@@ -516,7 +524,7 @@ def play(a: Prepared, b: Prepared | None, config: ContestConfig = ContestConfig(
     reasons: list[str | None] = [None, None]
 
     def result(ended: Ended, fit=None, dist=(math.inf, math.inf), reach=(math.inf, math.inf),
-               control=(0.0, 0.0), steps: int = 0, work=(0.0, 0.0)) -> ContestResult:  # fmt: skip
+               control=(0.0, 0.0), steps: int = 0, work=(0.0, 0.0), behaviour=()) -> ContestResult:  # fmt: skip
         return ContestResult(
             fitness=_pair(fit if fit is not None else _outcome(reasons, solo)),
             distance=_pair(dist),
@@ -530,6 +538,7 @@ def play(a: Prepared, b: Prepared | None, config: ContestConfig = ContestConfig(
             solo=solo,
             task=config.task,
             constraint_work=_pair(work),
+            behaviour=behaviour,
         )
 
     try:  # a recorded trial is drawn: its arena is decorated (the same physics)
@@ -587,11 +596,39 @@ def _contest(world: World, config: ContestConfig, budget: _Budget, reasons: list
     mujoco.mj_forward(m, d)
     measure = world.task.measure(world)
     fit = world.task.fitness(measure.score)
+    described = _behaviour(world, phase.steps, config) if world.task.tracks & DESCRIBE else ()
     if len(world.creatures) == 1:
         return result(ended, fit=fit, dist=(measure.score[0], math.inf), reach=(measure.reach[0], math.inf),
-                      control=(measure.control[0], 0.0), steps=phase.steps, work=work)  # fmt: skip
+                      control=(measure.control[0], 0.0), steps=phase.steps, work=work, behaviour=described)  # fmt: skip
     return result(ended, fit=fit, dist=measure.score, reach=measure.reach, control=measure.control,
-                  steps=phase.steps, work=work)  # fmt: skip
+                  steps=phase.steps, work=work, behaviour=described)  # fmt: skip
+
+
+def _behaviour(world: World, steps: int, config: ContestConfig) -> tuple[Behaviour, ...]:
+    """Each creature's Behaviour at the end of a trial (after mj_forward), from what the loop
+    described as it ran (world.track.DESCRIBE) and the final state."""
+    d = world.data
+    accounts = world.ticker.described()
+    dt = config.timestep
+    cube = world.target_body
+    centre = d.xpos[cube]
+    cube_moved = float(np.hypot(*(centre[:2] - world.cube_start[:2])))
+    out = []
+    for k, c in enumerate(world.creatures):
+        first, falling, zmin, opp, push, cover = accounts[k]
+        com = d.subtree_com[c.root]
+        toward = centre[:2] - com[:2]
+        norm = float(np.hypot(*toward))
+        corners = world.corners(k).reshape(-1, 3)
+        reach = float(((corners[:, :2] - com[:2]) @ (toward / norm)).max()) if norm > 0 else 0.0
+        out.append(Behaviour(
+            first_touch=float((first - 1) * dt) if first > 0 else None,
+            falling_at_touch=bool(falling) if first > 0 else None,
+            fall=max(0.0, float(world.start_com[k][2] - zmin)),
+            travel=float(np.hypot(*(com[:2] - world.start_com[k][:2]))),
+            reach=reach, cube_moved=cube_moved, opponent_contact=float(opp * dt), opponent_pushed=float(push),
+            cover=float(cover / steps) if steps else 0.0))
+    return tuple(out)
 
 
 def contest(a: Genome | Phenotype, b: Genome | Phenotype, config: ContestConfig = ContestConfig()) -> ContestResult:

@@ -8,7 +8,7 @@ SQLite's JSON functions read them, e.g.
 
     sqlite3 run.db "SELECT json_extract(genome, '$.nodes[0].dimensions') FROM individuals LIMIT 3"
 
-Schema (version 4):
+Schema (version 5):
 
     meta(key TEXT PRIMARY KEY, value TEXT)
         schema, created (UTC, ISO 8601), config (the resolved TOML, its `task` included), seed_genomes (a JSON list,
@@ -38,7 +38,7 @@ Schema (version 4):
         parts: parts grown; contests: how many contests counted for its fitness
     contests(generation, number, batch, species_a, index_a, species_b, index_b, counts_a,
              counts_b, fitness_a, fitness_b, distance_a, distance_b, disqualified_a,
-             disqualified_b, ended, cost, steps, sim_time, cut, generation_b)
+             disqualified_b, ended, cost, steps, sim_time, cut, generation_b, behaviour_a, behaviour_b)
              PRIMARY KEY (generation, number)
         counts_a/counts_b: whether the result counted for that side's fitness; cut: 1 if the
         contest was cut (over budget, or among the slowest of its generation); species_b,
@@ -46,14 +46,18 @@ Schema (version 4):
         tasks existed declare them NOT NULL and hold no solo trials); distance_a/distance_b:
         the task's score (the cube: distance to the cube, m); generation_b: NULL, or for a
         hall-of-fame contest the earlier generation whose champion (species_b, index_b) side b is
-        (a written row may leave it out)
+        (a written row may leave it out); behaviour_a/behaviour_b: what each side did, as JSON
+        (`bestiary.trial.Behaviour`'s fields: first_touch, falling_at_touch, fall, travel, reach,
+        cube_moved, opponent_contact, opponent_pushed, cover), NULL when not measured (a task
+        other than the cube, an unscored contest, a run written before version 5)
 
-Version 3 is version 4 without `generation_b` (it held no hall-of-fame contests). Version 2 is
+Version 4 is version 5 without `behaviour_a` and `behaviour_b`. Version 3 is version 4 without
+`generation_b` (it held no hall-of-fame contests). Version 2 is
 version 3 without `standing`: its `reason` held both, as "not viable: why",
 "disqualified: why", "cut" or "no opponent". Version 1 (Bestiary 0.1.0) is version 2 with each
 genome a zlib-compressed BLOB of the same JSON and no environment entries in meta. All are read
-(an older database's rows come back in version 4's form); `Store.upgrade` rewrites one as
-version 4 (in one transaction) before a resumed run writes to it.
+(an older database's rows come back in version 5's form); `Store.upgrade` rewrites one as
+version 5 (in one transaction) before a resumed run writes to it.
 """
 
 from __future__ import annotations
@@ -70,8 +74,8 @@ from typing import Any
 from bestiary.genome.io import from_dict, to_dict
 from bestiary.genome.model import Genome
 
-SCHEMA_VERSION = 4
-READABLE_SCHEMAS = (1, 2, 3, 4)
+SCHEMA_VERSION = 5
+READABLE_SCHEMAS = (1, 2, 3, 4, 5)
 DB_NAME = "run.db"
 
 # The schema, in one place: each per-generation table's columns (name, SQLite type) in order, and
@@ -93,11 +97,11 @@ _SPECS: dict[str, tuple[tuple[tuple[str, str], ...], tuple[str, ...]]] = {
                   ("species_b", _I), ("index_b", _I), ("counts_a", _IN), ("counts_b", _IN), ("fitness_a", _RN),
                   ("fitness_b", _RN), ("distance_a", _R), ("distance_b", _R), ("disqualified_a", _T),
                   ("disqualified_b", _T), ("ended", _TN), ("cost", _IN), ("steps", _IN), ("sim_time", _RN),
-                  ("cut", _IN), ("generation_b", _I)),
+                  ("cut", _IN), ("generation_b", _I), ("behaviour_a", _T), ("behaviour_b", _T)),
                  ("generation", "number")),
 }
 _COLUMNS = {name: tuple(c for c, _ in columns) for name, (columns, _) in _SPECS.items()}
-_OPTIONAL = {"generation_b"}  # columns a written row may leave out (NULL)
+_OPTIONAL = {"generation_b", "behaviour_a", "behaviour_b"}  # columns a written row may leave out (NULL)
 _KEYS = {name: key for name, (_, key) in _SPECS.items()}
 _TABLES = ("meta", *_SPECS)
 _SCHEMA = ["CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)"] + [
@@ -328,17 +332,24 @@ class Store:
         if name == "contests" and self.schema < 4:
             for row in rows:
                 row["generation_b"] = None
+        if name == "contests" and self.schema < 5:
+            for row in rows:
+                row["behaviour_a"] = row["behaviour_b"] = None
         return rows
 
     # --- writing ---
 
     def upgrade(self) -> None:
         """Rewrite an older database as the current schema (genomes as JSON text, standing apart
-        from reason, contests with generation_b), in one transaction; nothing to do for a current one."""
+        from reason, contests with generation_b and the behaviour), in one transaction; nothing to
+        do for a current one."""
         if self.schema == SCHEMA_VERSION:
             return
         with _transaction(self._db, self.path):
-            self._db.execute("ALTER TABLE contests ADD COLUMN generation_b INTEGER")
+            if self.schema < 4:
+                self._db.execute("ALTER TABLE contests ADD COLUMN generation_b INTEGER")
+            self._db.execute("ALTER TABLE contests ADD COLUMN behaviour_a TEXT")
+            self._db.execute("ALTER TABLE contests ADD COLUMN behaviour_b TEXT")
             if self.schema < 3:
                 self._upgrade_to_3()
             self._db.execute("UPDATE meta SET value = ? WHERE key = 'schema'", (str(SCHEMA_VERSION),))

@@ -86,6 +86,34 @@ class Ended(StrEnum):
 
 
 @dataclass(frozen=True)
+class Behaviour:
+    """What one creature did in a contest for the cube, measured as it ran (world.track.DESCRIBE)
+    and at its end: the descriptors the paper's strategies are told apart by (§7.3: reach, fall
+    forward, crawl, push the opponent, move the cube and follow, cover).
+
+    first_touch: s from the start to its first contact with the cube (None: never);
+    falling_at_touch: its centre of mass was falling (faster than world.track.FALLING) at that
+    touch (None without one); fall: how far its centre of mass dropped below its start, at the
+    lowest, m; travel: how far its centre of mass moved horizontally, start to end, m; reach: at
+    the end, how far its boxes extend horizontally from its centre of mass toward the cube's
+    centre, m; cube_moved: how far the cube's centre moved horizontally, start to end, m (the same
+    for both creatures); opponent_contact: s it touched the opponent; opponent_pushed: the
+    opponent's horizontal travel while they touched, m; cover: the share of the contest it
+    touched the cube while the opponent did not.
+    """
+
+    first_touch: float | None
+    falling_at_touch: bool | None
+    fall: float
+    travel: float
+    reach: float
+    cube_moved: float
+    opponent_contact: float
+    opponent_pushed: float
+    cover: float
+
+
+@dataclass(frozen=True)
 class ContestResult:
     """The outcome of a contest (or of `solo`, whose second entries are placeholders).
 
@@ -96,7 +124,8 @@ class ContestResult:
     module docstring; task: the task's name; ended: an `Ended` (a plain string naming one is
     converted); constraint_work: the net work contacts and joint limits did on each creature
     over the contest, J (negative: they took energy out, as they honestly do; world.guards, the
-    constraint audit).
+    constraint audit); behaviour: what each creature that played did (`Behaviour`), for the cube
+    task's scored contests, else empty.
     """
 
     fitness: tuple[float, float]
@@ -111,9 +140,12 @@ class ContestResult:
     solo: bool = False
     task: str = tasks.DEFAULT
     constraint_work: tuple[float, float] = (0.0, 0.0)
+    behaviour: tuple[Behaviour, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "ended", Ended(self.ended))
+        object.__setattr__(self, "behaviour", tuple(b if isinstance(b, Behaviour) else Behaviour(**b)
+                                                    for b in self.behaviour))  # from to_dict's form too
 
     def to_dict(self) -> dict:
         """JSON-ready: tuples become lists, infinite distances None."""

@@ -221,6 +221,7 @@ def small_disk(tmp_path: Path):  # type: ignore[no-untyped-def]
 
 def test_a_real_full_disk_is_one_line_and_resume_continues_once_there_is_space(
         small_disk: Path, tiny_run: Path) -> None:
+    import os
     import shutil as sh
 
     out = small_disk / "run"
@@ -231,13 +232,16 @@ def test_a_real_full_disk_is_one_line_and_resume_continues_once_there_is_space(
     with sqlite3.connect(out / "run.db") as db:
         db.execute("VACUUM")
     filler = small_disk / "filler"
-    with open(filler, "wb") as f:  # fill the disk to the last byte
-        try:
-            while True:
-                f.write(b"\0" * 65536)
-                f.flush()
-        except OSError:
-            pass
+    fd = os.open(filler, os.O_WRONLY | os.O_CREAT)  # unbuffered: no flush left to fail at close
+    try:
+        for size in (65536, 4096, 1):  # fill the disk to the last byte
+            try:
+                while True:
+                    os.write(fd, b"\0" * size)
+            except OSError:
+                pass
+    finally:
+        os.close(fd)
     failed = run("resume", out)
     assert failed.exit_code == 1, printed(failed)
     line = error_line(failed)

@@ -150,12 +150,28 @@ def test_a_schema_3_run_db_reads_and_resumes(tmp_path):
     """Written before the hall of fame: no generation_b column; read as NULL, upgraded on resume."""
     run = run_serial(tmp_path, replace(HALL, hall_of_fame=0, generations=2))
     with sqlite3.connect(run.path / "run.db") as db:
-        db.execute("ALTER TABLE contests DROP COLUMN generation_b")
+        for column in ("generation_b", "behaviour_a", "behaviour_b"):  # schema 3 had none of them
+            db.execute(f"ALTER TABLE contests DROP COLUMN {column}")
         db.execute("UPDATE meta SET value = '3' WHERE key = 'schema'")
     assert all(c["generation_b"] is None for c in open_run(run.path).contests())
     resume(run.path, evaluator=SerialEvaluator(fake_task), generations=3)
     whole = run_serial(tmp_path, replace(HALL, hall_of_fame=0, generations=3), name="whole")
     assert snapshot(run.path) == snapshot(whole.path)
+
+
+def test_a_schema_4_run_db_reads_and_resumes(tmp_path):
+    """Written before the behaviour was kept: no behaviour columns; read as NULL, upgraded on resume."""
+    run = run_serial(tmp_path, replace(HALL, generations=2))
+    with sqlite3.connect(run.path / "run.db") as db:
+        for column in ("behaviour_a", "behaviour_b"):
+            db.execute(f"ALTER TABLE contests DROP COLUMN {column}")
+        db.execute("UPDATE meta SET value = '4' WHERE key = 'schema'")
+    assert all(c["behaviour_a"] is None and c["behaviour_b"] is None for c in open_run(run.path).contests())
+    resume(run.path, evaluator=SerialEvaluator(fake_task), generations=3)
+    whole = run_serial(tmp_path, replace(HALL, generations=3), name="whole")
+    assert snapshot(run.path) == snapshot(whole.path)
+    with sqlite3.connect(run.path / "run.db") as db:
+        assert db.execute("SELECT value FROM meta WHERE key = 'schema'").fetchone() == ("5",)
 
 
 # --- bad configurations ---

@@ -66,7 +66,7 @@ def test_the_travel_toward_the_light_is_summed_step_by_step():
     previous = start.copy()
     for step, com in enumerate([start, start + [0.1, 0.0, 0.0], start + [0.1, 0.2, 0.0], start + [0.0, 0.2, 0.0]]):
         d.subtree_com[root] = com  # the centre of mass moved by hand, the kinematics otherwise as they are
-        track.follow(ticker.buf, ticker.I, ticker.F, ticker.S, step)
+        track.follow(ticker.buf, ticker.cf, ticker.ci, 0, ticker.I, ticker.F, ticker.S, step)
         if step:
             u = (target - previous) / np.linalg.norm(target - previous)
             expected += float((com - previous) @ u)

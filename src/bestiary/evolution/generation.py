@@ -25,8 +25,10 @@ played a counted contest that was cut, or had no opponent.
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Sequence
+from dataclasses import asdict
 from typing import Any
 
 from bestiary import tasks
@@ -198,6 +200,8 @@ def _contest_row(generation: int, number: int, p: Pairing, r: Any, cut: bool, ba
         "disqualified_a": r.disqualified[0], "disqualified_b": r.disqualified[1],
         "ended": r.ended, "cost": int(r.cost), "steps": int(r.steps), "sim_time": float(r.sim_time),
         "cut": int(cut), "generation_b": p.b_generation,
+        **{f"behaviour_{side}": json.dumps(asdict(b), allow_nan=False)
+           for side, b in zip("ab", getattr(r, "behaviour", ()))},
     }
 
 

@@ -39,7 +39,7 @@ import numpy as np
 
 from bestiary.tasks import CREATURES
 from bestiary.tasks.base import Measure, ScoreKind, Task, World
-from bestiary.world import arena, build
+from bestiary.world import arena, build, track
 
 CUBE = "cube"  # the cube's body, joint and geom
 CUBE_EDGE = 0.5  # m
@@ -153,6 +153,7 @@ class Cube(Task):
     score_kind = ScoreKind("distance to the cube", "m", lower_is_better=True)
     fitness_label = "relative fitness"
     relative = True
+    tracks = track.DESCRIBE  # the behaviour descriptors (bestiary.trial.Behaviour)
 
     def build(self, spec: mujoco.MjSpec) -> None:
         add_cube(spec)

@@ -109,7 +109,7 @@ def _make_entries(tag: str):
                 result, done = status, k
                 break
             if mode == ACTIVE:
-                track.follow(buf, I, F, S, step)  # what the task tracks, if anything
+                track.follow(buf, cf, ci, ncon[0], I, F, S, step)  # what the task tracks, if anything
                 if step % substeps == 0:  # the brains' clock: every `substeps` physics steps
                     sensors.sense(buf, cf, ci, ncon[0], I, S, fa, fb)
                     for c in range(I[_NCRE]):
@@ -293,9 +293,18 @@ class Ticker:
     def tracked(self) -> np.ndarray:
         """What the trial so far tracked for the task (world.track), per creature: (the highest its
         lowest corner rose, m; its travel toward the target, m)."""
+        return self._track_rows()[:, [tables._T_LOW, tables._T_TOWARD]].copy()
+
+    def described(self) -> np.ndarray:
+        """world.track.DESCRIBE's accounts of the trial so far, per creature: (the step after its
+        first touch of the target, 0 for none; 1 if it was falling then; its centre of mass's
+        lowest height, m; steps touching the opponent; the opponent's horizontal travel
+        meanwhile, m; steps touching the target while the opponent did not)."""
+        return self._track_rows()[:, tables._T_FIRST : tables._T_COVER + 1].copy()
+
+    def _track_rows(self) -> np.ndarray:
         at, n = self.I[tables._S_TRACK], len(self.creatures)
-        rows = self.S[at : at + tables._TCOLS * n].reshape(n, tables._TCOLS)
-        return rows[:, [tables._T_LOW, tables._T_TOWARD]].copy()
+        return self.S[at : at + tables._TCOLS * n].reshape(n, tables._TCOLS)
 
     def drift_shed(self) -> np.ndarray:
         """The kinetic energy each creature's energy projection has removed in the phase so far, J

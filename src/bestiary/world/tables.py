@@ -40,15 +40,19 @@ WARNED = REST << 2  # MuJoCo raised a warning (see guards.warning_reason)
  _B_QPOS, _B_QVEL, _B_XPOS, _B_XMAT, _B_SUBCOM, _B_QFRC, _B_CTRL, _B_XIPOS, _B_XIMAT, _B_CVEL,
  _B_QCON, _B_QAPP, _B_XFRC, _B_QPAS, _B_QDMP, _B_QBIAS,
  _C_GEOM, _C_EXCLUDE, _C_FRAME,
- _O_PARTS, _O_GEOMPART, _O_CRE, _O_OWNER, _O_ROOTID, _O_OTHER,
+ _O_PARTS, _O_GEOMPART, _O_CRE, _O_OWNER, _O_ROOTID, _O_OTHER, _O_GEOMTARGET,
  _F_BMASS, _F_BINERTIA, _F_HALF, _F_CMASS, _F_ARMATURE, _F_DAMPING, _F_REACH,
  _S_WORK, _S_MOTOR, _S_OWN0, _S_KIN, _S_POT, _S_QUIET, _S_ANCHOR, _S_TOUCH, _S_MOM, _S_LOW, _S_DEEP, _S_HELD,
  _S_INTEG, _S_XLOW, _S_SHED, _S_ACT, _S_CWORK, _S_TRACK,
- _PROJECT, _TRACK, _MOCAP, _IHEADER) = range(64)  # fmt: skip
+ _PROJECT, _TRACK, _MOCAP, _IHEADER) = range(65)  # fmt: skip
 # what the loop tracks each step of a trial for the task (world.track), per creature in S at
-# _S_TRACK + _TCOLS * c: the highest its lowest corner rose, its travel toward the target, and
-# its centre of mass at the last step
-_T_LOW, _T_TOWARD, _T_COM, _TCOLS = 0, 1, 2, 5
+# _S_TRACK + _TCOLS * c: the highest its lowest corner rose, its travel toward the target, its
+# centre of mass at the last step (3); and its behaviour (world.track.DESCRIBE): the step after
+# its first touch of the target (0: none), 1 if it was falling then, its centre of mass's lowest
+# height, the steps it touched the opponent, the opponent's horizontal travel meanwhile, and the
+# steps it touched the target while the opponent did not
+(_T_LOW, _T_TOWARD, _T_COM, _T_FIRST, _T_FALLING, _T_ZMIN, _T_OPP, _T_PUSH, _T_COVER,
+ _TCOLS) = 0, 1, 2, 5, 6, 7, 8, 9, 10, 11  # fmt: skip
 _C_DIST = 0  # the contact view's column of `dist` (world.mjdata.contact_views starts at it)
 # part table columns
 _P_BODY, _P_CRE, _P_ROW, _P_MIRROR, _P_Q, _PCOLS = 0, 1, 2, 3, 4, 7
@@ -136,8 +140,9 @@ def pack(
     for c in creatures:
         mine[c.dofs] = True
     other_dofs = np.flatnonzero(~mine).astype(np.int64)
+    geom_target = (model.geom_bodyid == target_body).astype(np.int64) if target_body >= 0 else np.zeros(model.ngeom, np.int64)
     sections_i = [np.array(parts, np.int64).ravel(), geom_part, np.array(table, np.int64).ravel(),
-                  owner, model.body_rootid.astype(np.int64), other_dofs]  # fmt: skip
+                  owner, model.body_rootid.astype(np.int64), other_dofs, geom_target]  # fmt: skip
     header = np.zeros(_IHEADER, np.int64)
     header[_NPARTS], header[_NCRE], header[_NBODY], header[_NV] = n_parts, n_cre, model.nbody, model.nv
     header[_TARGET] = max(int(target_body), -1)  # -1: no first photosensor target, it reads zeros
@@ -152,7 +157,7 @@ def pack(
         header[slot] = offsets[name]
     header[_C_GEOM], header[_C_EXCLUDE], header[_C_FRAME] = columns["geom"], columns["exclude"], columns["frame"]
     at = _IHEADER
-    for slot, section in zip(range(_O_PARTS, _O_OTHER + 1), sections_i):
+    for slot, section in zip(range(_O_PARTS, _O_GEOMTARGET + 1), sections_i):
         header[slot] = at
         at += len(section)
 

@@ -9,6 +9,11 @@ Flags (`Ticker(track=...)`), each creature's values in the state array (world.ta
 - TOWARD: how far its centre of mass travelled toward the target during the trial, m: the sum
   over steps of its displacement along the direction to the target at that step (so a target
   that moves adds nothing by itself; divided by the trial's time it is the mean speed toward it).
+- DESCRIBE: its behaviour (bestiary.trial.Behaviour): the step of its first touch of the target
+  (a contact MuJoCo turns into forces between one of its parts and the target body) and whether
+  its centre of mass was falling faster than FALLING then, its centre of mass's lowest height,
+  the steps it touched the opponent and the opponent's horizontal travel meanwhile, and the
+  steps it touched the target while the opponent did not (cover).
 
 The path: with a target the task moves (a mocap body, `Ticker(path=..., mocap=...)`), the loop
 sets its position to `path[step]` (the last row once past the end) before each trial step.
@@ -26,6 +31,9 @@ from bestiary.world.tables import (
     _B_SUBCOM,
     _B_XMAT,
     _B_XPOS,
+    _C_EXCLUDE,
+    _C_GEOM,
+    _DT,
     _F_HALF,
     _K_ROOT,
     _KCOLS,
@@ -33,14 +41,22 @@ from bestiary.world.tables import (
     _NCRE,
     _NPARTS,
     _O_CRE,
+    _O_GEOMPART,
+    _O_GEOMTARGET,
     _O_PARTS,
     _P_BODY,
     _P_CRE,
     _PCOLS,
     _S_TRACK,
     _T_COM,
+    _T_COVER,
+    _T_FALLING,
+    _T_FIRST,
     _T_LOW,
+    _T_OPP,
+    _T_PUSH,
     _T_TOWARD,
+    _T_ZMIN,
     _TARGET,
     _TCOLS,
     _TRACK,
@@ -48,6 +64,8 @@ from bestiary.world.tables import (
 
 LOWEST = 1
 TOWARD = 2
+DESCRIBE = 4
+FALLING = 0.1  # m/s downward: a centre of mass falling faster at the first touch "fell onto" the target
 
 
 @numba.njit(nogil=True)
@@ -61,12 +79,14 @@ def move_target(I, mocap_pos, path, step):
 
 
 @numba.njit(nogil=True)
-def follow(buf, I, F, S, step):
-    """Update what the task tracks from the current kinematics (module docstring)."""
+def follow(buf, cf, ci, ncon, I, F, S, step):
+    """Update what the task tracks from the current kinematics and contacts (module docstring)."""
     flags = I[_TRACK]
     if flags == 0:
         return
     base, n_cre = I[_S_TRACK], I[_NCRE]
+    if flags & DESCRIBE:
+        _describe(buf, ci, ncon, I, F, S, step)
     if flags & LOWEST:
         xpos, xmat, parts, half = I[_B_XPOS], I[_B_XMAT], I[_O_PARTS], I[_F_HALF]
         lowest0 = lowest1 = math.inf  # each creature's lowest corner now (at most two creatures)
@@ -98,3 +118,54 @@ def follow(buf, I, F, S, step):
                     moved = (buf[com] - S[at]) * dx + (buf[com + 1] - S[at + 1]) * dy + (buf[com + 2] - S[at + 2]) * dz
                     S[base + _TCOLS * c + _T_TOWARD] += moved / norm
             S[at], S[at + 1], S[at + 2] = buf[com], buf[com + 1], buf[com + 2]
+    elif flags & DESCRIBE:
+        subcom = I[_B_SUBCOM]
+        for c in range(n_cre):
+            root = I[I[_O_CRE] + _KCOLS * c + _K_ROOT]
+            at, com = base + _TCOLS * c + _T_COM, subcom + 3 * root
+            S[at], S[at + 1], S[at + 2] = buf[com], buf[com + 1], buf[com + 2]
+
+
+@numba.njit(nogil=True)
+def _describe(buf, ci, ncon, I, F, S, step):
+    """DESCRIBE's accounts for this step (before the centres of mass of the last step are replaced)."""
+    base, n_cre, subcom = I[_S_TRACK], I[_NCRE], I[_B_SUBCOM]
+    geom_part, geom_target, parts, g_col = I[_O_GEOMPART], I[_O_GEOMTARGET], I[_O_PARTS], I[_C_GEOM]
+    target0 = target1 = touching = False  # each creature touches the target; the two touch each other
+    for i in range(ncon):
+        if ci[i, I[_C_EXCLUDE]] != 0:  # a contact MuJoCo does not turn into forces
+            continue
+        g1, g2 = ci[i, g_col], ci[i, g_col + 1]
+        if g1 < 0 or g2 < 0:
+            continue
+        p1, p2 = I[geom_part + g1], I[geom_part + g2]
+        c1 = I[parts + _PCOLS * p1 + _P_CRE] if p1 >= 0 else -1
+        c2 = I[parts + _PCOLS * p2 + _P_CRE] if p2 >= 0 else -1
+        if c1 >= 0 and c2 >= 0:
+            touching = touching or c1 != c2
+        elif c1 >= 0 and I[geom_target + g2] != 0 or c2 >= 0 and I[geom_target + g1] != 0:
+            c = c1 if c1 >= 0 else c2
+            if c == 0:
+                target0 = True
+            else:
+                target1 = True
+    for c in range(n_cre):
+        row = base + _TCOLS * c
+        root = I[I[_O_CRE] + _KCOLS * c + _K_ROOT]
+        z = buf[subcom + 3 * root + 2]
+        if step == 0 or z < S[row + _T_ZMIN]:
+            S[row + _T_ZMIN] = z
+        mine, theirs = (target0, target1) if c == 0 else (target1, target0)
+        if mine and S[row + _T_FIRST] == 0.0:
+            S[row + _T_FIRST] = step + 1.0
+            falling = step > 0 and (z - S[row + _T_COM + 2]) / F[_DT] < -FALLING
+            S[row + _T_FALLING] = 1.0 if falling else 0.0
+        if mine and not (theirs and n_cre == 2):
+            S[row + _T_COVER] += 1.0
+        if touching and n_cre == 2 and step > 0:
+            S[row + _T_OPP] += 1.0
+            other = base + _TCOLS * (1 - c) + _T_COM
+            root_o = I[I[_O_CRE] + _KCOLS * (1 - c) + _K_ROOT]
+            dx = buf[subcom + 3 * root_o] - S[other]
+            dy = buf[subcom + 3 * root_o + 1] - S[other + 1]
+            S[row + _T_PUSH] += math.sqrt(dx * dx + dy * dy)
