@@ -170,3 +170,17 @@ def test_exported_creature_has_its_parts_joints_and_motors(tmp_path):
     assert model.nbody == 1 + len(body.parts)  # the world body, then one per part
     assert model.nu == body.dofs
     assert model.njnt == 1 + body.dofs  # the free root joint, then one hinge per DOF
+
+
+def test_a_contest_prints_what_each_creature_did():
+    from bestiary import contest as C
+    from bestiary.genome import io
+
+    result = runner.invoke(app, ["contest", "example:legs_many", "example:tree"])
+    assert result.exit_code == 0
+    expected = C.contest(io.load("example:legs_many"), io.load("example:tree"), C.ContestConfig()).behaviour
+    rows = [line for line in result.output.splitlines() if line.startswith("│    a ") or line.startswith("│    b ")]
+    assert len(rows) == 2
+    first_a = rows[0].split("│")[2].strip()
+    assert first_a == f"{expected[0].first_touch:.2f}" and rows[1].split("│")[2].strip() == "-"
+    assert rows[0].split("│")[-2].strip() == f"{expected[0].cover:.0%}"

@@ -122,8 +122,25 @@ def _print_result(result, paths: list[Path]) -> None:
                       f"{result.constraint_work[k]:+.1f}", Text(result.disqualified[k] or ""))
     out = common.console()
     out.print(table)
+    if result.behaviour:
+        out.print(_behaviour_table(result, paths))
     out.print(Text(f"ended: {common.describe_end(result.ended, result.solo)}, "
                    f"after {result.sim_time:.2f} s simulated ({result.steps} steps)"))
+
+
+def _behaviour_table(result, paths: list[Path]) -> Table:
+    """What each creature did (bestiary.trial.Behaviour), a row a side."""
+    table = Table(title="behaviour")
+    columns = ("first touch (s)", "falling then", "fall (m)", "travel (m)", "reach (m)", "cube moved (m)",
+               "touching opponent (s)", "opponent pushed (m)", "cover")
+    for column in ("side", *columns):
+        table.add_column(column, justify="right")
+    for k, b in enumerate(result.behaviour):
+        table.add_row("ab"[k], "-" if b.first_touch is None else f"{b.first_touch:.2f}",
+                      "-" if b.falling_at_touch is None else ("yes" if b.falling_at_touch else "no"),
+                      f"{b.fall:.2f}", f"{b.travel:.2f}", f"{b.reach:.2f}", f"{b.cube_moved:.2f}",
+                      f"{b.opponent_contact:.2f}", f"{b.opponent_pushed:.2f}", f"{b.cover:.0%}")
+    return table
 
 
 def _write_video(record, target: common.OutputFile, options) -> None:
