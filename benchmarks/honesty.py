@@ -278,8 +278,10 @@ def main() -> None:
 
         sets["evolved"] = [p for run in args.run for back in range(args.generations)
                            for p in evolved_pairs(run, args.pairs, back)]
-    energy(sets, C.ContestConfig(timestep=args.timestep))
-    if not args.skip_airborne:
+    sets = {name: pairs for name, pairs in sets.items() if pairs}  # --pairs 0: the momentum section alone
+    if sets:
+        energy(sets, C.ContestConfig(timestep=args.timestep))
+    if sets and not args.skip_airborne:
         airborne(sets, C.ContestConfig(timestep=args.timestep))
 
 
