@@ -3,7 +3,8 @@ against each other, as the report shows them, with each side's behaviour (bestia
 
     python studies/champions.py RUN [--every K]
 
-A first look at what evolved (issue 27): the descriptors only, before any rule names them.
+A first look at what evolved (issue 27): the descriptors, and the strategies
+`bestiary.analysis.strategy` names from them.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 import argparse
 
 from bestiary import contest as C
+from bestiary.analysis.strategy import strategies
 from bestiary.evolution.run import open_run
 
 
@@ -24,7 +26,8 @@ def main() -> None:
     last = run.generations - 1
     shown = sorted({*range(0, last + 1, args.every), last})
     print(f"{args.run}: the champions of A and B, replayed against each other ({config.seconds:g} s)")
-    print("gen side fitness distance  first touch  falling  fall  travel  reach  cube moved  touching opp  pushed  cover")
+    print("gen side fitness distance  first touch  falling  fall  travel  reach  cube moved  touching opp  pushed  cover"
+          "  strategies")
     for g in shown:
         r = C.contest(run.best(g, 0), run.best(g, 1), config)
         for k, b in enumerate(r.behaviour or (None, None)):
@@ -35,7 +38,7 @@ def main() -> None:
             falling = "-" if b.falling_at_touch is None else ("yes" if b.falling_at_touch else "no")
             print(f"{g:3d}  {'AB'[k]}   {r.fitness[k]:6.3f}  {r.distance[k]:7.3f}  {touch:>11}  {falling:>7}  "
                   f"{b.fall:4.2f}  {b.travel:6.2f}  {b.reach:5.2f}  {b.cube_moved:10.2f}  {b.opponent_contact:10.2f} s  "
-                  f"{b.opponent_pushed:6.2f}  {b.cover:5.0%}")
+                  f"{b.opponent_pushed:6.2f}  {b.cover:5.0%}  {', '.join(strategies(b, r.distance[k]))}")
 
 
 if __name__ == "__main__":

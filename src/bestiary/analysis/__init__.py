@@ -12,6 +12,7 @@ creatures through the evaluators evolution uses, with every result cached in a S
 - `tournament`: entrants from files, examples and runs; the round robin and its standings.
 - `arms`: CIAO matrix, master tournament, dominance tournament, reference panel, `analyze`.
 - `figures`: the heatmaps and curves they draw.
+- `strategy`: the paper's names for what a creature did in a contest (rules over its behaviour).
 """
 
 from bestiary.analysis.arms import (
