@@ -32,7 +32,10 @@ def _names(model: mujoco.MjModel, obj: mujoco.mjtObj, count: int) -> list[str]:
 def test_contest_prints_both_sides_and_the_reacher_wins():
     result = narrow.invoke(app, ["contest", REACHER, STILL, "--seconds", "5"])
     assert result.exit_code == 0, result.output
-    rows = {line.split("│")[1].strip(): line for line in result.stdout.splitlines() if line.count("│") >= 5}
+    rows: dict[str, str] = {}
+    for line in result.stdout.splitlines():  # the first table's rows (the behaviour table follows it)
+        if line.count("│") >= 5:
+            rows.setdefault(line.split("│")[1].strip(), line)
     assert REACHER in rows["a"] and STILL in rows["b"]  # whole rows: a pipe is not wrapped at COLUMNS
     fitness_a = float(rows["a"].split("│")[3])
     fitness_b = float(rows["b"].split("│")[3])
