@@ -76,7 +76,7 @@ def main() -> None:
     parser.add_argument("--generation", type=int, default=90, help="breed from this stored generation")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--cache", type=Path, default=None,
-                        help="extracted generation (default /tmp/bestiary-breeding/<run>-<generation>.json)")
+                        help="extracted generation (default runs/breeding-cache/<run>-<generation>.json, beside the runs)")
     parser.add_argument("--profile", action="store_true", help="also print a cProfile top 15 of one breeding")
     args = parser.parse_args()
     if args.repeats < 1:
@@ -85,7 +85,7 @@ def main() -> None:
     if not 0 <= args.generation < run.generations - 1:
         raise SystemExit(f"error: --generation: {args.generation} is outside [0, {run.generations - 2}] "
                          f"(the run has {run.generations} complete generations; the next one is the check)")
-    cache = args.cache or Path("/tmp/bestiary-breeding") / f"{args.run.resolve().name}-{args.generation}.json"
+    cache = args.cache or Path("runs") / "breeding-cache" / f"{args.run.resolve().name}-{args.generation}.json"
     if not cache.exists():
         extract(args.run, args.generation, cache)
     stored = json.loads(cache.read_text())["rows"]

@@ -104,26 +104,21 @@ def follow(buf, cf, ci, ncon, I, F, S, step):
             slot = base + _TCOLS * c + _T_LOW
             if step == 0 or now > S[slot]:
                 S[slot] = now
-    if flags & TOWARD:
-        subcom, xpos, target = I[_B_SUBCOM], I[_B_XPOS], I[_TARGET]
-        for c in range(n_cre):
-            root = I[I[_O_CRE] + _KCOLS * c + _K_ROOT]
-            at, com = base + _TCOLS * c + _T_COM, subcom + 3 * root
-            if step > 0 and target >= 0:
-                dx = buf[xpos + 3 * target] - S[at]
-                dy = buf[xpos + 3 * target + 1] - S[at + 1]
-                dz = buf[xpos + 3 * target + 2] - S[at + 2]
-                norm = math.sqrt(dx * dx + dy * dy + dz * dz)
-                if norm > 0.0:
-                    moved = (buf[com] - S[at]) * dx + (buf[com + 1] - S[at + 1]) * dy + (buf[com + 2] - S[at + 2]) * dz
-                    S[base + _TCOLS * c + _T_TOWARD] += moved / norm
-            S[at], S[at + 1], S[at + 2] = buf[com], buf[com + 1], buf[com + 2]
-    elif flags & DESCRIBE:
-        subcom = I[_B_SUBCOM]
-        for c in range(n_cre):
-            root = I[I[_O_CRE] + _KCOLS * c + _K_ROOT]
-            at, com = base + _TCOLS * c + _T_COM, subcom + 3 * root
-            S[at], S[at + 1], S[at + 2] = buf[com], buf[com + 1], buf[com + 2]
+    if flags & (TOWARD | DESCRIBE) == 0:
+        return
+    subcom, xpos, target = I[_B_SUBCOM], I[_B_XPOS], I[_TARGET]
+    for c in range(n_cre):  # TOWARD's travel, then each centre of mass kept for the next step
+        root = I[I[_O_CRE] + _KCOLS * c + _K_ROOT]
+        at, com = base + _TCOLS * c + _T_COM, subcom + 3 * root
+        if flags & TOWARD and step > 0 and target >= 0:
+            dx = buf[xpos + 3 * target] - S[at]
+            dy = buf[xpos + 3 * target + 1] - S[at + 1]
+            dz = buf[xpos + 3 * target + 2] - S[at + 2]
+            norm = math.sqrt(dx * dx + dy * dy + dz * dz)
+            if norm > 0.0:
+                moved = (buf[com] - S[at]) * dx + (buf[com + 1] - S[at + 1]) * dy + (buf[com + 2] - S[at + 2]) * dz
+                S[base + _TCOLS * c + _T_TOWARD] += moved / norm
+        S[at], S[at + 1], S[at + 2] = buf[com], buf[com + 1], buf[com + 2]
 
 
 @numba.njit(nogil=True)
