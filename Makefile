@@ -26,7 +26,7 @@ test: $(STAMP_TEST) xvfb
 	$(BIN)/ruff check src tests benchmarks studies
 	$(BIN)/mypy
 	$(BIN)/mypy benchmarks/*.py studies/*.py  # the benchmark and study scripts, as scripts (they import each other by path)
-	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --quiet --site-dir $(VENV)/site  # the docs site, warnings as errors
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --site-dir $(VENV)/site  # the docs site, warnings as errors
 	MUJOCO_GL=egl $(BIN)/python -m pytest -q -n 2 --dist loadgroup  # loadgroup: tests/test_ray.py shares one Ray
 
 # The viewer's tests run under a virtual X display (tests/viz/test_watch.py, skipped without it),

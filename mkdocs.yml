@@ -49,4 +49,7 @@ nav:
       - Evolution: reference/evolution.md
       - Analyses: reference/analysis.md
       - Brains: reference/brain.md
+      - Development and evaluators: reference/develop.md
+      - The physical world: reference/world.md
+      - Figures: reference/viz.md
       - run.db: reference/store.md

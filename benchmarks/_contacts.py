@@ -61,7 +61,8 @@ from bestiary.genome.drive import oscillating
 from bestiary.genome.model import Genome, Node
 from bestiary.genome.random import random_genome
 from bestiary.tasks import cube as cubes
-from bestiary.world import arena, build
+from bestiary.world import build
+from bestiary.world.scene import PREFIXES, box_corners
 
 TODAY = build.Contacts(timeconst=0.02, dampratio=1.0, solimp=(0.9, 0.95, 0.001), part_timeconst=0.02,
                        part_solimp=(0.9, 0.95, 0.001), impratio=1.0, noslip_iterations=0, cone="elliptic",
@@ -240,7 +241,7 @@ class DepthProbe:
         self.model = m
         owner = np.full(m.nbody, -1)
         for b in range(m.nbody):
-            for k, prefix in enumerate(arena.PREFIXES):
+            for k, prefix in enumerate(PREFIXES):
                 if m.body(b).name.startswith(prefix + "/"):
                     owner[b] = k
         self.owner = owner[m.geom_bodyid]  # per geom: creature 0/1, or -1
@@ -349,7 +350,7 @@ def throw(timestep: float, speed: float, target: str, edge: float = 0.05, phase:
             local = rc.T @ (p - d.xpos[cube])
             through = through or local[0] > 0.0
         else:
-            corners = arena.box_corners(p[None], d.xmat[c.root][None], h[None])
+            corners = box_corners(p[None], d.xmat[c.root][None], h[None])
             depth = max(0.0, -float(corners[..., 2].min()))
             through = p[2] < 0.0  # the centre ends under the ground
         deepest = max(deepest, depth)

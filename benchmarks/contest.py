@@ -307,12 +307,12 @@ def energy_drift(phenotypes, integrator: str, timestep: float, seconds: float = 
     A conservative setting isolates the integrator: no gravity, ground, contacts, joint limits
     or damping; the creature spins and flails from random joint and root velocities.
     """
-    from bestiary.world import arena
+    from bestiary.world.scene import solo_spec
 
     drifts = []
     rng = np.random.default_rng(1)
     for p in phenotypes:
-        spec = arena.solo_spec(p, timestep)
+        spec = solo_spec(p, timestep)
         spec.option.integrator = _INTEGRATORS[integrator]
         spec.option.enableflags |= int(mujoco.mjtEnableBit.mjENBL_ENERGY)
         for flag in ("mjDSBL_GRAVITY", "mjDSBL_CONTACT", "mjDSBL_LIMIT", "mjDSBL_DAMPER"):

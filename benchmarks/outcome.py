@@ -42,7 +42,7 @@ from typing import Any
 
 from _common import add_delegated, add_run_options, delegate, evolved, run_config
 
-from bestiary.analysis import analyze
+from bestiary import analyze
 from bestiary.tasks.cube import CUBE_EDGE
 from bestiary.viz.plot import SPECIES_NAMES
 

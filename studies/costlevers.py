@@ -59,8 +59,9 @@ from bestiary import contest as C  # noqa: E402
 from bestiary import tasks  # noqa: E402
 from bestiary.brain import Brain  # noqa: E402
 from bestiary.tasks import cube as cubes  # noqa: E402
-from bestiary.world import arena, build  # noqa: E402
+from bestiary.world import build  # noqa: E402
 from bestiary.world.loop import Ticker  # noqa: E402
+from bestiary.world.scene import PREFIXES, solo_spec, trial_spec  # noqa: E402
 
 _OFF = -1e6  # a pair margin no contact can meet: the pair never collides (checked in the census)
 
@@ -106,7 +107,7 @@ _euler = _option("integrator", mujoco.mjtIntegrator.mjINT_EULER)
 def owners(m: mujoco.MjModel) -> np.ndarray:
     """Per geom: the creature (0 or 1) whose part it is, or -1 (ground, cube)."""
     out = np.full(m.ngeom, -1)
-    for k, prefix in enumerate(arena.PREFIXES):
+    for k, prefix in enumerate(PREFIXES):
         for g in range(m.ngeom):
             if m.geom(g).name.startswith(prefix + "/"):
                 out[g] = k
@@ -212,10 +213,10 @@ def _of_without_cube(saved):
         if len(phenotypes) != 1:
             return saved(phenotypes, config, visual)
         task = tasks.get(config.task)
-        spec = arena.arena_spec(phenotypes, config.timestep, task.scene)  # without the task's cube
+        spec = trial_spec(phenotypes, config.timestep, task.scene)  # without the task's cube
         model = spec.compile()
         data = mujoco.MjData(model)
-        creatures = (build.index_creature(model, phenotypes[0].body, arena.PREFIXES[0]),)
+        creatures = (build.index_creature(model, phenotypes[0].body, PREFIXES[0]),)
         brains = (Brain(phenotypes[0].wiring),)
         world = cls(spec, model, data, creatures, phenotypes, -1, None, brains, task)
         world.ticker = Ticker(model, data, creatures, brains, -1, config.guard, still_distance=config.still_distance,
@@ -263,7 +264,7 @@ def applied(lever: Lever, keep: list | None = None) -> Iterator[None]:
     saved_of = C.World.__dict__["of"]
     saved_prepare = C.prepare
 
-    def choose_jacobian(spec):  # the last option the world sets (arena_spec, solo_spec): then the lever's
+    def choose_jacobian(spec):  # the last option the world sets (trial_spec, solo_spec): then the lever's
         saved_choose(spec)
         lever.option(spec)
 
@@ -575,7 +576,7 @@ def distinct_pairs(run: str, n: int, back: int) -> list[tuple]:
 
     def physical(g) -> tuple[str, str]:  # the MuJoCo model and the brain, without names of genes
         p = develop(g)
-        return arena.solo_spec(p, 0.003).to_xml(), repr(p.wiring)
+        return solo_spec(p, 0.003).to_xml(), repr(p.wiring)
 
     seen, out = set(), []
     for a, b in evolved_pairs(run, 30 * n, back):

@@ -204,14 +204,14 @@ def test_result_is_json_ready():
 def test_build_arena_gives_an_exportable_start():
     import mujoco
 
-    world = C.build_arena(arm(), box(), SHORT)
+    world = C.build_world(arm(), box(), SHORT)
     xml = world.spec.to_xml()
     model = mujoco.MjModel.from_xml_string(xml)
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("start").id)
     np.testing.assert_allclose(data.qpos, world.data.qpos, atol=1e-5)  # MJCF keeps 6 digits
     with pytest.raises(ValueError, match="too many parts"):
-        C.build_arena(_too_many_parts(), box(), SHORT)
+        C.build_world(_too_many_parts(), box(), SHORT)
 
 
 # --- viability -----------------------------------------------------------------------------

@@ -7,7 +7,7 @@ creatures are placed, what the photosensors' first colour sees, and how a trial 
 turned into fitness. A trial, step by step. Steps 1 and 2 happen for each creature alone, in a
 world of the task's scene of its own (`prepare(genome, config) -> Prepared`: a function of the
 genome and the configuration, task included, so a caller may keep it: the evaluator does); steps
-3 to 5 in one MuJoCo model of all (world.arena: the scene, the creatures), `play(prepared_a,
+3 to 5 in one MuJoCo model of all (world.scene: the scene, the creatures), `play(prepared_a,
 prepared_b, config) -> ContestResult`. `run_contest` (and `contest`, `solo`) does both:
 
 1. Viability, per creature (`viability`): no more parts than the bound, and no persistent
@@ -71,14 +71,15 @@ from bestiary.trial import (  # at home there (no MuJoCo); imported from here to
     ContestResult,
     Ended,
 )
-from bestiary.world import arena, build, guards
+from bestiary.world import build, guards
 from bestiary.world.loop import ACTIVE, PASSIVE, REPEL, REST, STILL, WARNED, Ticker
+from bestiary.world.scene import PREFIXES, box_corners, solo_spec, trial_spec
 from bestiary.world.track import DESCRIBE
 
 
 @dataclass(eq=False)
 class Recording:
-    """Filled by `run_contest(record=...)`: the arena and qpos at `fps` frames per second.
+    """Filled by `run_contest(record=...)`: the world and qpos at `fps` frames per second.
 
     frames[0] is the starting state, then one frame each time simulated time reaches k / fps,
     and the final state where the contest ended between two of those (an early stop, a guard).
@@ -178,7 +179,7 @@ def _reasons(phase: _Phase, n: int) -> list[str | None]:
 
 
 # ---------------------------------------------------------------------------------------------
-# The arena and the phases before the contest
+# The world and the phases before the contest
 
 
 def _develop(creature: Genome | Phenotype) -> tuple[Phenotype | None, str | None]:
@@ -200,9 +201,9 @@ def _too_many(phenotype: Phenotype, config: ContestConfig) -> str | None:
 class World:
     """One trial's world (the task's scene and bodies, one or two creatures) and where everything
     lives in it; what a task sees of it is `tasks.base.World`, and its MuJoCo model is built by
-    `world.arena`.
+    `world.scene`.
 
-    Preparation (`prepare`) runs the repel and relaxation in an arena of one creature, parked
+    Preparation (`prepare`) runs the repel and relaxation in a world of one creature, parked
     (PARKING metres from the origin plus its own size) where nothing else can touch it.
     After `place`, `data` holds the starting state of the contest and `spec` holds it too, as
     keyframe "start" (added after `model` was compiled; recompile the spec for a model with
@@ -224,13 +225,13 @@ class World:
 
     @classmethod
     def of(cls, phenotypes: tuple[Phenotype, ...], config: ContestConfig, visual: bool = False) -> World:
-        """The arena of these creatures; `visual`: decorated to be drawn (arena.decorate), which
+        """The world of these creatures; `visual`: decorated to be drawn (scene.decorate), which
         changes nothing of the physics."""
         task = tasks.get(config.task)
-        spec = arena.arena_spec(phenotypes, config.timestep, task.scene, visual, task.build)
+        spec = trial_spec(phenotypes, config.timestep, task.scene, visual, task.build)
         model = spec.compile()
         data = mujoco.MjData(model)
-        creatures = tuple(build.index_creature(model, p.body, arena.PREFIXES[k]) for k, p in enumerate(phenotypes))
+        creatures = tuple(build.index_creature(model, p.body, PREFIXES[k]) for k, p in enumerate(phenotypes))
         brains = tuple(Brain(p.wiring) for p in phenotypes)
         world = cls(spec, model, data, creatures, phenotypes, -1, None, brains, task)  # type: ignore[arg-type]
         world.seconds = config.seconds
@@ -256,7 +257,7 @@ class World:
     def corners(self, k: int) -> np.ndarray:
         """(n_parts, 8, 3) world corners of creature k's boxes (from the current kinematics)."""
         c = self.creatures[k]
-        return arena.box_corners(self.data.xpos[c.bodies], self.data.xmat[c.bodies], c.half_size)
+        return box_corners(self.data.xpos[c.bodies], self.data.xmat[c.bodies], c.half_size)
 
     def park(self) -> None:
         """Creatures in their developed poses, far from the origin and each other, at rest."""
@@ -336,7 +337,7 @@ class World:
         wedged into its starting zone), at rest; time restarts at 0 and each centre of mass
         is recorded (`start_com`).
 
-        With a seed, each start is turned and shifted sideways a little (arena.jitter)."""
+        With a seed, each start is turned and shifted sideways a little (scene.jitter)."""
         m, d = self.model, self.data
         mujoco.mj_forward(m, d)
         self.task.place(self, placement_seed)
@@ -357,7 +358,7 @@ PARKING = 5.0  # m between the origin (the cube) and a parked creature, beyond t
 
 @dataclass(frozen=True, eq=False)
 class Prepared:
-    """One creature made ready to enter a trial, alone in its own arena (steps 1 and 2 of the
+    """One creature made ready to enter a trial, alone in its own world (steps 1 and 2 of the
     module docstring): `prepare`'s value, a deterministic function of the genome and the
     configuration's preparation fields (`preparation_config`), so a caller may keep it and
     enter it into any number of trials (`play`); the evaluator does (`compute.Preparations`).
@@ -431,8 +432,8 @@ def prepare(creature: Genome | Phenotype, config: ContestConfig) -> Prepared:
 
 def _enter(ready: Sequence[Prepared], config: ContestConfig, budget: _Budget, reasons: list[str | None],
            visual: bool = False) -> tuple[World | None, Ended | None]:  # fmt: skip
-    """Placement of prepared creatures (step 3): (the arena at the start, None), or (None, the
-    ending) with `reasons` filled in for the creatures that are out; `visual`: an arena to be
+    """Placement of prepared creatures (step 3): (the world at the start, None), or (None, the
+    ending) with `reasons` filled in for the creatures that are out; `visual`: a world to be
     drawn. The preparations' cost is booked; raises _Cut if it already exceeds the budget."""
     budget.spent += sum(r.cost for r in ready)
     for k, r in enumerate(ready):
@@ -451,7 +452,7 @@ def _enter(ready: Sequence[Prepared], config: ContestConfig, budget: _Budget, re
 def _compile_problem(phenotype: Phenotype, config: ContestConfig) -> str | None:
     """Why MuJoCo cannot build this creature on its own, or None."""
     try:
-        arena.solo_spec(phenotype, config.timestep, tasks.get(config.task).scene).compile()  # the creature alone
+        solo_spec(phenotype, config.timestep, tasks.get(config.task).scene).compile()  # the creature alone
     except Exception as exc:
         return f"cannot simulate: {exc}".replace("\n", " ")
     return None
@@ -465,16 +466,16 @@ def viability(creature: Genome | Phenotype, config: ContestConfig = ContestConfi
     return ready.reason if ready.ended is Ended.NOT_VIABLE else None
 
 
-def build_arena(a: Genome | Phenotype, b: Genome | Phenotype | None = None,
+def build_world(a: Genome | Phenotype, b: Genome | Phenotype | None = None,
                 config: ContestConfig = ContestConfig(), visual: bool = True) -> World:  # fmt: skip
-    """The arena at the start of a trial of a and b (or of a alone), relaxed and placed:
-    for export (`arena.spec.to_xml()`) or rendering, so decorated to be drawn unless not
+    """The world at the start of a trial of a and b (or of a alone), relaxed and placed:
+    for export (`world.spec.to_xml()`) or rendering, so decorated to be drawn unless not
     `visual`. Raises ValueError with the reasons if a creature cannot enter."""
     reasons: list[str | None] = [None, None]
     ready = [prepare(c, config) for c in ((a,) if b is None else (a, b))]
     world, ended = _enter(ready, config, _Budget(None), reasons, visual)
     if world is None:
-        raise ValueError("; ".join(f"creature {arena.PREFIXES[k]}: {r}" for k, r in enumerate(reasons) if r))
+        raise ValueError("; ".join(f"creature {PREFIXES[k]}: {r}" for k, r in enumerate(reasons) if r))
     return world
 
 
@@ -516,7 +517,7 @@ def play(a: Prepared, b: Prepared | None, config: ContestConfig = ContestConfig(
          record: Recording | None = None, on_step: StepCallback | None = None) -> ContestResult:
     """The trial of prepared creatures (`prepare`, steps 3 to 5 of the module docstring):
     placement, simulation and scoring; b None for a solo. The preparations' cost counts in the
-    result's. `record` receives the arena and qpos frames; `on_step(model, data, step)` is called
+    result's. `record` receives the world and qpos frames; `on_step(model, data, step)` is called
     after every trial physics step (a viewer, or a test tampering with the state)."""
     solo = b is None
     _check_task(config, solo)
@@ -541,7 +542,7 @@ def play(a: Prepared, b: Prepared | None, config: ContestConfig = ContestConfig(
             behaviour=behaviour,
         )
 
-    try:  # a recorded trial is drawn: its arena is decorated (the same physics)
+    try:  # a recorded trial is drawn: its world is decorated (the same physics)
         world, ended = _enter((a,) if b is None else (a, b), config, budget, reasons, visual=record is not None)
         if world is None:
             return result(ended or Ended.NOT_VIABLE)
@@ -640,3 +641,6 @@ def solo(a: Genome | Phenotype, config: ContestConfig = ContestConfig()) -> Cont
     """One creature's trial of the configured task: alone with the cube, scored against the
     phantom opponent, by default; walking or swimming with `ContestConfig(task="walk")` etc."""
     return run_contest(a, None, config)
+
+
+build_arena = build_world  # the old name, kept for one release (CHANGELOG.md)

@@ -16,7 +16,7 @@ from typer.testing import CliRunner
 from bestiary import checks
 from bestiary.cli import app
 from bestiary.commands.common import describe_end
-from bestiary.contest import ContestConfig, build_arena
+from bestiary.contest import ContestConfig, build_world
 from bestiary.genome.io import load
 
 EXAMPLES = Path(__file__).parents[2] / "examples" / "genomes"
@@ -150,7 +150,7 @@ def test_exported_arena_loads_in_stock_mujoco_with_the_same_model(tmp_path):
     result = runner.invoke(app, ["export", REACHER, WORM, "--mjcf", str(out)])
     assert result.exit_code == 0, result.output
     exported = mujoco.MjModel.from_xml_path(str(out))
-    built = build_arena(load(REACHER), load(WORM), ContestConfig()).model
+    built = build_world(load(REACHER), load(WORM), ContestConfig()).model
     for obj, count in ((mujoco.mjtObj.mjOBJ_BODY, "nbody"), (mujoco.mjtObj.mjOBJ_JOINT, "njnt"),
                        (mujoco.mjtObj.mjOBJ_ACTUATOR, "nu")):
         assert _names(exported, obj, getattr(exported, count)) == _names(built, obj, getattr(built, count))

@@ -24,7 +24,7 @@ FIRST, FALLING, ZMIN, OPP, PUSH, COVER = range(6)  # the columns of Ticker.descr
 
 def _staged(place) -> C.World:  # type: ignore[no-untyped-def]
     """Two boxes in the cube's arena, moved by `place(world)` before the loop starts."""
-    world = C.build_arena(BOX, BOX, C.ContestConfig(), visual=False)
+    world = C.build_world(BOX, BOX, C.ContestConfig(), visual=False)
     place(world)
     world.data.qvel[:] = 0.0
     mujoco.mj_forward(world.model, world.data)

@@ -19,7 +19,7 @@ BOX = Genome(nodes=(Node(dimensions=(0.4, 0.3, 0.2)),))
 
 
 def test_jump_scores_the_highest_its_lowest_corner_rose():
-    world = C.build_arena(BOX, None, C.ContestConfig(task="jump"), visual=False)
+    world = C.build_world(BOX, None, C.ContestConfig(task="jump"), visual=False)
     m, d = world.model, world.data
     c = world.creatures[0]
     d.qpos[c.qpos.start + 2] += 0.4  # held 0.4 m up, turned: it falls, lands and rests
@@ -42,7 +42,7 @@ def test_a_box_at_rest_jumps_nothing():
 
 def test_the_loop_moves_the_light_along_the_path_and_the_photosensors_see_it():
     config = C.ContestConfig(task="follow", seconds=1.0)
-    world = C.build_arena(BOX, None, config, visual=False)
+    world = C.build_world(BOX, None, config, visual=False)
     light = world.target_body
     assert world.model.body(light).name == follow.LIGHT and world.model.body_mocapid[light] >= 0
     path = tasks.get("follow").path(config)
@@ -56,7 +56,7 @@ def test_the_loop_moves_the_light_along_the_path_and_the_photosensors_see_it():
 
 
 def test_the_travel_toward_the_light_is_summed_step_by_step():
-    world = C.build_arena(BOX, None, C.ContestConfig(task="follow", seconds=1.0), visual=False)
+    world = C.build_world(BOX, None, C.ContestConfig(task="follow", seconds=1.0), visual=False)
     ticker, d = world.ticker, world.data
     root = world.creatures[0].root
     target = d.xpos[world.target_body].copy()

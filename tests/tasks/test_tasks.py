@@ -16,8 +16,9 @@ from bestiary.genome.model import PHOTO_SENSOR_0, Genome, Node
 from bestiary.tasks import cube as cubes
 from bestiary.tasks.base import Measure, ScoreKind
 from bestiary.tasks.swim import SWIM_DEPTH, WATER_DENSITY, WATER_VISCOSITY, Swim
-from bestiary.world import arena, build
+from bestiary.world import build
 from bestiary.world.loop import ACTIVE
+from bestiary.world.scene import Scene, jitter, world_spec
 
 WALK = C.ContestConfig(seconds=3.0, task="walk")
 SWIM = C.ContestConfig(seconds=3.0, task="swim")
@@ -62,30 +63,30 @@ def test_score_kinds_label_each_task():
 
 
 def test_swim_has_water_and_neither_ground_nor_gravity_walk_has_ground_and_no_cube():
-    swim = C.build_arena(example("worm"), None, SWIM)
+    swim = C.build_world(example("worm"), None, SWIM)
     m = swim.model
     assert tuple(m.opt.gravity) == (0.0, 0.0, 0.0)
     assert (m.opt.density, m.opt.viscosity) == (WATER_DENSITY, WATER_VISCOSITY)
     assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "ground") == -1
     assert swim.cube_body == -1 and mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, cubes.CUBE) == -1
-    walk = C.build_arena(example("worm"), None, WALK)
+    walk = C.build_world(example("worm"), None, WALK)
     assert walk.cube_body == -1 and walk.model.opt.gravity[2] == pytest.approx(-build.GRAVITY)
     assert walk.model.opt.density == 0.0 and walk.model.geom("ground").id >= 0
 
 
 def test_walk_starts_above_the_origin_on_the_ground_and_swim_at_depth():
-    walk = C.build_arena(example("legs_many"), None, WALK)
+    walk = C.build_world(example("legs_many"), None, WALK)
     com = walk.data.subtree_com[walk.creatures[0].root]
     assert np.allclose(com[:2], 0.0, atol=1e-12)
     assert walk.corners(0)[..., 2].min() == pytest.approx(0.0, abs=1e-12)
     assert np.array_equal(walk.start_com[0], com)
-    swim = C.build_arena(example("legs_many"), None, SWIM)
+    swim = C.build_world(example("legs_many"), None, SWIM)
     assert np.allclose(swim.data.subtree_com[swim.creatures[0].root], (0.0, 0.0, SWIM_DEPTH), atol=1e-12)
 
 
 def test_a_seeded_walk_start_is_turned_and_shifted_but_stays_on_the_ground():
-    seeded = C.build_arena(example("legs_many"), None, C.ContestConfig(task="walk", placement_seed=3))
-    turn, shift = arena.jitter(3, 0)
+    seeded = C.build_world(example("legs_many"), None, C.ContestConfig(task="walk", placement_seed=3))
+    turn, shift = jitter(3, 0)
     com = seeded.data.subtree_com[seeded.creatures[0].root]
     assert com[0] == pytest.approx(0.0, abs=1e-12) and com[1] == pytest.approx(shift, abs=1e-12)
     assert seeded.corners(0)[..., 2].min() == pytest.approx(0.0, abs=1e-12)
@@ -106,7 +107,7 @@ def test_preparation_is_kept_per_task():
 
 @pytest.mark.parametrize("task, expect_zero", [("walk", True), ("swim", True), ("cube", False)])
 def test_the_first_photosensor_reads_zeros_without_a_cube(task, expect_zero):
-    world = C.build_arena(example("worm"), None, C.ContestConfig(task=task))
+    world = C.build_world(example("worm"), None, C.ContestConfig(task=task))
     world.ticker.start()
     world.ticker.advance(ACTIVE, 0, 3)
     photo = world.brains[0].sensors[:, PHOTO_SENSOR_0 : PHOTO_SENSOR_0 + 3]
@@ -128,7 +129,7 @@ def test_a_still_box_walks_nowhere_and_a_worm_walks():
 
 
 def test_walk_scores_horizontal_travel_only():
-    world = C.build_arena(example("worm"), None, WALK)
+    world = C.build_world(example("worm"), None, WALK)
     d = world.data
     d.qpos[world.creatures[0].qpos.start : world.creatures[0].qpos.start + 3] += (0.3, 0.4, 2.0)
     mujoco.mj_forward(world.model, d)
@@ -148,7 +149,7 @@ PLATE = np.array([0.2, 0.15, 0.01])  # half-sizes, m
 
 
 def _plate_in_water() -> tuple[mujoco.MjModel, mujoco.MjData]:
-    spec = arena.world_spec(0.003, Swim.scene)
+    spec = world_spec(0.003, Swim.scene)
     body = spec.worldbody.add_body(name="plate", pos=(0.0, 0.0, 1.0))
     body.add_freejoint()
     body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=PLATE, density=1000.0)
@@ -202,7 +203,7 @@ class _Vacuum(Swim):
     """Swim's scene without the water: nothing outside the creature can move its mass."""
 
     name = "vacuum"
-    scene = arena.Scene(ground=False, gravity=0.0)
+    scene = Scene(ground=False, gravity=0.0)
 
 
 def test_water_moves_a_flailing_creature_and_vacuum_does_not(monkeypatch):

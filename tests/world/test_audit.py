@@ -34,7 +34,7 @@ def chatterer() -> Genome:
 def _walk(activation: float, seconds: float = 8.0, timestep: float = 0.004):
     """(result, ticker) of the chatterer's walk trial with this activation time constant."""
     config = C.ContestConfig(task="walk", timestep=timestep)
-    world = C.build_arena(chatterer(), None, config)
+    world = C.build_world(chatterer(), None, config)
     ticker = Ticker(world.model, world.data, world.creatures, world.brains, world.cube_body, config.guard,
                     substeps=config.substeps, activation_timeconst=activation)  # fmt: skip
     for brain in world.brains:

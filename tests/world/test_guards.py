@@ -320,7 +320,7 @@ def test_the_guards_bits_reasons_and_thresholds_come_from_one_table():
     assert [guards.reason(guards.bit(g.name)) for g in table] == [g.reason for g in table]
     assert guards.reason(guards.bit("TOO_DEEP") | guards.bit("PUMPED")) == table[6].reason  # the first set bit
     config = GuardConfig(max_speed=41.0, constraint_tolerance=3.5, max_penetration=0.03)
-    world = C.build_arena(io.load("example:worm"), None, C.ContestConfig(guard=config), visual=False)
+    world = C.build_world(io.load("example:worm"), None, C.ContestConfig(guard=config), visual=False)
     for guard in table:  # every threshold a guard names reaches the compiled loop's float table
         for name in guard.thresholds:
             assert world.ticker.F[tables.threshold(name)] == getattr(config, name), name

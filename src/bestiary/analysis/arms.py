@@ -60,9 +60,9 @@ Matrix = tuple[tuple[float, ...], ...]
 
 @dataclass(frozen=True)
 class Ciao:
-    """generations: those compared. fitness[i][j]: species a's champion of generations[i]
-    against species b's of generations[j], a's mean fitness; opponent_fitness[i][j]: b's in
-    the same contests; margin[i][j]: a's wins minus losses there."""
+    """generations: those compared. `fitness[i][j]`: species a's champion of generations[i]
+    against species b's of generations[j], a's mean fitness; `opponent_fitness[i][j]`: b's in
+    the same contests; `margin[i][j]`: a's wins minus losses there."""
 
     species: tuple[int, int]
     generations: tuple[int, ...]
@@ -92,7 +92,7 @@ class Level:
 
 @dataclass(frozen=True)
 class Panel:
-    """names: the panel (example names). scores[s][k]: mean fitness of the champion of species
+    """names: the panel (example names). `scores[s][k]`: mean fitness of the champion of species
     species[s] of generations[k] against the whole panel."""
 
     species: tuple[int, ...]
@@ -200,7 +200,7 @@ def master(run: Any, every: int = 1, species: tuple[int, int] = (0, 1), referee:
 def dominance_levels(margin: Sequence[Sequence[int]], generations: Sequence[int],
                      species: tuple[int, int] = (0, 1)) -> tuple[Level, ...]:
     """The dominance levels (the module docstring's rule) from a CIAO margin matrix:
-    margin[i][j] > 0 when species a's champion of generations[i] beat species b's of
+    `margin[i][j]` > 0 when species a's champion of generations[i] beat species b's of
     generations[j], < 0 when b's beat a's."""
 
     def beats(side: int, k: int, other: int) -> bool:

@@ -57,8 +57,8 @@ class Standing:
 
 @dataclass(frozen=True)
 class TournamentResult:
-    """A round robin's results. fitness[i][j]: entrant i's mean fitness against j (None on the
-    diagonal); wins[i][j], draws[i][j]: i's counts against j. standings: best rating first.
+    """A round robin's results. `fitness[i][j]`: entrant i's mean fitness against j (None on the
+    diagonal); `wins[i][j]`, `draws[i][j]`: i's counts against j. standings: best rating first.
     played: contests run for this call (the rest came from the cache)."""
 
     labels: tuple[str, ...]

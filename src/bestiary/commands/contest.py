@@ -158,24 +158,24 @@ def _write_video(record, target: common.OutputFile, options) -> None:
 def export_command(
     a: GenomePath,
     b: Annotated[Optional[Path], typer.Argument(help="A second genome file or example:NAME: export the "
-                                                "whole arena.",
+                                                "whole trial world.",
                                                 show_default=False)] = None,
     mjcf: Annotated[Path, typer.Option(help="The MJCF (XML) file to write.")] = Path("creature.xml"),
 ) -> None:
-    """Write an MJCF model that stock MuJoCo loads (one creature, or the arena for two).
+    """Write an MJCF model that stock MuJoCo loads (one creature, or the trial world for two).
 
-    One genome: the creature on the ground in its developed pose. Two: the whole arena
+    One genome: the creature on the ground in its developed pose. Two: the whole trial world
     (ground, cube, both creatures relaxed and placed; the starting state is keyframe "start").
     The model is passive: MuJoCo's viewer shows the bodies, joints and motors, but no brain
     drives them (`bestiary contest --video` shows the creatures moving).
     """
     from bestiary.develop import develop
-    from bestiary.export import arena_xml, creature_xml
+    from bestiary.export import creature_xml, world_xml
 
     genomes = [load_or_exit(p, err=True) for p in ([a] if b is None else [a, b])]
     with common.OutputFile(mjcf, "--mjcf") as target:
         try:
-            xml = creature_xml(develop(genomes[0])) if b is None else arena_xml(genomes[0], genomes[1])
+            xml = creature_xml(develop(genomes[0])) if b is None else world_xml(genomes[0], genomes[1])
         except ValueError as e:
             raise common.fail(f"cannot export: {e}") from None
         target.write(lambda path: path.write_text(xml, encoding="utf-8"))

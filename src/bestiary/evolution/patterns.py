@@ -219,7 +219,7 @@ def hall_of_fame(eligible: Sequence[Sequence[int]], best: Sequence[Sequence[int]
                  rngs: Sequence[np.random.Generator]) -> list[Pairing]:
     """The hall-of-fame contests of a generation (see the module docstring).
 
-    best[t][h]: the index of species t's best in earlier generation h (every species has the
+    `best[t][h]`: the index of species t's best in earlier generation h (every species has the
     same number of earlier generations); rngs[s]: species s's stream for the draw. Each eligible
     member of s is side a against each of the K champions drawn for s, counted for a only.
     """

@@ -4,7 +4,7 @@ A trial (bestiary.contest) has generic phases that know no task: development, vi
 relaxation, the compiled loop with its guards and its early stop after a second without
 movement. A `Task` supplies the rest:
 
-- `scene`: the world's ground, gravity and medium (density, viscosity: world.arena.Scene), and
+- `scene`: the world's ground, gravity and medium (density, viscosity: world.scene.Scene), and
   `build(spec)`: the task's own bodies, added to the world before the creatures (the cube task's
   cube). Preparation (repel, relaxation) runs in that world too, so preparations are kept per
   task.
@@ -37,8 +37,8 @@ from typing import Any, ClassVar, Protocol
 import mujoco
 import numpy as np
 
-from bestiary.world import arena
 from bestiary.world.build import CreatureIndex
+from bestiary.world.scene import Scene
 
 
 class World(Protocol):
@@ -95,7 +95,7 @@ class Task(ABC):
     """A kind of trial (module docstring)."""
 
     name: ClassVar[str]
-    scene: ClassVar[arena.Scene]
+    scene: ClassVar[Scene]
     creatures: ClassVar[tuple[int, ...]]  # the creature counts a trial may have
     score_kind: ClassVar[ScoreKind]
     fitness_label: ClassVar[str]  # what the fitness is, for plots: "relative fitness", ...
@@ -105,7 +105,7 @@ class Task(ABC):
     @abstractmethod
     def place(self, world: World, placement_seed: int | None) -> None:
         """Set each prepared creature's free joint in `world.data.qpos` to its start (the
-        kinematics are current on entry); a seed perturbs the start (arena.jitter)."""
+        kinematics are current on entry); a seed perturbs the start (scene.jitter)."""
 
     def build(self, spec: mujoco.MjSpec) -> None:  # noqa: B027  (optional: most tasks add nothing)
         """Add the task's own bodies to the world (before the creatures); none by default."""

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from bestiary.tasks.base import ScoreKind, Task
-from bestiary.world import arena
+from bestiary.world.scene import Scene
 
 if TYPE_CHECKING:
     from bestiary.contest import ContestResult, World
@@ -46,8 +46,8 @@ def check_task(task: Task) -> None:
 def _members(task: Task, where: str) -> None:
     if not isinstance(getattr(task, "name", None), str) or not task.name:
         raise TaskContractError(f"{where}: name must be a non-empty string")
-    if not isinstance(getattr(task, "scene", None), arena.Scene):
-        raise TaskContractError(f"{where}: scene must be a world.arena.Scene")
+    if not isinstance(getattr(task, "scene", None), Scene):
+        raise TaskContractError(f"{where}: scene must be a world.scene.Scene")
     counts = getattr(task, "creatures", None)
     if not isinstance(counts, tuple) or not counts or any(c not in (1, 2) for c in counts):
         raise TaskContractError(f"{where}: creatures must be a non-empty tuple of 1 and/or 2, not {counts!r}")
@@ -64,7 +64,7 @@ def _trials(task: Task, count: int, where: str) -> None:
     genomes = [io.load(f"example:{name}") for name in EXAMPLES[:count]]
     config = C.ContestConfig(task=task.name, seconds=SECONDS)
     try:
-        world = C.build_arena(genomes[0], genomes[1] if count > 1 else None, config, visual=False)
+        world = C.build_world(genomes[0], genomes[1] if count > 1 else None, config, visual=False)
     except Exception as e:  # the task's build or placement failing
         raise TaskContractError(f"{where}: the world does not build ({type(e).__name__}: {e})") from None
     _target(world, where)

@@ -1,5 +1,5 @@
 """The contest for the cube (paper §2): two creatures, or one against a phantom. This task builds
-the cube into the world and owns the arena's starting zones.
+the cube into the world and owns its starting zones.
 
 Geometry (metres, world frame, z up, the cube's centre above the origin):
 
@@ -39,7 +39,8 @@ import numpy as np
 
 from bestiary.tasks import CREATURES
 from bestiary.tasks.base import Measure, ScoreKind, Task, World
-from bestiary.world import arena, build, track
+from bestiary.world import build, track
+from bestiary.world.scene import GROUND, box_distance, jitter, transform_free, yaw_matrix
 
 CUBE = "cube"  # the cube's body, joint and geom
 CUBE_EDGE = 0.5  # m
@@ -75,7 +76,7 @@ def placement(corners: np.ndarray, com: np.ndarray, side: int, turn: float = 0.0
     the world z axis through the origin by yaw (radians), then translate by offset (metres).
     """
     yaw = (0.0 if side == 0 else math.pi) + turn
-    rot = arena.yaw_matrix(yaw)
+    rot = yaw_matrix(yaw)
     pts = corners.reshape(-1, 3) @ rot.T
     c = rot @ com
     dz = -pts[:, 2].min()
@@ -137,7 +138,7 @@ def score(world: World) -> tuple[list[float], list[float]]:
     reach, credit = [], []
     for c in world.creatures:
         b = c.bodies
-        reach.append(arena.box_distance(centre, data.xpos[b], data.xmat[b], c.half_size))
+        reach.append(box_distance(centre, data.xpos[b], data.xmat[b], c.half_size))
         mine = np.isin(model.geom_bodyid[geoms], b) if n else np.zeros((0, 2), bool)
         touching = ((mine[:, 0] & (geoms[:, 1] == cube_geom)) | (mine[:, 1] & (geoms[:, 0] == cube_geom))) & (exclude == 0)
         credit.append(control_credit(points[touching], centre, data.subtree_com[c.root]))
@@ -148,7 +149,7 @@ class Cube(Task):
     """The contest for the cube, one on one (or solo against the phantom)."""
 
     name = "cube"
-    scene = arena.GROUND
+    scene = GROUND
     creatures = CREATURES["cube"]
     score_kind = ScoreKind("distance to the cube", "m", lower_is_better=True)
     fitness_label = "relative fitness"
@@ -165,10 +166,10 @@ class Cube(Task):
         m, d = world.model, world.data
         for k, c in enumerate(world.creatures):
             com = d.subtree_com[c.root].copy()
-            turn, shift = (0.0, 0.0) if placement_seed is None else arena.jitter(placement_seed, k)
+            turn, shift = (0.0, 0.0) if placement_seed is None else jitter(placement_seed, k)
             yaw, offset = placement(world.corners(k), com, k, turn, shift)
             start = c.qpos.start
-            d.qpos[start : start + 7] = arena.transform_free(d.qpos[start : start + 7], yaw, offset)
+            d.qpos[start : start + 7] = transform_free(d.qpos[start : start + 7], yaw, offset)
         cube = m.jnt_qposadr[m.body_jntadr[cube_body(world)]]
         d.qpos[cube : cube + 7] = m.qpos0[cube : cube + 7]
 

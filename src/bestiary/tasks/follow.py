@@ -20,7 +20,8 @@ import numpy as np
 from bestiary.tasks import CREATURES
 from bestiary.tasks.base import Measure, ScoreKind, World
 from bestiary.tasks.travel import Alone
-from bestiary.world import arena, track
+from bestiary.world import track
+from bestiary.world.scene import GROUND
 
 LIGHT = "light"
 RADIUS = 2.0  # m from the origin
@@ -33,7 +34,7 @@ class Follow(Alone):
 
     name = "follow"
     creatures = CREATURES["follow"]
-    scene = arena.GROUND
+    scene = GROUND
     score_kind = ScoreKind("mean speed toward the light", "m/s", lower_is_better=False)
     fitness_label = "fitness (mean speed toward the light, m/s)"
     tracks = track.TOWARD

@@ -12,7 +12,8 @@ from __future__ import annotations
 from bestiary.tasks import CREATURES
 from bestiary.tasks.base import Measure, ScoreKind, World
 from bestiary.tasks.travel import Alone
-from bestiary.world import arena, track
+from bestiary.world import track
+from bestiary.world.scene import GROUND
 
 
 class Jump(Alone):
@@ -20,7 +21,7 @@ class Jump(Alone):
 
     name = "jump"
     creatures = CREATURES["jump"]
-    scene = arena.GROUND
+    scene = GROUND
     score_kind = ScoreKind("height jumped", "m", lower_is_better=False)
     fitness_label = "fitness (height jumped, m)"
     tracks = track.LOWEST

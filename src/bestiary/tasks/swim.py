@@ -22,7 +22,7 @@ import numpy as np
 from bestiary.tasks import CREATURES
 from bestiary.tasks.base import ScoreKind
 from bestiary.tasks.travel import Travel
-from bestiary.world import arena
+from bestiary.world.scene import Scene
 
 WATER_DENSITY = 1000.0  # kg/m^3
 WATER_VISCOSITY = 0.0009  # Pa s, water at 25 degrees C
@@ -34,7 +34,7 @@ class Swim(Travel):
 
     name = "swim"
     creatures = CREATURES["swim"]
-    scene = arena.Scene(ground=False, gravity=0.0, density=WATER_DENSITY, viscosity=WATER_VISCOSITY)
+    scene = Scene(ground=False, gravity=0.0, density=WATER_DENSITY, viscosity=WATER_VISCOSITY)
     score_kind = ScoreKind("distance swum", "m", lower_is_better=False)
     fitness_label = "fitness (distance swum, m)"
     start_height = SWIM_DEPTH

@@ -14,7 +14,7 @@ import numpy as np
 from bestiary.tasks import CREATURES
 from bestiary.tasks.base import ScoreKind
 from bestiary.tasks.travel import Travel
-from bestiary.world import arena
+from bestiary.world.scene import GROUND
 
 
 class Walk(Travel):
@@ -22,7 +22,7 @@ class Walk(Travel):
 
     name = "walk"
     creatures = CREATURES["walk"]
-    scene = arena.GROUND
+    scene = GROUND
     score_kind = ScoreKind("distance walked", "m", lower_is_better=False)
     fitness_label = "fitness (distance walked, m)"
 

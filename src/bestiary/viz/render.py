@@ -49,7 +49,7 @@ FOCUS_REACH = 2.0  # m: a creature this close to the cube centre is kept in fram
 SMOOTHING = 0.5  # s, time constant of the "follow" camera
 SIZE_RANGE = (32, 3840)  # pixels, each side of a video (even numbers: H.264 needs them)
 CAMERAS = ("still", "follow")
-PREFIXES = ("a", "b")  # creature name prefixes in the arena (world.arena.PREFIXES)
+PREFIXES = ("a", "b")  # creature name prefixes in the world (world.scene.PREFIXES)
 _ELEVATION = -25.0  # degrees
 _AZIMUTH = 120.0  # degrees
 _PALETTE_SAMPLES = 8  # frames the GIF's palette is drawn from
@@ -127,12 +127,12 @@ def label(genome_path: str | Path) -> str:
 
 
 # ---------------------------------------------------------------------------------------------
-# What is where: creatures found in a compiled arena by name, their distances to the cube
+# What is where: creatures found in a compiled world by name, their distances to the cube
 
 
 @dataclass(frozen=True, eq=False)
 class Scene:
-    """The cube and the creatures' box geoms of a compiled arena, found by name (geoms
+    """The cube and the creatures' box geoms of a compiled world, found by name (geoms
     "a/0", "a/1", ... as world.build names them), so a model alone is enough."""
 
     cube_geom: int
@@ -163,7 +163,7 @@ class Scene:
     def distances(self, model: mujoco.MjModel, data: mujoco.MjData) -> list[float]:
         """Per creature, the shortest distance from its boxes to the cube centre now, m
         (after mj_kinematics; the plain reach, before any control credit); empty without a cube."""
-        from bestiary.world.arena import box_distance
+        from bestiary.world.scene import box_distance
 
         if self.cube_geom < 0:  # a task without a cube (walking, swimming)
             return []

@@ -1,8 +1,8 @@
 """A contest live in MuJoCo's interactive viewer, the brains driving, in real time.
 
 The contest is `contest.play` itself (of the creatures `contest.prepare` made ready): its
-per-step callback copies each physics state into the viewer's own copy of the arena
-(`contest.build_arena`, the same model) and paces the loop against the wall clock, so what is shown is exactly the contest that scores. The viewer
+per-step callback copies each physics state into the viewer's own copy of the world
+(`contest.build_world`, the same model) and paces the loop against the wall clock, so what is shown is exactly the contest that scores. The viewer
 (`mujoco.viewer.launch_passive`) keeps its mouse controls (rotate, pan, zoom); the camera starts
 framed on the cube and the nearer creature and follows them until the mouse moves it.
 
@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bestiary.contest import ContestConfig, ContestResult, build_arena, play, prepare
+from bestiary.contest import ContestConfig, ContestResult, build_world, play, prepare
 from bestiary.genome.model import Genome
 from bestiary.viz.render import PREFIXES, Framing, Scene
 
@@ -95,13 +95,13 @@ def watch(a: Genome, b: Genome | None, config: ContestConfig = ContestConfig(), 
     `frames` stops after that many viewer frames (for tests and demos); `on_frame(handle, k)`
     is called after frame k is handed to the viewer; `keys` are pressed (GLFW codes) one per
     frame from the first, as if typed. Raises NoDisplay without a display, ValueError if a
-    creature cannot enter the contest (build_arena's message).
+    creature cannot enter the contest (build_world's message).
     """
     import mujoco
 
     if problem := display_problem():
         raise NoDisplay(problem)
-    world = build_arena(a, b, config)  # the viewer's copy of the arena: same model as the contest's
+    world = build_world(a, b, config)  # the viewer's copy of the world: same model as the contest's
     model, data = world.model, world.data
     controls = _Controls()
     try:

@@ -208,7 +208,7 @@ def choose_jacobian(spec: mujoco.MjSpec) -> None:
 
 def add_ground(spec: mujoco.MjSpec) -> None:
     """The ground: the plane z = 0 (infinite for collisions); its contacts are world contacts
-    (`Contacts`). What it looks like is world.arena.decorate's."""
+    (`Contacts`). What it looks like is world.scene.decorate's."""
     spec.worldbody.add_geom(
         name="ground",
         type=mujoco.mjtGeom.mjGEOM_PLANE,

@@ -9,10 +9,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from bestiary.contest import ContestConfig, build_arena
+from bestiary.contest import ContestConfig, build_world
 from bestiary.genome.model import JointType
 from bestiary.tasks import cube as cubes
-from bestiary.world import arena
+from bestiary.world.scene import JITTER_SHIFT, box_corners, box_distance
 
 FAST = ContestConfig(relax_seconds=1.0)
 
@@ -25,7 +25,7 @@ def _lowest(world, k: int) -> float:
 def placed(kit):
     # a flat box and a tall tower: the tower must start further back
     tall = kit.limb(joint=JointType.RIGID, root=(0.3, 0.3, 0.3), child=(0.9, 0.25, 0.25), face="+z")
-    return build_arena(kit.box((0.5, 0.4, 0.2)), tall, FAST)
+    return build_world(kit.box((0.5, 0.4, 0.2)), tall, FAST)
 
 
 def test_every_creature_starts_on_the_ground_against_its_plane(placed):
@@ -54,7 +54,7 @@ def test_the_taller_creature_starts_further_back(placed):
 
 
 def test_the_second_creature_is_turned_half_round(kit):
-    world = build_arena(kit.box((0.5, 0.4, 0.2)), kit.box((0.5, 0.4, 0.2)), FAST)
+    world = build_world(kit.box((0.5, 0.4, 0.2)), kit.box((0.5, 0.4, 0.2)), FAST)
     rot = [world.data.xmat[c.root].reshape(3, 3) for c in world.creatures]
     # same relaxed creature: the second's frame is the first's turned by 180 degrees about z
     half_turn = np.diag([-1.0, -1.0, 1.0])
@@ -67,8 +67,8 @@ def test_the_second_creature_is_turned_half_round(kit):
 
 def test_a_placement_seed_jitters_the_start_and_keeps_it_wedged(kit):
     creatures = (kit.box((0.5, 0.4, 0.2)), kit.box((0.3, 0.3, 0.3)))
-    exact = build_arena(*creatures, FAST)
-    seeded = [build_arena(*creatures, replace(FAST, placement_seed=s)) for s in (7, 7, 8)]
+    exact = build_world(*creatures, FAST)
+    seeded = [build_world(*creatures, replace(FAST, placement_seed=s)) for s in (7, 7, 8)]
     starts = [w.data.qpos.copy() for w in (exact, *seeded)]
     assert not np.allclose(starts[0], starts[1])  # jittered
     np.testing.assert_array_equal(starts[1], starts[2])  # reproducibly
@@ -76,7 +76,7 @@ def test_a_placement_seed_jitters_the_start_and_keeps_it_wedged(kit):
     for world in seeded:
         for k in range(2):
             com = world.data.subtree_com[world.creatures[k].root]
-            assert 0 < abs(com[1]) <= arena.JITTER_SHIFT
+            assert 0 < abs(com[1]) <= JITTER_SHIFT
             assert _lowest(world, k) == pytest.approx(0.0, abs=1e-9)
             assert cubes.plane_clearance(world.corners(k), k) == pytest.approx(0.0, abs=1e-9)
 
@@ -87,7 +87,7 @@ def test_placement_is_exact_for_a_tilted_box():
     half = np.array([[0.5, 0.5, 0.5]])
     c, s = math.cos(math.pi / 4), math.sin(math.pi / 4)
     rot = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]).reshape(1, 9)
-    corners = arena.box_corners(np.zeros((1, 3)), rot, half)
+    corners = box_corners(np.zeros((1, 3)), rot, half)
     yaw, offset = cubes.placement(corners, np.zeros(3), 0)
     placed = corners.reshape(-1, 3) + offset
     assert yaw == 0.0
@@ -107,7 +107,7 @@ def test_box_distance_is_the_exact_point_to_surface_distance():
         mujoco.mju_quat2Mat(rot, q)
         half = rng.uniform(0.05, 0.5, 3)
         point = rng.normal(size=3) * 2
-        d = arena.box_distance(point, centre[None], rot[None], half[None])
+        d = box_distance(point, centre[None], rot[None], half[None])
         # brute force: the nearest of many points on the box surface
         u = rng.uniform(-1, 1, (60000, 3))
         axis = rng.integers(0, 3, 60000)
@@ -121,3 +121,15 @@ def test_box_distance_is_the_exact_point_to_surface_distance():
             brute = np.linalg.norm(surface - point, axis=1).min()
             assert brute >= d - 1e-12
             assert brute == pytest.approx(d, abs=0.02)
+
+
+def test_the_old_names_of_the_world_still_import() -> None:
+    """bestiary.world.arena, contest.Arena, contest.build_arena and export.arena_xml are the new
+    objects under their old names for one release (CHANGELOG.md)."""
+    from bestiary import contest, export
+    from bestiary.world import arena, scene
+
+    assert arena.trial_spec is scene.trial_spec and arena.arena_spec is scene.trial_spec
+    assert arena.Scene is scene.Scene and arena.GROUND is scene.GROUND and arena.jitter is scene.jitter
+    assert contest.Arena is contest.World and contest.build_arena is contest.build_world
+    assert export.arena_xml is export.world_xml
