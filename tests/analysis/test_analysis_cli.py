@@ -30,12 +30,17 @@ def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
-def test_analyze_draws_four_figures_and_a_second_call_plays_nothing(tiny_run: Path) -> None:
+def test_analyze_draws_five_figures_and_a_second_call_plays_nothing(tiny_run: Path) -> None:
     first = run("analyze", tiny_run, "--workers", "1")
     assert first.exit_code == 0, output(first)
-    for name in ("ciao", "master", "dominance", "panel"):
+    for name in ("ciao", "master", "dominance", "panel", "strategies"):
         assert (tiny_run / "analysis" / f"{name}.png").stat().st_size > 1000
     data = json.loads((tiny_run / "analysis" / "analysis.json").read_text())
+    assert [[p["generation"] for p in line] for line in data["strategies"]] == [[0, 1, 2], [0, 1, 2]]
+    assert all(p["contests"] > 0 for line in data["strategies"] for p in line)  # the run's own contests
+    assert "A did" in first.stdout and "B did" in first.stdout
+    for change in data["lead_changes"]:
+        assert change["says"] in output(first)
     assert data["ciao"]["generations"] == [0, 1, 2] and len(data["ciao"]["fitness"]) == 3
     assert data["dominance"][0]["level"] == 1 and data["dominance"][0]["generation"] == 0
     assert "dominance tournament" in first.stdout and "champions by generation" in first.stdout

@@ -1,7 +1,13 @@
 """Strategies named by rules (issue 27 item 2, in part): each rule on an evolved creature that
-follows it and on one that does not (the champions of the v14 full runs, tests/data/strategy-*.json:
-studies/champions.py found them), and the rules' thresholds on hand-made descriptors where
-evolution supplied no creature yet (reach; move the cube and follow)."""
+follows it and on one that does not, and the rules' thresholds on hand-made descriptors.
+
+The creatures are stored as pairs, tests/data/strategy-NAME-{a,b}.json (a: side a of the
+contest). Push, cover and crawler are champions of the v14 full runs (studies/champions.py
+found them). Reach and follow come from the seed-3 full run of issue 27 (runs/fr27-s3, whose
+contests record each side's Behaviour): reach is generation 9's contest 261, species 1 index 5
+(18 parts, the reacher) against species 0 index 0 (8 parts); follow is generation 8's contest
+218, species 0 index 0 against species 1 index 0 (14 parts, the follower). Both replay as the
+run recorded them."""
 
 from __future__ import annotations
 
@@ -18,16 +24,21 @@ from bestiary.trial import Behaviour
 DATA = Path(__file__).resolve().parents[1] / "data"
 
 
-def _contest(name: str) -> list[tuple[str, ...]]:
-    """The strategies of each side of a stored pair of champions' contest."""
+def _replay(name: str) -> C.ContestResult:
+    """The contest of a stored pair of evolved creatures, side a the first."""
     a, b = (io.load(DATA / f"strategy-{name}-{side}.json") for side in "ab")
-    result = C.contest(a, b, C.ContestConfig())
-    return [strategies(x, d) for x, d in zip(result.behaviour, result.distance)]
+    return C.contest(a, b, C.ContestConfig())
 
 
 @pytest.fixture(scope="module")
-def seen() -> dict[str, list[tuple[str, ...]]]:
-    return {name: _contest(name) for name in ("push", "cover", "crawler")}
+def replayed() -> dict[str, C.ContestResult]:
+    return {name: _replay(name) for name in ("push", "cover", "crawler", "reach", "follow")}
+
+
+@pytest.fixture(scope="module")
+def seen(replayed) -> dict[str, list[tuple[str, ...]]]:
+    """The strategies of each side of each stored pair's contest."""
+    return {name: [strategies(x, d) for x, d in zip(r.behaviour, r.distance)] for name, r in replayed.items()}
 
 
 def test_the_pusher_pushes_and_its_opponent_does_not(seen):
@@ -51,11 +62,28 @@ def test_falling_forward_is_told_from_crawling(seen):
     assert "fall forward" not in seen["crawler"][1] and "crawl, roll or walk" not in seen["cover"][1]
 
 
+def test_the_reacher_reaches_and_its_opponent_who_travels_to_the_cube_does_not(seen, replayed):
+    reacher, traveller = seen["reach"]
+    assert "reach" in reacher and "reach" not in traveller
+    a, b = replayed["reach"].behaviour
+    assert a.travel < STAY <= b.travel and b.first_touch is not None  # both touched the cube; one stayed put
+
+
+def test_the_follower_moves_the_cube_and_follows_and_its_opponent_is_left_behind(seen, replayed):
+    idle, follower = seen["follow"]
+    assert "move the cube and follow" in follower and "move the cube and follow" not in idle
+    result = replayed["follow"]
+    assert result.behaviour[1].cube_moved >= MOVED and result.distance[1] <= WITH_IT < result.distance[0]
+    # in the reach contest the traveller moved the cube and followed it; the reacher, though it
+    # touched the cube first, was left behind
+    assert "move the cube and follow" in seen["reach"][1] and "move the cube and follow" not in seen["reach"][0]
+
+
 BASE = Behaviour(first_touch=None, falling_at_touch=None, fall=0.0, travel=0.0, reach=0.5, cube_moved=0.0,
                  opponent_contact=0.0, opponent_pushed=0.0, cover=0.0)
 
 
-def test_the_thresholds_of_the_rules_evolution_gave_no_creature_for():
+def test_the_thresholds_of_the_rules_on_hand_made_descriptors():
     reacher = dataclasses.replace(BASE, first_touch=0.5, falling_at_touch=False, travel=STAY / 2)
     assert strategies(reacher, 0.25) == ("reach",)
     assert "reach" not in strategies(dataclasses.replace(reacher, travel=STAY * 2), 0.25)

@@ -5,7 +5,7 @@ creatures through the evaluators evolution uses, with every result cached in a S
 
     from bestiary import analysis
     result = analysis.tournament(["example:worm", "example:reacher", "runs/demo"])
-    everything = analysis.analyze("runs/demo")     # CIAO, master, dominance, reference panel
+    everything = analysis.analyze("runs/demo")     # CIAO, master, dominance, panel, strategies
 
 - `referee`: plays pairs from both sides and every start, through the cache (`Referee`).
 - `rating`: Bradley–Terry ratings with standard errors.
@@ -13,6 +13,7 @@ creatures through the evaluators evolution uses, with every result cached in a S
 - `arms`: CIAO matrix, master tournament, dominance tournament, reference panel, `analyze`.
 - `figures`: the heatmaps and curves they draw.
 - `strategy`: the paper's names for what a creature did in a contest (rules over its behaviour).
+- `timeline`: each species' champions' strategies by generation, and the lead changes (what beat what).
 """
 
 from bestiary.analysis.arms import (

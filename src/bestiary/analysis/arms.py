@@ -30,7 +30,11 @@ start) whose cache is RUN/analysis.db, so repeating an analysis plays nothing.
   (`bestiary genome examples`), its mean fitness over those contests: an absolute yardstick
   that the other species' drift cannot move.
 
-`analyze` computes all four, writes RUN/analysis/{ciao,master,dominance,panel}.png and
+- Strategy timelines and lead changes (`bestiary.analysis.timeline`): each species' champion's
+  strategies in every generation, from the contests the run played, and who leads along the
+  CIAO diagonal, with what beat what.
+
+`analyze` computes them all, writes RUN/analysis/{ciao,master,dominance,panel,strategies}.png and
 analysis.json (every number, with the parameters), and draws again only when the numbers changed.
 """
 
@@ -43,6 +47,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+from bestiary.analysis import timeline
 from bestiary.analysis.referee import DRAW_MARGIN, Evaluates, ProgressCallback, Referee, thin
 from bestiary.contest import ContestConfig
 from bestiary.genome.io import example_names
@@ -53,7 +58,7 @@ from bestiary.viz.plot import SPECIES_NAMES
 
 CACHE_NAME = "analysis.db"
 FIGURES_DIR = "analysis"
-FIGURES = ("ciao", "master", "dominance", "panel")
+FIGURES = ("ciao", "master", "dominance", "panel", "strategies")
 FIGURE_STYLE = 1  # bump when the figures' drawing changes, so cached figures are drawn again
 Matrix = tuple[tuple[float, ...], ...]
 
@@ -111,11 +116,16 @@ class Analysis:
     dominance: tuple[Level, ...]
     panel: Panel
     played: int
+    timelines: tuple[tuple[timeline.Point, ...], ...] = ()  # per species of `species`, every generation
+    lead_changes: tuple[timeline.LeadChange, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready (without `played`, which depends on the cache, not on the run)."""
         return {"parameters": self.parameters, "ciao": asdict(self.ciao), "master": asdict(self.master),
-                "dominance": [asdict(lv) for lv in self.dominance], "panel": asdict(self.panel)}
+                "dominance": [asdict(lv) for lv in self.dominance], "panel": asdict(self.panel),
+                "strategies": [[asdict(p) for p in points] for points in self.timelines],
+                "strategy_summary": timeline.summary(self.timelines),
+                "lead_changes": [{**asdict(c), "says": c.sentence()} for c in self.lead_changes]}
 
 
 # --- champions ---
@@ -276,8 +286,10 @@ def analyze(run: Any, every: int = 1, species: tuple[int, int] = (0, 1), config:
     parameters = {"every": every, "species": list(species), "jitters": jitters, "generations": run.generations,
                   "contest": asdict(contest), "physics": PHYSICS_VERSION, "draw_margin": DRAW_MARGIN,
                   "panel": list(yardstick.names), "figure_style": FIGURE_STYLE}
+    timelines = tuple(timeline.timeline(run, s) for s in species)
     result = Analysis(parameters, matrix, master_from(matrix),
-                      dominance_levels(matrix.margin, matrix.generations, species), yardstick, played)
+                      dominance_levels(matrix.margin, matrix.generations, species), yardstick, played,
+                      timelines, timeline.lead_changes(matrix.margin, matrix.generations, timelines, species))
     if figures:
         write(result, Path(run.path) / FIGURES_DIR, name=Path(run.path).resolve().name)
     return result
@@ -318,6 +330,9 @@ def write(result: Analysis, directory: Path, name: str = "run") -> bool:
                 {f"species {SPECIES_NAMES[s]}": scores for s, scores in zip(result.panel.species, result.panel.scores)},
                 paths["panel"], title=f"{name}: champions against the reference panel of "
                 f"{len(result.panel.names)} examples", ylabel="mean fitness vs the panel")
+    draw.timeline({SPECIES_NAMES[t[0].species]: [(p.generation, p.strategies or (p.label,)) for p in t] for t in result.timelines if t},
+                  [(c.generation, SPECIES_NAMES[c.leader]) for c in result.lead_changes], paths["strategies"],
+                  title=f"{name}: what each species' champion did (strategies by generation)")
     partial = paths["json"].with_suffix(".json.partial")
     partial.write_text(text, encoding="utf-8")
     os.replace(partial, paths["json"])

@@ -1,4 +1,5 @@
-"""Figures of tournaments and analyses: fitness heatmaps, score curves and the dominance staircase.
+"""Figures of tournaments and analyses: fitness heatmaps, score curves, the dominance staircase and
+the strategy timeline.
 
 Drawn on Agg canvases directly (no pyplot), like `bestiary.viz.plot`: no global matplotlib
 state, no display needed. Each function writes one image and returns its path; the format is
@@ -101,4 +102,38 @@ def staircase(levels: Sequence[tuple[int, int, str]], last_generation: int, out:
     axes.xaxis.set_major_locator(MaxNLocator(integer=True))
     axes.yaxis.set_major_locator(MaxNLocator(integer=True))
     axes.grid(alpha=0.3)
+    return _save(figure, out)
+
+
+def timeline(series: Mapping[str, Sequence[tuple[int, Sequence[str]]]], leads: Sequence[tuple[int, str]],
+             out: str | Path, title: str) -> Path:
+    """Strategies by generation: one row per strategy, a mark for each generation in which a
+    species' champion showed it (species side by side within a row), and the lead changes as
+    vertical lines in the colour of the species that took the lead."""
+    names = list(dict.fromkeys(n for points in series.values() for _, labels in points for n in labels))
+    figure = _figure(9.0, 1.2 + 0.42 * max(1, len(names)))
+    axes = figure.subplots()
+    colours = {s: f"C{k}" for k, s in enumerate(series)}
+    offset = 0.32 / max(1, len(series) - 1) if len(series) > 1 else 0.0
+    last = 0
+    for k, (species, points) in enumerate(series.items()):
+        xs, ys = [], []
+        for g, labels in points:
+            last = max(last, g)
+            for n in labels:
+                xs.append(g)
+                ys.append(names.index(n) + (k - (len(series) - 1) / 2) * offset)
+        axes.plot(xs, ys, "s", markersize=3.5, color=colours[species], label=f"species {species}")
+    for g, species in leads:
+        axes.axvline(g, color=colours.get(species, "grey"), linewidth=0.8, alpha=0.5)
+    axes.set_yticks(range(len(names)), names)
+    axes.set_ylim(-0.6, max(0, len(names) - 1) + 0.6)
+    axes.set_xlim(-0.5, max(last, 1) + 0.5)
+    axes.invert_yaxis()
+    axes.set_xlabel("generation (vertical lines: the lead changes to that species)")
+    axes.set_title(title)
+    axes.xaxis.set_major_locator(MaxNLocator(integer=True))
+    axes.grid(alpha=0.3, axis="x")
+    if series:
+        axes.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize="small")
     return _save(figure, out)

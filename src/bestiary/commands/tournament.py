@@ -212,8 +212,9 @@ def analyze_command(
     evaluator: Annotated[Optional[EvaluatorKind], typer.Option(help=EVALUATOR_HELP, show_default="process")] = None,
     address: Annotated[Optional[str], typer.Option(help=ADDRESS_HELP, show_default="local")] = None,
 ) -> None:
-    """CIAO matrix, master tournament, dominance tournament and reference panel of a run, drawn
-    into RUN/analysis/ (the contests are kept in RUN/analysis.db: a second call plays nothing)."""
+    """CIAO matrix, master tournament, dominance tournament, reference panel and strategy timelines
+    (with the lead changes, what beat what) of a run, drawn into RUN/analysis/ (the contests are
+    kept in RUN/analysis.db: a second call plays nothing)."""
     from bestiary.analysis.arms import CACHE_NAME, FIGURES_DIR, analyze, write
     from bestiary.analysis.referee import MAX_JITTERS
     from bestiary.evolution.run import open_run
@@ -241,7 +242,7 @@ def analyze_command(
         drawn = write(result, run / FIGURES_DIR, name=run.resolve().name)
     _print_analysis(result)
     done = "wrote" if drawn else "up to date:"
-    note(f"{done} {run / FIGURES_DIR}/ (ciao, master, dominance, panel .png; analysis.json); "
+    note(f"{done} {run / FIGURES_DIR}/ (ciao, master, dominance, panel, strategies .png; analysis.json); "
          f"{result.played} contests played, the rest from {run / CACHE_NAME}")
 
 
@@ -253,13 +254,22 @@ def _print_analysis(result: Any) -> None:
     table = Table(title="champions by generation")
     for column in ("gen", f"{a} master", f"{b} master", f"{a} panel", f"{b} panel"):
         table.add_column(column, justify="right")
+    for column in (f"{a} did", f"{b} did"):
+        table.add_column(column, justify="left")
     panel = dict(zip(result.panel.species, result.panel.scores))
+    did = [{p.generation: p.label for p in points} for points in result.timelines] or [{}, {}]
     for k, g in enumerate(result.ciao.generations):
         table.add_row(str(g), f"{result.master.scores[0][k]:.3f}", f"{result.master.scores[1][k]:.3f}",
-                      f"{panel[result.ciao.species[0]][k]:.3f}", f"{panel[result.ciao.species[1]][k]:.3f}")
+                      f"{panel[result.ciao.species[0]][k]:.3f}", f"{panel[result.ciao.species[1]][k]:.3f}",
+                      did[0].get(g, "-"), did[1].get(g, "-"))
     out.print(table)
     out.print(Text("master: mean fitness against every champion of the other species; panel: mean fitness "
-                   "against the example creatures (" + ", ".join(result.panel.names) + ")"), style="dim")
+                   "against the example creatures (" + ", ".join(result.panel.names) + "); did: the "
+                   "champion's strategies in the run's contests (bestiary.analysis.strategy)"), style="dim")
+    if result.lead_changes:
+        out.print(Text("lead changes (the champions of a generation, one against the other):", style="bold"))
+        for change in result.lead_changes:
+            out.print(Text("  " + change.sentence()))
     levels = Table(title="dominance tournament")
     for column in ("level", "species", "generation"):
         levels.add_column(column, justify="right")
