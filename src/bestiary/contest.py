@@ -332,15 +332,20 @@ class World:
                      budget, stop=REST)  # fmt: skip
         return _reasons(phase, len(self.creatures))
 
-    def place(self, placement_seed: int | None = None) -> None:
+    def place(self, placement_seed: int | None = None, target_shift: float = 0.0) -> None:
         """Put each relaxed creature at its start as the task says (`Task.place`; the cube:
         wedged into its starting zone), at rest; time restarts at 0 and each centre of mass
         is recorded (`start_com`).
 
-        With a seed, each start is turned and shifted sideways a little (scene.jitter)."""
+        With a seed, each start is turned and shifted sideways a little (scene.jitter); with a
+        `target_shift`, the target (a free body: `Task.movable_target`) starts that many metres
+        along world y from where the task put it."""
         m, d = self.model, self.data
         mujoco.mj_forward(m, d)
         self.task.place(self, placement_seed)
+        if target_shift:
+            joint = m.body_jntadr[self.target_body]
+            d.qpos[m.jnt_qposadr[joint] + 1] += target_shift
         d.qvel[:] = 0.0
         d.ctrl[:] = 0.0
         d.time = 0.0
@@ -445,7 +450,7 @@ def _enter(ready: Sequence[Prepared], config: ContestConfig, budget: _Budget, re
     world = World.of(tuple(cast(Phenotype, r.phenotype) for r in ready), config, visual)  # all entered: developed
     for c, r in zip(world.creatures, ready):
         world.data.qpos[c.qpos] = r.qpos
-    world.place(config.placement_seed)
+    world.place(config.placement_seed, config.target_shift)
     return world, None
 
 

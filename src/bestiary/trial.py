@@ -38,12 +38,18 @@ class ContestConfig:
     max_cost: int | None = bounded(None, 0, None, integer=True, optional=True)  # None: unlimited
     # None: the paper's exact start; else a seeded jitter of it
     placement_seed: int | None = bounded(None, 0, None, integer=True, optional=True)
+    # m: the target's start moved sideways (world y, across the line between the starting zones)
+    # after the creatures are placed; 0 is the paper's place (tasks with a movable target: the cube)
+    target_shift: float = bounded(0.0, -3.0, 3.0)
     guard: GuardConfig = GuardConfig()  # the guards' thresholds (world.guards)
     task: str = tasks.DEFAULT  # what the trial asks (bestiary.tasks.NAMES)
 
     def __post_init__(self) -> None:
         task = tasks.problem(self.task)
         extra = checks.nested("guard", self.guard, GuardConfig) + ([("task", task)] if task else [])
+        if not task and self.target_shift != 0 and not tasks.get(self.task).movable_target:
+            extra.append(("target_shift", f"{self.target_shift!r}: the {self.task} task's target cannot be moved; "
+                                          "only 0 is allowed"))  # fmt: skip
         if _positive(self.timestep) and _positive(self.control_timestep) and not _whole(self.control_timestep / self.timestep):
             extra.append(("timestep", f"{self.timestep!r} does not divide control_timestep {self.control_timestep!r} "
                                       "into a whole number of physics steps"))  # fmt: skip

@@ -41,6 +41,10 @@ def test_analyze_draws_five_figures_and_a_second_call_plays_nothing(tiny_run: Pa
     assert "A did" in first.stdout and "B did" in first.stdout
     for change in data["lead_changes"]:
         assert change["says"] in output(first)
+    tested = [(a["generation"], a["species"]) for a in data["adaptivity"]]
+    assert sorted(tested) == [(g, s) for g in (0, 1, 2) for s in (0, 1)]
+    assert all(a["home"] == 4 and a["moved"] == 8 for a in data["adaptivity"])  # 2 opponents, 2 sides, 2 shifts
+    assert "adaptive champions" in first.stdout
     assert data["ciao"]["generations"] == [0, 1, 2] and len(data["ciao"]["fitness"]) == 3
     assert data["dominance"][0]["level"] == 1 and data["dominance"][0]["generation"] == 0
     assert "dominance tournament" in first.stdout and "champions by generation" in first.stdout

@@ -33,6 +33,8 @@ start) whose cache is RUN/analysis.db, so repeating an analysis plays nothing.
 - Strategy timelines and lead changes (`bestiary.analysis.timeline`): each species' champion's
   strategies in every generation, from the contests the run played, and who leads along the
   CIAO diagonal, with what beat what.
+- Adaptivity (`bestiary.analysis.adaptive`): each champion replayed with the cube moved to either
+  side and against other opponents; adaptive when it still reaches the cube.
 
 `analyze` computes them all, writes RUN/analysis/{ciao,master,dominance,panel,strategies}.png and
 analysis.json (every number, with the parameters), and draws again only when the numbers changed.
@@ -47,7 +49,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from bestiary.analysis import timeline
+from bestiary.analysis import adaptive, timeline
 from bestiary.analysis.referee import DRAW_MARGIN, Evaluates, ProgressCallback, Referee, thin
 from bestiary.contest import ContestConfig
 from bestiary.genome.io import example_names
@@ -118,6 +120,7 @@ class Analysis:
     played: int
     timelines: tuple[tuple[timeline.Point, ...], ...] = ()  # per species of `species`, every generation
     lead_changes: tuple[timeline.LeadChange, ...] = ()
+    adaptivity: tuple[adaptive.Adaptivity, ...] = ()  # each champion of `ciao.generations`, both species
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready (without `played`, which depends on the cache, not on the run)."""
@@ -125,7 +128,8 @@ class Analysis:
                 "dominance": [asdict(lv) for lv in self.dominance], "panel": asdict(self.panel),
                 "strategies": [[asdict(p) for p in points] for points in self.timelines],
                 "strategy_summary": timeline.summary(self.timelines),
-                "lead_changes": [{**asdict(c), "says": c.sentence()} for c in self.lead_changes]}
+                "lead_changes": [{**asdict(c), "says": c.sentence()} for c in self.lead_changes],
+                "adaptivity": [{**asdict(a), "adaptive": a.adaptive} for a in self.adaptivity]}
 
 
 # --- champions ---
@@ -283,13 +287,17 @@ def analyze(run: Any, every: int = 1, species: tuple[int, int] = (0, 1), config:
         matrix = ciao(run, every, species, referee, progress)
         yardstick = panel(run, every, species, referee, progress)
         played = referee.played
+        tested, more = adaptive.adaptivity(
+            [(g, s, run.best(g, s), run.best(g, species[1 - k])) for g in matrix.generations for k, s in enumerate(species)],
+            contest, Path(run.path) / CACHE_NAME, referee.evaluator, progress=progress)
+        played += more
     parameters = {"every": every, "species": list(species), "jitters": jitters, "generations": run.generations,
                   "contest": asdict(contest), "physics": PHYSICS_VERSION, "draw_margin": DRAW_MARGIN,
                   "panel": list(yardstick.names), "figure_style": FIGURE_STYLE}
     timelines = tuple(timeline.timeline(run, s) for s in species)
     result = Analysis(parameters, matrix, master_from(matrix),
                       dominance_levels(matrix.margin, matrix.generations, species), yardstick, played,
-                      timelines, timeline.lead_changes(matrix.margin, matrix.generations, timelines, species))
+                      timelines, timeline.lead_changes(matrix.margin, matrix.generations, timelines, species), tested)
     if figures:
         write(result, Path(run.path) / FIGURES_DIR, name=Path(run.path).resolve().name)
     return result

@@ -66,8 +66,14 @@ def config_key(config: ContestConfig) -> str:
     return _digest(_config_record(config))
 
 
+# Fields added to ContestConfig after caches were first written, left out of the key at these
+# defaults, so a cache keeps its keys across the addition.
+_ADDED_LATER = {"target_shift": 0.0}
+
+
 def _config_record(config: ContestConfig) -> dict[str, Any]:
-    return {"physics": PHYSICS_VERSION, "config": asdict(config)}
+    fields = {k: v for k, v in asdict(config).items() if not (k in _ADDED_LATER and v == _ADDED_LATER[k])}
+    return {"physics": PHYSICS_VERSION, "config": fields}
 
 
 def _digest(data: Any) -> str:
@@ -248,6 +254,14 @@ class Referee:
         results = [outcome(m, t, self.margin) for m, t in zip(mine, theirs)]
         n = len(results)
         return Record(n, results.count(1), results.count(0), results.count(-1), sum(mine) / n, sum(theirs) / n)
+
+    def results(self, a: Genome, b: Genome) -> list[ContestResult]:
+        """The pair's stored contests in `contests()` order (a first, then b first, per start);
+        every one must have been played."""
+        found = [self.store.result(ka, kb, c) for _, ka, kb, c in self.contests(a, b)]
+        if any(r is None for r in found):
+            raise RuntimeError("results() of a pair whose contests were not all played")
+        return [r for r in found if r is not None]
 
     def _key(self, genome: Genome) -> str:
         """genome_key, remembered per genome object (a champion meets many opponents)."""

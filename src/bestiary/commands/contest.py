@@ -16,7 +16,7 @@ from bestiary.commands import common
 from bestiary.commands.genome import GenomePath, load_or_exit
 from bestiary.tasks import DEFAULT, NAMES
 
-_OPTIONS = {"seconds": "--seconds", "placement_seed": "--seed", "task": "--task"}  # ContestConfig fields set by options
+_OPTIONS = {"seconds": "--seconds", "placement_seed": "--seed", "task": "--task", "target_shift": "--cube-shift"}  # ContestConfig fields set by options
 
 
 TaskName = Enum("TaskName", {name: name for name in NAMES}, type=str)  # type: ignore[misc]
@@ -40,6 +40,9 @@ def contest_command(
     seconds: Annotated[float, typer.Option(help="Simulated contest time, seconds.")] = 8.0,
     seed: Annotated[Optional[int], typer.Option(help="Turn and shift each start a little, seeded, to test "
                                                 "a strategy's robustness.", show_default="the exact start")] = None,
+    cube_shift: Annotated[float, typer.Option(help="Start the cube this many metres to one side (across the "
+                                              "line between the starting zones), to see whether a creature "
+                                              "still finds it.")] = 0.0,
     video: Annotated[Optional[Path], typer.Option(help="Render the contest to this .mp4 (30 frames per "
                                                   "second) or .gif (15), headless.", show_default=False)] = None,
     size: Annotated[str, typer.Option(help="With --video: its WIDTHxHEIGHT in pixels (even numbers).")] = "640x480",
@@ -64,7 +67,7 @@ def contest_command(
         raise typer.BadParameter("the opponent's genome file is missing (or give --solo for one creature alone)",
                                  param_hint="B")
     try:
-        config = ContestConfig(seconds=seconds, placement_seed=seed, task=task.value)
+        config = ContestConfig(seconds=seconds, placement_seed=seed, task=task.value, target_shift=cube_shift)
     except Invalid as e:
         raise common.usage("; ".join(f"{_OPTIONS.get(name, name)}: {message}" for name, message in e.problems)) from None
     try:

@@ -247,6 +247,7 @@ def analyze_command(
 
 
 def _print_analysis(result: Any) -> None:
+    from bestiary.analysis.adaptive import SHIFTS
     from bestiary.viz.plot import SPECIES_NAMES
 
     a, b = (SPECIES_NAMES[s] for s in result.ciao.species)
@@ -270,6 +271,10 @@ def _print_analysis(result: Any) -> None:
         out.print(Text("lead changes (the champions of a generation, one against the other):", style="bold"))
         for change in result.lead_changes:
             out.print(Text("  " + change.sentence()))
+    found = [a for a in result.adaptivity if a.adaptive]
+    out.print(Text(f"adaptive champions (still reach the cube moved {max(SHIFTS):g} m to either side): "
+                   + (", ".join(f"{SPECIES_NAMES[a.species]} gen {a.generation} ({a.reached_moved} of {a.moved})"
+                                for a in found) or "none") + f" of {len(result.adaptivity)} tested"))
     levels = Table(title="dominance tournament")
     for column in ("level", "species", "generation"):
         levels.add_column(column, justify="right")

@@ -101,6 +101,7 @@ class Task(ABC):
     fitness_label: ClassVar[str]  # what the fitness is, for plots: "relative fitness", ...
     relative: ClassVar[bool] = False  # fitness relative to an opponent: in [0, 2], a tie at 1
     tracks: ClassVar[int] = 0  # world.track's flags: what the loop follows each step for the task
+    movable_target: ClassVar[bool] = False  # its target is free and may start elsewhere (ContestConfig.target_shift)
 
     @abstractmethod
     def place(self, world: World, placement_seed: int | None) -> None:

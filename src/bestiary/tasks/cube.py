@@ -155,6 +155,7 @@ class Cube(Task):
     fitness_label = "relative fitness"
     relative = True
     tracks = track.DESCRIBE  # the behaviour descriptors (bestiary.trial.Behaviour)
+    movable_target = True  # the cube moved sideways for the adaptivity test (bestiary.analysis.adaptive)
 
     def build(self, spec: mujoco.MjSpec) -> None:
         add_cube(spec)
