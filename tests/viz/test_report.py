@@ -62,10 +62,15 @@ def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     assert result.exit_code == 0, output(result)
     # what `bestiary analyze` leaves (figures and numbers), drawn here to keep the test short
     (out / "analysis").mkdir()
-    for k, name in enumerate(("ciao", "master", "dominance", "panel")):
+    for k, name in enumerate(("ciao", "master", "dominance", "panel", "strategies")):
         Image.new("RGB", (60, 40), (40 * k, 90, 160)).save(out / "analysis" / f"{name}.png")
     (out / "analysis" / "analysis.json").write_text(json.dumps({"dominance": [
-        {"level": 1, "species": 0, "generation": 0}, {"level": 2, "species": 1, "generation": 2}]}))
+        {"level": 1, "species": 0, "generation": 0}, {"level": 2, "species": 1, "generation": 2}],
+        "lead_changes": [{"says": "A's reach beats B's cover from generation 0"},
+                         {"says": "B's push the opponent beats A's reach from generation 2 (a new strategy)"}],
+        "adaptivity": [{"generation": 2, "species": 1, "home": 4, "reached_home": 4, "moved": 8, "reached_moved": 7,
+                        "adaptive": True}, {"generation": 2, "species": 0, "home": 4, "reached_home": 0, "moved": 8,
+                                            "reached_moved": 0, "adaptive": False}]}))
     return out
 
 
@@ -134,6 +139,9 @@ def test_every_linked_file_exists_and_nothing_is_fetched_from_elsewhere(made: Pa
     assert links.links, "the page links nothing"
     for link in links.links:
         assert not re.match(r"[a-z]+:", link), f"{link}: the page must work from disk, offline"
+        if link.startswith("#"):  # a place on the page itself
+            assert f'id="{link[1:]}"' in text, f"{link} is linked but not on the page"
+            continue
         assert (made / link).is_file(), f"{link} is linked but missing"
     for asset in report.ASSETS:  # the package's own files, copied
         assert f"web/{asset}" in links.links
@@ -160,8 +168,32 @@ def test_the_figures_and_the_analyses_are_there(made: Path) -> None:
         assert Image.open(made / "figures" / f"{name}.png").size[0] > 400
     text, links = _page(made)
     assert [link for link in links.links if link.startswith("analysis/")] == [
-        f"analysis/{n}.png" for n in ("ciao", "master", "dominance", "panel")]
+        f"analysis/{n}.png" for n in ("ciao", "master", "dominance", "panel", "strategies")]
     assert "Dominance tournament" in text and "<td>2</td><td>B</td><td>2</td>" in text
+    assert "<li>A&#x27;s reach beats B&#x27;s cover from generation 0</li>" in text
+    assert "B&#x27;s push the opponent beats A&#x27;s reach from generation 2 (a new strategy)" in text
+    assert "B of generation 2 (7 of 8 contests with the cube moved), of 2 tested." in text
+
+
+def test_the_gallery_shows_the_first_champion_of_each_strategy_with_its_still(made: Path) -> None:
+    from bestiary.analysis.strategy import strategies
+    from bestiary.trial import Behaviour
+
+    shown = json.loads((made / "report.json").read_text())["champions"]
+    expected: dict[str, str] = {}
+    for c in sorted((c["champion"] for c in shown.values()), key=lambda c: c["generation"]):
+        for k, b in enumerate(c["result"]["behaviour"]):
+            d = c["result"]["distance"][k]
+            label = " + ".join(strategies(Behaviour(**b), d)) or "no named strategy"
+            expected.setdefault(label, f'{"AB"[c["species"][k]]} of generation {c["generation"]}')
+    text, links = _page(made)
+    gallery = text.split('<section id="gallery">', 1)[1].split("</section>", 1)[0]
+    assert expected and gallery.count('<figure class="strategy">') == len(expected)
+    for label, who in expected.items():
+        assert f"<b>{html.escape(label, quote=True)}</b>" in gallery and who in gallery
+    assert gallery.count('<img src="videos/gen-') == len(expected)  # each with its contest's still
+    sides = sum(len(c["champion"]["result"]["behaviour"]) for c in shown.values())
+    assert text.count('<p class="did">') == sides  # each card says what each side did
 
 
 def test_each_champions_contest_has_a_video_a_poster_a_replay_and_diagrams(made: Path, tiny_run: Path) -> None:

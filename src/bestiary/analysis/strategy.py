@@ -55,3 +55,21 @@ def strategies(behaviour: Behaviour, distance: float) -> tuple[str, ...]:
     the cube" when it did none)."""
     names = tuple(r.name for r in RULES if r.test(behaviour, distance))
     return names or (("never touched the cube",) if behaviour.first_touch is None else ())
+
+
+def caption(behaviour: Behaviour, distance: float) -> str:
+    """One line on what a creature did, from its descriptors (a gallery's caption): when it
+    touched the cube, how it moved, what it did to the cube and the opponent, where it ended."""
+    b = behaviour
+    parts = ["never touched the cube" if b.first_touch is None else
+             f"touched the cube at {b.first_touch:.1f} s" + (" while falling" if b.falling_at_touch else "")]
+    parts.append(f"travelled {b.travel:.2f} m" + (f", dropping {b.fall:.2f} m" if b.fall >= 0.1 else ""))
+    if b.cube_moved >= 0.1:
+        parts.append(f"the cube moved {b.cube_moved:.2f} m")
+    if b.opponent_contact >= 0.5:
+        parts.append(f"touched the opponent {b.opponent_contact:.1f} s, which moved {b.opponent_pushed:.2f} m meanwhile")
+    if b.cover >= 0.1:
+        parts.append(f"held the cube alone {b.cover:.0%} of the contest")
+    if distance < float("inf"):
+        parts.append(f"ended {distance:.2f} m from the cube")
+    return "; ".join(parts)

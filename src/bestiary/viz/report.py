@@ -12,13 +12,17 @@ What the page shows, all read from run.db through the public API (`bestiary.evol
   creature over the generations (from the individuals table, genomes developed);
 - the champions of every K-th generation (and always the last): the contest of the first two
   species' champions (one creature alone for a task of one, or a run of one species), as an
-  mp4 video with a poster image (`viz.render`), each champion's fitness and score, and its
-  genome drawn as a diagram (`viz.diagram`);
+  mp4 video with a poster image (`viz.render`), each champion's fitness and score, what each
+  side did (its strategies: `analysis.strategy`), and its genome drawn as a diagram (`viz.diagram`);
+- a gallery in the manner of the paper's Figure 9: the first shown champion of each distinct
+  strategy, the still of its contest's end and a line made from its descriptors;
 - a 3D replay of any of those contests in the page itself, drawn by three.js shipped in the
   package (`web/`; a classic script: Chromium refuses ES modules from file://). Each contest's
   boxes and per-frame poses are a script `replays/<key>.js` assigning into the global
   `BESTIARY_REPLAYS` (a page from disk cannot `fetch` local files), loaded when picked;
-- the arms-race analyses (`bestiary analyze`) when RUN/analysis/ holds them.
+- the arms-race analyses (`bestiary analyze`) when RUN/analysis/ holds them: their figures (the
+  strategy timeline among them), the dominance levels, the lead changes in words and the
+  adaptive champions.
 
 Champions are rendered once: `report.json` in the folder remembers each shown contest by its
 genomes and contest settings, so a report rewritten as a run goes on (`refresh`, `bestiary
@@ -35,6 +39,7 @@ import os
 import shutil
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import suppress
 from dataclasses import dataclass, replace
 from datetime import UTC, datetime
 from functools import partial
@@ -463,7 +468,8 @@ def _manifest(out: Path) -> dict[str, Any]:
 
 def _copy_analyses(run: Path, out: Path) -> dict[str, Any]:
     """The analyses' figures (RUN/analysis/*.png) copied into DIR/analysis/, with the dominance
-    levels from analysis.json: {"figures": [names], "levels": [...]} (empty without analyses)."""
+    levels, the lead changes in words and the adaptive champions from analysis.json: {"figures":
+    [names], "levels": [...], "leads": [...], "adaptive": [...], "tested": n} (empty without analyses)."""
     from bestiary.analysis.arms import FIGURES, FIGURES_DIR, figure_paths
 
     paths = figure_paths(run / FIGURES_DIR)
@@ -473,13 +479,14 @@ def _copy_analyses(run: Path, out: Path) -> dict[str, Any]:
     (out / "analysis").mkdir(exist_ok=True)
     for f in found:
         shutil.copyfile(paths[f], out / "analysis" / f"{f}.png")
-    levels: list[Any] = []
-    try:
+    data: dict[str, Any] = {}
+    with suppress(OSError, ValueError):
         data = json.loads(paths["json"].read_text(encoding="utf-8"))
-        levels = list(data.get("dominance", []))
-    except (OSError, ValueError, AttributeError):
-        pass
-    return {"figures": found, "levels": levels}
+    data = data if isinstance(data, dict) else {}
+    return {"figures": found, "levels": list(data.get("dominance", [])),
+            "leads": [c.get("says", "") for c in data.get("lead_changes", []) if isinstance(c, dict)],
+            "adaptive": [a for a in data.get("adaptivity", []) if isinstance(a, dict) and a.get("adaptive")],
+            "tested": len(data.get("adaptivity", []))}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -487,7 +494,8 @@ def _copy_analyses(run: Path, out: Path) -> dict[str, Any]:
 
 _ANALYSIS_TITLES = {"ciao": "CIAO: champion against ancestral champions",
                     "master": "Master tournament", "dominance": "Dominance tournament",
-                    "panel": "Against the reference panel"}
+                    "panel": "Against the reference panel",
+                    "strategies": "What each species' champion did, by generation (the lead changes as lines)"}
 
 
 def _e(value: object) -> str:
@@ -529,6 +537,7 @@ def _page(run: Any, metrics: Sequence[Mapping[str, Any]], task: Any, champions: 
         f'generation {c.generation}: {_e(" vs ".join(f"{SPECIES_NAMES[s]}" for s in c.species))}</option>'
         for k, c in enumerate(champions) if c.replay)
     cards = "\n".join(_card(c, task, unit) for c in reversed(champions))
+    gallery = _gallery(champions)
     analysis_html = ""
     if analyses:
         figures = "\n".join(f'<figure><img src="analysis/{f}.png" alt="{_e(_ANALYSIS_TITLES[f])}" loading="lazy">'
@@ -539,9 +548,16 @@ def _page(run: Any, metrics: Sequence[Mapping[str, Any]], task: Any, champions: 
         level_table = ('<h3>Dominance levels</h3><table class="small levels"><thead><tr><th>level</th>'
                        f"<th>species</th><th>generation</th></tr></thead><tbody>{levels}</tbody></table>"
                        if levels else "")
+        leads = "".join(f"<li>{_e(says)}</li>" for says in analyses.get("leads", []) if says)
+        lead_list = f'<h3>Lead changes: what beat what</h3><ol class="leads">{leads}</ol>' if leads else ""
+        found = ", ".join(f"{SPECIES_NAMES[a.get('species', 0)]} of generation {a.get('generation')} "
+                          f"({a.get('reached_moved')} of {a.get('moved')} contests with the cube moved)"
+                          for a in analyses.get("adaptive", []))
+        adaptive = (f'<p class="adaptive">Adaptive champions (still reach the cube moved to either side): '
+                    f'{_e(found or "none")}, of {analyses.get("tested", 0)} tested.</p>' if analyses.get("tested") else "")
         analysis_html = (f'<section id="analyses"><h2>Arms race</h2><p class="dim">From <code>bestiary analyze</code>'
                          f"(figures copied from the run's analysis folder).</p><div class=\"figures\">{figures}</div>"
-                         f"{level_table}</section>")
+                         f"{level_table}{lead_list}{adaptive}</section>")
     return f"""<!doctype html>
 <html lang="en">
 <head>
@@ -601,6 +617,7 @@ contest's score, and their genomes.</p>
 {cards}
 </div>
 </section>
+{gallery}
 {analysis_html}
 <section id="status">
 <h2>Generations</h2>
@@ -626,8 +643,43 @@ def _every(k: int) -> str:
     return f"Every {k}{suffix} generation"
 
 
+def _did(c: Champion) -> list[tuple[str, str]]:
+    """Each side's (strategies, caption) in a champion's shown contest (none without behaviour)."""
+    from bestiary.analysis.strategy import caption, strategies
+    from bestiary.analysis.timeline import NONE
+    from bestiary.trial import Behaviour
+
+    out = []
+    for b, d in zip(c.result.get("behaviour") or (), c.result["distance"]):
+        described, distance = Behaviour(**b), math.inf if d is None else float(d)
+        out.append((" + ".join(strategies(described, distance)) or NONE, caption(described, distance)))
+    return out
+
+
+def _gallery(champions: Sequence[Champion]) -> str:
+    """In the manner of the paper's Figure 9: the first shown champion of each distinct strategy,
+    a still of its contest's end (with videos) and a line on what it did."""
+    seen: dict[str, tuple[Champion, int, str]] = {}
+    for c in champions:
+        for k, (label, line) in enumerate(_did(c)):
+            seen.setdefault(label, (c, k, line))
+    if not seen:
+        return ""
+    items = []
+    for label, (c, k, line) in seen.items():
+        still = (f'<img src="{_e(c.poster)}" alt="the end of generation {c.generation}\'s contest" loading="lazy">'
+                 if c.poster else "")
+        items.append(f'<figure class="strategy">{still}<figcaption><b>{_e(label)}</b>: '
+                     f'<span class="swatch s{k}"></span>{SPECIES_NAMES[c.species[k]]} of generation {c.generation} '
+                     f'<a href="#card-{_e(c.key)}">(card)</a>. {_e(line)}.</figcaption></figure>')
+    return (f'<section id="gallery"><h2>What evolved</h2><p class="dim">The first shown champion of each '
+            f"strategy (named by bestiary.analysis.strategy's rules from its contest here), as in the paper's "
+            f'Figure 9; the still is the contest\'s last frame.</p><div class="figures">{"".join(items)}</div></section>')
+
+
 def _card(c: Champion, task: Any, unit: str) -> str:
     result = c.result
+    did = _did(c)
     rows = []
     for k, (s, fit) in enumerate(zip(c.species, c.fitness)):
         rows.append(f'<tr><td><span class="swatch s{k}"></span>{SPECIES_NAMES[s]}</td><td>{fit:.3f}</td>'
@@ -645,5 +697,6 @@ def _card(c: Champion, task: Any, unit: str) -> str:
 <table class="small"><thead><tr><th>species</th><th>fitness in the run</th><th>fitness here</th>
 <th>{_e(task.score_kind.title)} here</th><th></th></tr></thead><tbody>{"".join(rows)}</tbody></table>
 <p class="dim">ended: {_e(result["ended"])}, after {result["sim_time"]:.2f} s</p>
+{"".join(f'<p class="did"><span class="swatch s{k}"></span>{SPECIES_NAMES[c.species[k]]}: {_e(label)}</p>' for k, (label, _) in enumerate(did))}
 <details><summary>genomes</summary>{diagrams}</details>
 </article>"""
