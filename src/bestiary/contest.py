@@ -614,7 +614,7 @@ def _behaviour(world: World, steps: int, config: ContestConfig) -> tuple[Behavio
     """Each creature's Behaviour at the end of a trial (after mj_forward), from what the loop
     described as it ran (world.track.DESCRIBE) and the final state."""
     d = world.data
-    accounts = world.ticker.described()
+    accounts, body = world.ticker.described(), world.ticker.described_body()
     dt = config.timestep
     cube = world.target_body
     centre = d.xpos[cube]
@@ -622,6 +622,7 @@ def _behaviour(world: World, steps: int, config: ContestConfig) -> tuple[Behavio
     out = []
     for k, c in enumerate(world.creatures):
         first, falling, zmin, opp, push, cover = accounts[k]
+        impulse, grounded, roll, net_x, net_y = body[k]
         com = d.subtree_com[c.root]
         toward = centre[:2] - com[:2]
         norm = float(np.hypot(*toward))
@@ -633,7 +634,9 @@ def _behaviour(world: World, steps: int, config: ContestConfig) -> tuple[Behavio
             fall=max(0.0, float(world.start_com[k][2] - zmin)),
             travel=float(np.hypot(*(com[:2] - world.start_com[k][:2]))),
             reach=reach, cube_moved=cube_moved, opponent_contact=float(opp * dt), opponent_pushed=float(push),
-            cover=float(cover / steps) if steps else 0.0))
+            cover=float(cover / steps) if steps else 0.0, opponent_impulse=float(impulse),
+            ground_share=float(grounded / steps) if steps else 0.0, roll=float(roll),
+            roll_net=float(np.hypot(net_x, net_y))))
     return tuple(out)
 
 

@@ -48,8 +48,10 @@ Schema (version 5):
         hall-of-fame contest the earlier generation whose champion (species_b, index_b) side b is
         (a written row may leave it out); behaviour_a/behaviour_b: what each side did, as JSON
         (`bestiary.trial.Behaviour`'s fields: first_touch, falling_at_touch, fall, travel, reach,
-        cube_moved, opponent_contact, opponent_pushed, cover), NULL when not measured (a task
-        other than the cube, an unscored contest, a run written before version 5)
+        cube_moved, opponent_contact, opponent_pushed, cover, and since they were measured
+        opponent_impulse, ground_share, roll, roll_net: an older row lacks them, and
+        `Behaviour(**json)` reads them as None), NULL when not measured (a task other than the
+        cube, an unscored contest, a run written before version 5)
 
 Version 4 is version 5 without `behaviour_a` and `behaviour_b`. Version 3 is version 4 without
 `generation_b` (it held no hall-of-fame contests). Version 2 is

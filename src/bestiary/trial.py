@@ -106,6 +106,18 @@ class Behaviour:
     for both creatures); opponent_contact: s it touched the opponent; opponent_pushed: the
     opponent's horizontal travel while they touched, m; cover: the share of the contest it
     touched the cube while the opponent did not.
+
+    How its body moved and met the others (None in a record from before they were measured:
+    run.db rows written before them lack them): opponent_impulse: the impulse exchanged with the
+    opponent, N s, the normal forces of the contacts between its parts and the opponent's summed
+    over the contest's steps times the timestep (the same for both creatures; 0 in a solo);
+    ground_share: the share of the contest's steps its root part (its first) touched the ground;
+    roll: how far its root part turned about horizontal axes, rad, the angles of its steps'
+    turns summed (the angle the world's vertical turned in the root's frame: turning about the
+    vertical adds nothing, and rocking back and forth adds both ways, so a rocking gait sums to
+    tens of radians without ever turning over); roll_net: the length of the sum of those turns as
+    vectors (angle times axis, in the world), rad: how far it turned over, rocking cancelled
+    (rolling on in one direction it is roll; a whole turn over is 2 pi).
     """
 
     first_touch: float | None
@@ -117,6 +129,10 @@ class Behaviour:
     opponent_contact: float
     opponent_pushed: float
     cover: float
+    opponent_impulse: float | None = None
+    ground_share: float | None = None
+    roll: float | None = None
+    roll_net: float | None = None
 
 
 @dataclass(frozen=True)

@@ -53,13 +53,13 @@ def test_the_coverer_covers_and_its_opponent_does_not(seen):
 
 def test_the_crawler_crawls_to_the_cube_and_its_opponent_never_touches_it(seen):
     idle, crawler = seen["crawler"]
-    assert crawler == ("crawl, roll or walk",)
+    assert crawler == ("crawl",)  # its root on the ground 19 % of the contest, turned 3.7 rad net: no roll
     assert idle == ("never touched the cube",)
 
 
 def test_falling_forward_is_told_from_crawling(seen):
     assert "fall forward" in seen["cover"][1] and "fall forward" in seen["push"][0]
-    assert "fall forward" not in seen["crawler"][1] and "crawl, roll or walk" not in seen["cover"][1]
+    assert "fall forward" not in seen["crawler"][1] and not {"crawl", "roll", "walk"} & set(seen["cover"][1])
 
 
 def test_the_reacher_reaches_and_its_opponent_who_travels_to_the_cube_does_not(seen, replayed):

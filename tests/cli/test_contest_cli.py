@@ -181,9 +181,16 @@ def test_a_contest_prints_what_each_creature_did():
 
     result = runner.invoke(app, ["contest", "example:legs_many", "example:tree"])
     assert result.exit_code == 0
-    expected = C.contest(io.load("example:legs_many"), io.load("example:tree"), C.ContestConfig()).behaviour
+    played = C.contest(io.load("example:legs_many"), io.load("example:tree"), C.ContestConfig())
+    expected = played.behaviour
     rows = [line for line in result.output.splitlines() if line.startswith("│    a ") or line.startswith("│    b ")]
     assert len(rows) == 2
     first_a = rows[0].split("│")[2].strip()
     assert first_a == f"{expected[0].first_touch:.2f}" and rows[1].split("│")[2].strip() == "-"
     assert rows[0].split("│")[-2].strip() == f"{expected[0].cover:.0%}"
+    from bestiary.analysis.strategy import strategies
+
+    said = " ".join(result.output.split())
+    for k, side in enumerate("ab"):
+        named = " + ".join(strategies(expected[k], played.distance[k])) or "no named strategy"
+        assert f"{side} did: {named}" in said

@@ -132,17 +132,29 @@ def _print_result(result, paths: list[Path]) -> None:
 
 
 def _behaviour_table(result, paths: list[Path]) -> Table:
-    """What each creature did (bestiary.trial.Behaviour), a row a side."""
+    """What each creature did (bestiary.trial.Behaviour), a row a side, and its strategies in the
+    caption (bestiary.analysis.strategy)."""
+    from bestiary.analysis.strategy import strategies
+
     table = Table(title="behaviour")
     columns = ("first touch (s)", "falling then", "fall (m)", "travel (m)", "reach (m)", "cube moved (m)",
-               "touching opponent (s)", "opponent pushed (m)", "cover")
+               "touching opponent (s)", "opponent pushed (m)", "impulse with it (N s)", "root down",
+               "rolled over (rad)", "cover")
     for column in ("side", *columns):
         table.add_column(column, justify="right")
+
+    def cell(x: float | None, form: str) -> str:
+        return "-" if x is None else format(x, form)
+
     for k, b in enumerate(result.behaviour):
-        table.add_row("ab"[k], "-" if b.first_touch is None else f"{b.first_touch:.2f}",
+        table.add_row("ab"[k], cell(b.first_touch, ".2f"),
                       "-" if b.falling_at_touch is None else ("yes" if b.falling_at_touch else "no"),
                       f"{b.fall:.2f}", f"{b.travel:.2f}", f"{b.reach:.2f}", f"{b.cube_moved:.2f}",
-                      f"{b.opponent_contact:.2f}", f"{b.opponent_pushed:.2f}", f"{b.cover:.0%}")
+                      f"{b.opponent_contact:.2f}", f"{b.opponent_pushed:.2f}", cell(b.opponent_impulse, ".1f"),
+                      cell(b.ground_share, ".0%"), cell(b.roll_net, ".2f"),
+                      f"{b.cover:.0%}")
+    table.caption = "; ".join(f"{'ab'[k]} did: {' + '.join(strategies(b, d)) or 'no named strategy'}"
+                              for k, (b, d) in enumerate(zip(result.behaviour, result.distance)))
     return table
 
 

@@ -10,10 +10,12 @@ the projected velocities), the guards (world.guard_checks); then in ACTIVE mode,
 `substeps` physics steps, the sensors (world.sensors) and each brain's update (two substeps of
 the brains' clock, `ContestConfig.control_timestep`), and at every step the motors'
 activation (world.activation) -> data.ctrl; then mj_step2 (forces, constraint solver,
-integration), the step's external impulses (world.momentum), the work of its honest forces and
-constraints (world.energy) and of all its forces (world.drift) are booked. Without the
-projections the stages are exactly mj_step (tests/world/test_clock.py). MuJoCo's warning
-counters are read after the stages and after mj_step2.
+integration), and in ACTIVE mode what the task tracks (world.track: after mj_step2, so that the
+step's contact forces are there for the contacts of its position stage), the step's external
+impulses (world.momentum), the work of its honest forces and constraints (world.energy) and of
+all its forces (world.drift) are booked. Without the projections the stages are exactly mj_step
+(tests/world/test_clock.py). MuJoCo's warning counters are read after the stages and after
+mj_step2.
 
 Speed (the headline figure of benchmarks/contest.py): the whole loop runs compiled. numba
 calls MuJoCo's C functions by address (world.mjdata) and reads mjData through views of its memory
@@ -91,7 +93,7 @@ def _make_entries(tag: str):
     docstring; referencing `tag` makes it a closure variable of each)."""
 
     @numba.njit(cache=True)
-    def advance(fns, model, data, ncon, warn, buf, cf, ci, I, F, S, tmp, vel, fa, ia, fb, ib, mocap, path,
+    def advance(fns, model, data, ncon, warn, efc, buf, cf, ci, I, F, S, tmp, vel, fa, ia, fb, ib, mocap, path,
                 mode, step0, n, stop, final):  # fmt: skip
         if len(tag) == 0:
             return 0, 0
@@ -109,7 +111,6 @@ def _make_entries(tag: str):
                 result, done = status, k
                 break
             if mode == ACTIVE:
-                track.follow(buf, cf, ci, ncon[0], I, F, S, step)  # what the task tracks, if anything
                 if step % substeps == 0:  # the brains' clock: every `substeps` physics steps
                     sensors.sense(buf, cf, ci, ncon[0], I, S, fa, fb)
                     for c in range(I[_NCRE]):
@@ -121,6 +122,8 @@ def _make_entries(tag: str):
             if mjdata.warned(warn):
                 result, done = WARNED, k + 1
                 break
+            if mode == ACTIVE:  # what the task tracks, if anything: the step's contacts with their forces
+                track.follow(buf, cf, ci, ncon[0], I, F, S, step, efc[0])
             momentum.external(buf, I, F, S)
             if mode != REPEL:
                 energy.work(buf, I, F, S, vel)
@@ -197,8 +200,9 @@ class Ticker:
     `conserve_momentum` and `conserve_energy` switch the two projections (world.momentum,
     world.drift) off, for audits; `activation_timeconst` (s) is the motors' activation lag
     (world.activation; 0: none, for audits). `track` (world.track's flags) says what the trial
-    follows for the task (`tracked()`), and `path` ((steps, 3) positions, m) moves the target, the
-    mocap body `mocap`, step by step in ACTIVE mode.
+    follows for the task (`tracked()`; the cube's behaviour: `described()`, `described_body()`),
+    and `path` ((steps, 3) positions, m) moves the target, the mocap body `mocap`, step by step
+    in ACTIVE mode.
     """
 
     def __init__(
@@ -241,7 +245,8 @@ class Ticker:
             raise RuntimeError(f"cannot load MuJoCo's library from {os.path.dirname(mujoco.__file__)}")
         struct = mjdata.struct_views(data)
         if struct is None:
-            raise RuntimeError(f"mujoco {mujoco.__version__}: cannot locate mjData.ncon; the struct layout changed")
+            raise RuntimeError(f"mujoco {mujoco.__version__}: cannot locate mjData.ncon or mjData.efc_force; "
+                               "the struct layout changed")
         self._struct = struct
         arrays = [_brain_arrays(b) for b in brains] + [_brain_arrays(None)] * (2 - len(creatures))
         (self.fa, self.ia, _, _), (self.fb, self.ib, _, _) = arrays[0], arrays[1]
@@ -302,6 +307,13 @@ class Ticker:
         meanwhile, m; steps touching the target while the opponent did not)."""
         return self._track_rows()[:, tables._T_FIRST : tables._T_COVER + 1].copy()
 
+    def described_body(self) -> np.ndarray:
+        """world.track.DESCRIBE's accounts of the trial so far of how each creature's body met the
+        others and turned, per creature: (the impulse of the normal contact forces between it and
+        the opponent, N s; steps its root part touched the ground; how far its root turned about
+        horizontal axes, rad; the sum of those turns as world vectors, x and y, rad)."""
+        return self._track_rows()[:, tables._T_IMPULSE : tables._T_NET + 2].copy()
+
     def _track_rows(self) -> np.ndarray:
         at, n = self.I[tables._S_TRACK], len(self.creatures)
         return self.S[at : at + tables._TCOLS * n].reshape(n, tables._TCOLS)
@@ -314,8 +326,8 @@ class Ticker:
 
     def advance(self, mode: int, step0: int, n: int, stop: int = 0, final: bool = False) -> tuple[int, int]:
         """Run up to n physics steps (class docstring); (result, steps taken)."""
-        ncon, warn = self._struct
-        result, done = _advance(mjdata.FUNCTIONS, self.model._address, self.data._address, ncon, warn,
+        ncon, warn, efc = self._struct
+        result, done = _advance(mjdata.FUNCTIONS, self.model._address, self.data._address, ncon, warn, efc,
                                 self.buf, self.cf, self.ci, self.I, self.F, self.S, self._tmp, self._vel, self.fa, self.ia,
                                 self.fb, self.ib, self._mocap, self._path, mode, step0, n, stop, final)  # fmt: skip
         return int(result), int(done)

@@ -6,9 +6,11 @@ through views of its memory and calls MuJoCo's C step functions itself:
 - `buffer_view`: one flat float64 view of mjData's buffer (qpos, xpos, cvel, ...; mjData keeps
   its fixed-size arrays in one allocation), and each array's offset in it;
 - `contact_views`: the contacts, through a view of mjData's arena, where MuJoCo always keeps
-  them (d->contact = d->arena);
-- `struct_views`: ncon and the warning counters, through views of the mjData struct, located
-  from the bindings' own arrays and verified by test writes;
+  them (d->contact = d->arena); the arena also holds the constraints of the step (efc_*), after
+  the contacts, at addresses that change every step;
+- `struct_views`: ncon, the warning counters and the efc_force pointer, through views of the
+  mjData struct, located from the bindings' own arrays and verified by test writes (ncon) and
+  by comparison with the bindings' arrays (efc_force: `efc_force_offset`);
 - `FUNCTIONS`: the addresses of the MuJoCo functions the loop calls (the stages of a step, and
   mj_mulM, M v, for world.drift), from the library the bindings loaded, which compiled code
   calls through `call2` and `call4`. Addresses, not ctypes handles: numba types a ctypes
@@ -24,6 +26,7 @@ read from the counters and become disqualification reasons.
 from __future__ import annotations
 
 import ctypes
+import functools
 import glob
 import os
 from collections.abc import Sequence
@@ -154,7 +157,10 @@ def contact_views(data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, dict[str
 
     MuJoCo places the contacts at the start of the arena (d->contact = d->arena after every
     mj_clearEfc), so the address is fixed for the data's lifetime; only the first `data.ncon`
-    rows are meaningful. Returns (floats (cap, stride/8), ints (cap, stride/4), columns).
+    rows are meaningful. Returns (floats (cap, stride/8), ints (cap, stride/4), columns): the
+    int view's columns of geom (2), exclude, dim and efc_address, the float view's of frame (9).
+    The float view's first element is the arena's first byte: an arena address `a` (efc_force's)
+    is element (a - address(floats)) // 8 of `floats.ravel()` while it lies in the view.
     """
     restore = data.ncon == 0
     if restore:
@@ -167,6 +173,8 @@ def contact_views(data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, dict[str
             "frame": (address(c.frame) - base) // 8,
             "geom": (address(c.geom) - base) // 4,
             "exclude": (address(c.exclude) - base) // 4,
+            "dim": (address(c.dim) - base) // 4,
+            "efc_address": (address(c.efc_address) - base) // 4,
         }
     finally:
         if restore:
@@ -177,12 +185,16 @@ def contact_views(data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, dict[str
     return raw_f, raw_i, columns
 
 
-def struct_views(data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray] | None:
-    """int32 views of mjData.ncon (1,) and of the warning counters ((lastinfo, number) pairs).
+def struct_views(data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """int32 views of mjData.ncon (1,) and of the warning counters ((lastinfo, number) pairs),
+    and an int64 view (1,) of mjData.efc_force, the pointer (where in the arena the step's
+    constraint forces are: they move every step with the contacts before them).
 
     mjData declares `int ncon` right after its timer statistics; the address is derived from
     the bindings' view of those and verified by writing through the bindings and reading
-    back. None if the check fails.
+    back. efc_force is located by `efc_force_offset` and checked on `data` (its signature in the
+    field after the next, and, with constraints, the address of the bindings' data.efc_force).
+    None if a check fails.
     """
     warn = data.warning
     warn_view = _flat_view(address(warn.lastinfo), 8 * len(warn.number), np.int32)
@@ -200,5 +212,58 @@ def struct_views(data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray] | None:
     probe_warn = warn_view.copy()
     if not np.array_equal(probe_warn[1::2], warn.number) or not np.array_equal(probe_warn[0::2], warn.lastinfo):
         return None
-    return ncon_view, warn_view
+    offset = efc_force_offset()
+    if offset is None:
+        return None
+    efc_view = _flat_view(data._address + offset, 8, np.int64)
+    signature = _flat_view(data._address + offset + 16, 8, np.uint64)
+    if int(signature[0]) != int(data.signature) or data.nefc > 0 and int(efc_view[0]) != address(data.efc_force):
+        return None
+    return ncon_view, warn_view, efc_view
 
+
+_PROBE = """<mujoco><worldbody><geom type="plane" size="5 5 .1"/>
+<body pos="0 0 .099"><freejoint/><geom type="box" size=".1 .1 .1"/></body>
+<body pos="1 0 .099"><freejoint/><geom type="box" size=".1 .1 .1"/></body></worldbody></mujoco>"""
+
+
+@functools.cache
+def efc_force_offset() -> int | None:
+    """The offset in bytes of mjData's `efc_force` pointer from the struct's start, or None.
+
+    mjData's pointers (and last, the uint64 `signature`) follow its info header, which ends with
+    `energy[2]`: buffer, arena, qpos, ..., efc_force, ifrc_constraint, signature. Where efc_force
+    is among them comes from the bindings' own description of the struct (mujoco.introspect),
+    and is verified on a probe world, two boxes resting on a plane (two islands, so efc_force and
+    its island-sorted copy iefc_force are distinct arrays), in two states with different
+    contacts, so at two addresses: the field must hold the bindings' data.efc_force, an arena
+    address 8-byte aligned from the arena's start, the second pointer the arena's (the
+    contacts' address), the third qpos, and the field two after it the signature. Located once
+    per process.
+    """
+    from mujoco.introspect import structs
+
+    names = [f.name for f in structs.STRUCTS["mjData"].fields]
+    if not {"energy", "efc_force", "signature"} <= set(names):
+        return None
+    field = names.index("efc_force") - names.index("energy") - 1  # 8-byte fields after energy
+    signature = names.index("signature") - names.index("energy") - 1
+    if signature != field + 2:
+        return None
+    model = mujoco.MjModel.from_xml_string(_PROBE)
+    data = mujoco.MjData(model)
+    start = address(data.energy) + data.energy.nbytes  # the first pointer, `buffer`
+    words = _flat_view(start, 8 * (signature + 1), np.uint64)
+    seen = set()
+    for lifted in (False, True):
+        data.qpos[9] = 0.5 if lifted else 0.099  # the second box in the air: fewer contacts
+        mujoco.mj_forward(model, data)
+        arena, efc = address(data.contact.dist), address(data.efc_force)
+        if data.nefc == 0 or int(words[signature]) != int(data.signature) or int(words[1]) != arena:
+            return None
+        if int(words[2]) != address(data.qpos) or int(words[field]) != efc or (efc - arena) % 8:
+            return None
+        seen.add(efc)
+    if len(seen) != 2:
+        return None
+    return start + 8 * field - data._address

@@ -39,20 +39,23 @@ WARNED = REST << 2  # MuJoCo raised a warning (see guards.warning_reason)
 (_NPARTS, _NCRE, _NBODY, _NV, _TARGET, _INTERVAL, _STILL_STEPS, _SETTLE, _SUBSTEPS, _NOTHER,
  _B_QPOS, _B_QVEL, _B_XPOS, _B_XMAT, _B_SUBCOM, _B_QFRC, _B_CTRL, _B_XIPOS, _B_XIMAT, _B_CVEL,
  _B_QCON, _B_QAPP, _B_XFRC, _B_QPAS, _B_QDMP, _B_QBIAS,
- _C_GEOM, _C_EXCLUDE, _C_FRAME,
+ _C_GEOM, _C_EXCLUDE, _C_FRAME, _C_DIM, _C_EFC,
  _O_PARTS, _O_GEOMPART, _O_CRE, _O_OWNER, _O_ROOTID, _O_OTHER, _O_GEOMTARGET,
  _F_BMASS, _F_BINERTIA, _F_HALF, _F_CMASS, _F_ARMATURE, _F_DAMPING, _F_REACH,
  _S_WORK, _S_MOTOR, _S_OWN0, _S_KIN, _S_POT, _S_QUIET, _S_ANCHOR, _S_TOUCH, _S_MOM, _S_LOW, _S_DEEP, _S_HELD,
  _S_INTEG, _S_XLOW, _S_SHED, _S_ACT, _S_CWORK, _S_TRACK,
- _PROJECT, _TRACK, _MOCAP, _IHEADER) = range(65)  # fmt: skip
+ _PROJECT, _TRACK, _MOCAP, _GROUND, _IHEADER) = range(68)  # fmt: skip
 # what the loop tracks each step of a trial for the task (world.track), per creature in S at
 # _S_TRACK + _TCOLS * c: the highest its lowest corner rose, its travel toward the target, its
 # centre of mass at the last step (3); and its behaviour (world.track.DESCRIBE): the step after
 # its first touch of the target (0: none), 1 if it was falling then, its centre of mass's lowest
-# height, the steps it touched the opponent, the opponent's horizontal travel meanwhile, and the
-# steps it touched the target while the opponent did not
-(_T_LOW, _T_TOWARD, _T_COM, _T_FIRST, _T_FALLING, _T_ZMIN, _T_OPP, _T_PUSH, _T_COVER,
- _TCOLS) = 0, 1, 2, 5, 6, 7, 8, 9, 10, 11  # fmt: skip
+# height, the steps it touched the opponent, the opponent's horizontal travel meanwhile, the
+# steps it touched the target while the opponent did not, the impulse of the normal contact
+# forces between it and the opponent (N s), the steps its root part touched the ground, how far
+# its root turned about horizontal axes (rad), the sum of those turns as world vectors (2: x, y,
+# rad), and the world's vertical in its root's frame at the last step (3)
+(_T_LOW, _T_TOWARD, _T_COM, _T_FIRST, _T_FALLING, _T_ZMIN, _T_OPP, _T_PUSH, _T_COVER, _T_IMPULSE, _T_GROUND,
+ _T_ROLL, _T_NET, _T_UP, _TCOLS) = 0, 1, 2, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 16, 19  # fmt: skip
 _C_DIST = 0  # the contact view's column of `dist` (world.mjdata.contact_views starts at it)
 # part table columns
 _P_BODY, _P_CRE, _P_ROW, _P_MIRROR, _P_Q, _PCOLS = 0, 1, 2, 3, 4, 7
@@ -112,7 +115,8 @@ def pack(
 
     brain_slots[c]: where creature c's sensors and effectors start in its brain's float buffer;
     offsets: each BUFFER_FIELDS array's offset in the flat view of mjData's buffer; columns:
-    the contact view's "geom", "exclude" and "frame" columns (world.mjdata).
+    the contact view's "geom", "exclude", "frame", "dim" and "efc_address" columns (world.mjdata).
+    The ground is the geom named "ground" (world.build.add_ground; -1 in a scene without one).
     """
     dt = float(model.opt.timestep)
     n_cre = len(creatures)
@@ -156,6 +160,8 @@ def pack(
     for slot, name in zip(range(_B_QPOS, _B_QBIAS + 1), BUFFER_FIELDS):
         header[slot] = offsets[name]
     header[_C_GEOM], header[_C_EXCLUDE], header[_C_FRAME] = columns["geom"], columns["exclude"], columns["frame"]
+    header[_C_DIM], header[_C_EFC] = columns["dim"], columns["efc_address"]
+    header[_GROUND] = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "ground")  # -1: none
     at = _IHEADER
     for slot, section in zip(range(_O_PARTS, _O_GEOMTARGET + 1), sections_i):
         header[slot] = at
