@@ -98,10 +98,11 @@ def report(seed: int, k: int, run: Any, result: Any, took: str) -> list[str]:
 
 
 def main() -> None:
-    if delegate("--progress", "_progress"):
+    if delegate("--progress", "_progress") or delegate("--strategies", "_strategies"):
         return
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     add_delegated(parser, '--progress', "progress: each species' best distance to the cube per generation, three seeds of 2 x 60")
+    add_delegated(parser, '--strategies', "what evolved in stored runs: strategies, lead changes, adaptive champions")
     add_run_options(parser, population=100, generations=40)
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
     parser.add_argument("--hall-of-fame", type=int, nargs="+", default=[0], metavar="K",

@@ -54,19 +54,32 @@ def points(labels: list[str]) -> tuple[T.Point, ...]:
 
 
 def test_lead_changes_follow_the_diagonal_and_name_what_beat_what() -> None:
-    a = points(["reach", "reach", "reach", "cover", "cover"])
-    b = tuple(replace(p, species=1) for p in points(["crawl", "push", "push", "push", "reach"]))
+    did = list(zip(["reach", "reach", "reach", "cover", "cover"], ["crawl", "push", "push", "push", "reach"]))
     diagonal = [1, -2, 0, 3, -1]  # A leads, B, a draw (B keeps it), A again, B again
     margin = [[diagonal[i] if i == j else 9 for j in range(5)] for i in range(5)]
-    changes = T.lead_changes(margin, [0, 1, 2, 3, 4], (a, b))
+    changes = T.lead_changes(margin, [0, 1, 2, 3, 4], did)
     assert [(c.generation, c.leader) for c in changes] == [(0, 0), (1, 1), (3, 0), (4, 1)]
     assert changes[1].sentence() == "B's push beats A's reach from generation 1"
     assert not changes[1].counter  # B had never lost the lead
     assert changes[2].counter  # A lost it with reach and takes it back with cover
     assert changes[3].counter and changes[3].leader_strategies == "reach"  # B lost it with push
     assert "(a new strategy)" in changes[2].sentence()
-    same = T.lead_changes(margin, [0, 1, 2, 3, 4], (points(["reach"] * 5), tuple(replace(p, species=1) for p in points(["push"] * 5))))
+    same = T.lead_changes(margin, [0, 1, 2, 3, 4], [("reach", "push")] * 5)
     assert not any(c.counter for c in same)  # the same two strategies trading the lead: no counter-strategy
+
+
+def test_what_two_champions_did_in_their_contests_is_read_from_each_ones_side() -> None:
+    from bestiary.trial import ContestResult
+
+    def result(a: Behaviour, b: Behaviour) -> ContestResult:
+        return ContestResult(fitness=(1.0, 1.0), distance=(0.3, 1.0), disqualified=(None, None), sim_time=8.0,
+                             steps=2000, ended="time", cost=0,
+                             behaviour=(a, b))
+
+    # the first creature covers as side a and as side b; the second never touches the cube
+    assert T.pair_strategies([result(TOUCHER, IDLE), result(IDLE, TOUCHER)]) == ("fall forward + cover",
+                                                                                 "never touched the cube")
+    assert T.pair_strategies([]) == (T.UNSEEN, T.UNSEEN)
 
 
 def test_summary_counts_generations_per_strategy_and_species() -> None:

@@ -291,13 +291,15 @@ def analyze(run: Any, every: int = 1, species: tuple[int, int] = (0, 1), config:
             [(g, s, run.best(g, s), run.best(g, species[1 - k])) for g in matrix.generations for k, s in enumerate(species)],
             contest, Path(run.path) / CACHE_NAME, referee.evaluator, progress=progress)
         played += more
+        did = [timeline.pair_strategies(referee.results(run.best(g, species[0]), run.best(g, species[1])))
+               for g in matrix.generations]  # what the champions did in the contests that decide the lead
     parameters = {"every": every, "species": list(species), "jitters": jitters, "generations": run.generations,
                   "contest": asdict(contest), "physics": PHYSICS_VERSION, "draw_margin": DRAW_MARGIN,
                   "panel": list(yardstick.names), "figure_style": FIGURE_STYLE}
     timelines = tuple(timeline.timeline(run, s) for s in species)
     result = Analysis(parameters, matrix, master_from(matrix),
                       dominance_levels(matrix.margin, matrix.generations, species), yardstick, played,
-                      timelines, timeline.lead_changes(matrix.margin, matrix.generations, timelines, species), tested)
+                      timelines, timeline.lead_changes(matrix.margin, matrix.generations, did, species), tested)
     if figures:
         write(result, Path(run.path) / FIGURES_DIR, name=Path(run.path).resolve().name)
     return result

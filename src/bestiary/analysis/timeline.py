@@ -8,9 +8,10 @@ relabel a champion. No contest is replayed.
 
 The lead at a generation belongs to the species whose champion beat the other's champion of the
 same generation (the diagonal of the CIAO matrix: more wins than losses over both sides and every
-start); a draw leaves the lead where it was. A lead change names both champions' strategies:
-"B's push the opponent beats A's reach from generation 37", and is a counter-strategy when the
-new leader's strategies differ from those its champion showed when it last lost the lead.
+start); a draw leaves the lead where it was. A lead change names what each champion did in those
+very contests (`pair_strategies`: a strategy held in at least SHARE of them): "B's push the
+opponent beats A's reach from generation 37", and is a counter-strategy when the new leader's
+strategies differ from those its champion showed when it last lost the lead.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from bestiary.viz.plot import SPECIES_NAMES
 SHARE = 0.5  # a strategy is the champion's when its rule holds in at least this share of its contests
 NONE = "no named strategy"
 NEVER = "never touched the cube"  # strategy.strategies' name for a creature that followed no rule, untouched
-UNSEEN = "no contest recorded"  # a champion whose contests were all cut, or a run without descriptors
+UNSEEN = "no scored contest"  # its opponents disqualified or its contests cut (or no descriptors stored)
 
 
 @dataclass(frozen=True)
@@ -44,7 +45,7 @@ class Point:
     @property
     def label(self) -> str:
         """The strategies in words ("fall forward + cover"), NONE, or UNSEEN without a contest."""
-        return " + ".join(self.strategies) if self.strategies else NONE if self.contests else UNSEEN
+        return label(self.strategies, self.contests)
 
 
 @dataclass(frozen=True)
@@ -66,6 +67,32 @@ class LeadChange:
                 f"from generation {self.generation}{new}")
 
 
+def held(seen: Sequence[tuple[str, ...]]) -> tuple[str, ...]:
+    """The strategies that hold in at least SHARE of the contests whose strategies are `seen`
+    (never touching the cube gives way when it touched the cube in enough of them too)."""
+    names = dict.fromkeys(n for labels in seen for n in labels)
+    kept = tuple(n for n in names if sum(n in labels for labels in seen) >= SHARE * len(seen))
+    return tuple(n for n in kept if n != NEVER) if len(kept) > 1 else kept
+
+
+def label(names: Sequence[str], contests: int) -> str:
+    """Strategies in words ("fall forward + cover"), NONE, or UNSEEN without a scored contest."""
+    return " + ".join(names) if names else NONE if contests else UNSEEN
+
+
+def pair_strategies(results: Sequence[Any]) -> tuple[str, str]:
+    """What each of two creatures did over their contests (ContestResults in Referee.results
+    order: the first creature as side a, then as side b, per start), in words."""
+    seen: tuple[list[tuple[str, ...]], list[tuple[str, ...]]] = ([], [])
+    for k, result in enumerate(results):
+        if not result.behaviour:
+            continue
+        for creature in (0, 1):
+            side = creature if k % 2 == 0 else 1 - creature
+            seen[creature].append(strategies(result.behaviour[side], result.distance[side]))
+    return label(held(seen[0]), len(seen[0])), label(held(seen[1]), len(seen[1]))
+
+
 def champion_strategies(rows: Sequence[dict[str, Any]], species: int, index: int) -> tuple[tuple[str, ...], int]:
     """(the strategies, the contest count) of one member from a generation's contest rows: each
     row it played (as side a, or as side b of its own generation) with behaviour recorded."""
@@ -82,13 +109,7 @@ def champion_strategies(rows: Sequence[dict[str, Any]], species: int, index: int
             distance = row[f"distance_{side}"]
             seen.append(strategies(Behaviour(**json.loads(described)),
                                    float("inf") if distance is None else float(distance)))
-    if not seen:
-        return (), 0
-    names = dict.fromkeys(n for labels in seen for n in labels)
-    held = tuple(n for n in names if sum(n in labels for labels in seen) >= SHARE * len(seen))
-    if len(held) > 1:  # it touched the cube in at least half its contests too: that is what it did
-        held = tuple(n for n in held if n != NEVER)
-    return held, len(seen)
+    return held(seen), len(seen)
 
 
 def timeline(run: Any, species: int) -> tuple[Point, ...]:
@@ -107,11 +128,10 @@ def timeline(run: Any, species: int) -> tuple[Point, ...]:
 
 
 def lead_changes(margin: Sequence[Sequence[int]], generations: Sequence[int],
-                 timelines: Sequence[Sequence[Point]], species: tuple[int, int] = (0, 1)) -> tuple[LeadChange, ...]:
+                 did: Sequence[tuple[str, str]], species: tuple[int, int] = (0, 1)) -> tuple[LeadChange, ...]:
     """The lead changes along the CIAO diagonal (`margin[i][i]` > 0: species[0]'s champion of
-    generations[i] beat species[1]'s), named with the champions' strategies from `timelines`
-    (indexed by species, then by generation)."""
-    by_generation = [{p.generation: p for p in t} for t in timelines]
+    generations[i] beat species[1]'s), named with what each champion did in those contests
+    (`did[i]`: species[0]'s strategies, species[1]'s, in words: `pair_strategies`)."""
     changes: list[LeadChange] = []
     leader: int | None = None
     lost_with: dict[int, str] = {}  # a species' strategies when it last lost the lead
@@ -121,13 +141,11 @@ def lead_changes(margin: Sequence[Sequence[int]], generations: Sequence[int],
         if now is None or now == leader:
             continue
         other = species[1] if now == species[0] else species[0]
-        mine = by_generation[now].get(g)
-        theirs = by_generation[other].get(g)
-        label = mine.label if mine else UNSEEN
+        mine, theirs = did[i] if now == species[0] else did[i][::-1]
         if leader is not None:
-            lost_with[other] = theirs.label if theirs else UNSEEN
-        counter = now in lost_with and lost_with[now] != label
-        changes.append(LeadChange(g, now, label, theirs.label if theirs else UNSEEN, counter))
+            lost_with[other] = theirs
+        counter = now in lost_with and lost_with[now] != mine
+        changes.append(LeadChange(g, now, mine, theirs, counter))
         leader = now
     return tuple(changes)
 
