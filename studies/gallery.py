@@ -38,7 +38,7 @@ def main() -> None:
     width, height = (int(x) for x in args.size.split("x"))
     args.out.mkdir(parents=True, exist_ok=True)
     seen: set[str] = set()
-    rows = []
+    rows: list[str] = []
     for path in args.runs:
         run = open_run(path)
         for g in [*range(0, run.generations, args.every), run.generations - 1]:
