@@ -614,7 +614,7 @@ def _behaviour(world: World, steps: int, config: ContestConfig) -> tuple[Behavio
     """Each creature's Behaviour at the end of a trial (after mj_forward), from what the loop
     described as it ran (world.track.DESCRIBE) and the final state."""
     d = world.data
-    accounts, body = world.ticker.described(), world.ticker.described_body()
+    accounts, body, moved = world.ticker.described(), world.ticker.described_body(), world.ticker.described_target()
     dt = config.timestep
     cube = world.target_body
     centre = d.xpos[cube]
@@ -623,6 +623,7 @@ def _behaviour(world: World, steps: int, config: ContestConfig) -> tuple[Behavio
     for k, c in enumerate(world.creatures):
         first, falling, zmin, opp, push, cover = accounts[k]
         impulse, grounded, roll, net_x, net_y = body[k]
+        carried, loose = moved[k]
         com = d.subtree_com[c.root]
         toward = centre[:2] - com[:2]
         norm = float(np.hypot(*toward))
@@ -636,7 +637,7 @@ def _behaviour(world: World, steps: int, config: ContestConfig) -> tuple[Behavio
             reach=reach, cube_moved=cube_moved, opponent_contact=float(opp * dt), opponent_pushed=float(push),
             cover=float(cover / steps) if steps else 0.0, opponent_impulse=float(impulse),
             ground_share=float(grounded / steps) if steps else 0.0, roll=float(roll),
-            roll_net=float(np.hypot(net_x, net_y))))
+            roll_net=float(np.hypot(net_x, net_y)), cube_carried=float(carried), cube_loose=float(loose)))
     return tuple(out)
 
 

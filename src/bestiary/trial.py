@@ -118,6 +118,11 @@ class Behaviour:
     tens of radians without ever turning over); roll_net: the length of the sum of those turns as
     vectors (angle times axis, in the world), rad: how far it turned over, rocking cancelled
     (rolling on in one direction it is roll; a whole turn over is 2 pi).
+
+    What became of the cube (None likewise): cube_carried: how far the cube's centre travelled
+    horizontally while the creature touched it, m (summed step by step: carried or pushed along);
+    cube_loose: how far it travelled while no creature touched it, after the creature's first
+    touch, m (batted away, or sliding on).
     """
 
     first_touch: float | None
@@ -133,6 +138,8 @@ class Behaviour:
     ground_share: float | None = None
     roll: float | None = None
     roll_net: float | None = None
+    cube_carried: float | None = None
+    cube_loose: float | None = None
 
 
 @dataclass(frozen=True)

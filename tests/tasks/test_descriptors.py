@@ -273,3 +273,85 @@ def test_crawl_is_neither():
     assert _gaits(TRAVELLER) == ("crawl",)
     assert _gaits(dataclasses.replace(TRAVELLER, ground_share=1.0, roll_net=ROLL * 0.99)) == ("crawl",)
     assert _gaits(dataclasses.replace(TRAVELLER, first_touch=None)) == ()  # never got to the cube
+
+
+# --- cube_carried, cube_loose ----------------------------------------------------------------
+
+
+def _cube(world: C.World) -> slice:
+    m = world.model
+    at = m.jnt_qposadr[m.body_jntadr[world.target_body]]
+    return slice(at, at + 7)
+
+
+def _cube_speed(world: C.World, vx: float) -> None:
+    m = world.model
+    world.data.qvel[m.jnt_dofadr[m.body_jntadr[world.target_body]]] = vx
+
+
+def _riding(world: C.World) -> None:
+    _move(world, 0, (0.0, 0.0, 0.5 + 0.1 - 0.001))  # on top of the cube, 1 mm into it
+    _far(world)
+    _cube_speed(world, 3.0)  # the cube slides along x (0.46 m before friction stops it), the box riding on it
+
+
+def _batted(world: C.World) -> None:
+    _move(world, 0, (-0.25 - 0.15 + 0.001, 0.0, 0.1))  # against the cube's -x face, 1 mm into it
+    _far(world)
+    _cube_speed(world, 3.0)  # the cube slides away from the box
+
+
+def _cube_travel(place) -> tuple[np.ndarray, np.ndarray]:  # type: ignore[no-untyped-def]
+    """(the loop's accounts, the same accounts kept here from each step's contacts and target
+    position, which a step leaves in mjData: its position stage's), over 1 s."""
+    world = _staged(place)
+    m, d = world.model, world.data
+    cube_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] == world.target_body}
+    mine = [set(int(g) for g in range(m.ngeom) if m.geom_bodyid[g] in set(c.bodies)) for c in world.creatures]
+    kept = np.zeros((2, 2))
+    touched, last = [False, False], None
+    for step in range(250):
+        world.ticker.advance(ACTIVE, step, 1)
+        now = d.xpos[world.target_body, :2].copy()
+        touching = [any(con.exclude == 0 and ({int(con.geom[0]), int(con.geom[1])} & cube_geoms)
+                        and ({int(con.geom[0]), int(con.geom[1])} & mine[k]) for con in d.contact[: d.ncon])
+                    for k in (0, 1)] if d.ncon else [False, False]
+        for k in (0, 1):
+            touched[k] = touched[k] or touching[k]
+            if last is not None:
+                moved = float(np.hypot(*(now - last)))
+                if touching[k]:
+                    kept[k, 0] += moved
+                elif not touching[1 - k] and touched[k]:
+                    kept[k, 1] += moved
+        last = now
+    return world.ticker.described_target(), kept
+
+
+def test_a_cube_sliding_with_a_box_on_it_is_carried_not_loose():
+    loop, kept = _cube_travel(_riding)
+    assert loop == pytest.approx(kept, abs=1e-12)
+    (carried, loose), (other_carried, other_loose) = loop
+    assert carried > 0.05  # the box rode the cube a while before sliding off its front
+    assert other_carried == other_loose == 0.0  # the far box never touched it
+
+
+def test_a_cube_sliding_away_from_the_box_that_touched_it_is_loose():
+    loop, kept = _cube_travel(_batted)
+    assert loop == pytest.approx(kept, abs=1e-12)
+    carried, loose = loop[0]
+    assert loose > 0.2 and carried < 0.05  # touched only at the start, then the cube slid away on its own
+
+
+def test_walking_away_with_the_cube_and_batting_and_catching_it_are_named():
+    from bestiary.analysis.strategy import CARRIED, LOOSE, WITH_IT
+
+    base = Behaviour(first_touch=0.5, falling_at_touch=False, fall=0.0, travel=1.0, reach=0.3, cube_moved=0.8,
+                     opponent_contact=0.0, opponent_pushed=0.0, cover=0.5, cube_carried=CARRIED * 2, cube_loose=0.0)
+    assert "walk away with the cube" in strategies(base, 0.3)
+    assert "walk away with the cube" not in strategies(dataclasses.replace(base, cube_carried=CARRIED / 2), 0.3)
+    assert "walk away with the cube" not in strategies(dataclasses.replace(base, travel=CARRIED / 2), 0.3)
+    batter = dataclasses.replace(base, cube_carried=0.1, cube_loose=LOOSE * 2)
+    assert "bat and catch" in strategies(batter, WITH_IT / 2)
+    assert "bat and catch" not in strategies(batter, WITH_IT * 2)  # batted away, not caught
+    assert "bat and catch" not in strategies(dataclasses.replace(batter, cube_loose=None), WITH_IT / 2)  # old record

@@ -9,6 +9,9 @@ when it turned over a whole turn, its turns about horizontal axes summed as vect
 rocking cancels (`Behaviour.roll_net`); else walk when it was on the ground for less than a
 tenth of the contest (`Behaviour.ground_share`: carried by its appendages); else crawl. A record
 from before those descriptors were measured (None) gets the one rule that names all three.
+Walking away with the cube and batting and catching it are told by what became of the cube:
+how far it travelled while the creature touched it (`Behaviour.cube_carried`) and while nobody
+did after the creature's touch (`Behaviour.cube_loose`).
 
     from bestiary.analysis import strategy
     strategy.strategies(result.behaviour[0], result.distance[0])   # ("fall forward", "cover")
@@ -38,6 +41,8 @@ ROLL = 2.0 * math.pi
 # worm (a head and four segments moved by a wave) 12 to 16 % (placement seeds 0 to 4); 0.2
 # would call the worm a walker
 WALK = 0.1
+CARRIED = 0.5  # m: the cube carried (travelled while touched) this far, and the creature travelling as far: walked away with it
+LOOSE = 0.2  # m: the cube travelled this far untouched after the creature's touch: batted ...
 
 
 @dataclass(frozen=True)
@@ -80,6 +85,12 @@ RULES: tuple[Rule, ...] = (
          lambda b, d: _gait(b) == "crawl, roll or walk"),
     Rule("push the opponent", f"touches the opponent {PUSH_TIME} s or more while the opponent moves {PUSHED} m or more",
          lambda b, d: b.opponent_contact >= PUSH_TIME and b.opponent_pushed >= PUSHED),
+    Rule("walk away with the cube", f"the cube travels {CARRIED} m or more while the creature touches it, and the "
+                                    f"creature travels {CARRIED} m or more",
+         lambda b, d: b.cube_carried is not None and b.cube_carried >= CARRIED and b.travel >= CARRIED),
+    Rule("bat and catch", f"after its touch the cube travels {LOOSE} m or more untouched, and the creature ends within "
+                          f"{WITH_IT} m of it (caught)",
+         lambda b, d: b.cube_loose is not None and b.cube_loose >= LOOSE and d <= WITH_IT),
     Rule("move the cube and follow", f"the cube moves {MOVED} m or more and the creature ends within {WITH_IT} m of it",
          lambda b, d: b.cube_moved >= MOVED and d <= WITH_IT),
     Rule("cover", f"touches the cube while the opponent does not for {COVER:.0%} of the contest or more",
@@ -103,7 +114,8 @@ def caption(behaviour: Behaviour, distance: float) -> str:
     parts.append(f"travelled {b.travel:.2f} m" + (f", dropping {b.fall:.2f} m" if b.fall >= 0.1 else "")
                  + (f", turning over {b.roll_net / (2 * math.pi):.1f} times" if b.roll_net is not None and b.roll_net >= ROLL else ""))
     if b.cube_moved >= 0.1:
-        parts.append(f"the cube moved {b.cube_moved:.2f} m")
+        carried = "" if b.cube_carried is None else f" ({b.cube_carried:.2f} m with it on the cube, {b.cube_loose or 0:.2f} m loose)"
+        parts.append(f"the cube moved {b.cube_moved:.2f} m{carried}")
     if b.opponent_contact >= 0.5:
         pressed = "" if b.opponent_impulse is None else f" (an impulse of {b.opponent_impulse:.0f} N s)"
         parts.append(f"touched the opponent {b.opponent_contact:.1f} s{pressed}, which moved {b.opponent_pushed:.2f} m meanwhile")

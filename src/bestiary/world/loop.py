@@ -314,6 +314,12 @@ class Ticker:
         horizontal axes, rad; the sum of those turns as world vectors, x and y, rad)."""
         return self._track_rows()[:, tables._T_IMPULSE : tables._T_NET + 2].copy()
 
+    def described_target(self) -> np.ndarray:
+        """world.track.DESCRIBE's accounts of the trial so far of how the target moved, per
+        creature: (its horizontal travel while the creature touched it, m; while nobody touched it
+        after the creature's first touch, m)."""
+        return self._track_rows()[:, tables._T_CARRIED : tables._T_LOOSE + 1].copy()
+
     def _track_rows(self) -> np.ndarray:
         at, n = self.I[tables._S_TRACK], len(self.creatures)
         return self.S[at : at + tables._TCOLS * n].reshape(n, tables._TCOLS)

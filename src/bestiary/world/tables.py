@@ -53,9 +53,11 @@ WARNED = REST << 2  # MuJoCo raised a warning (see guards.warning_reason)
 # steps it touched the target while the opponent did not, the impulse of the normal contact
 # forces between it and the opponent (N s), the steps its root part touched the ground, how far
 # its root turned about horizontal axes (rad), the sum of those turns as world vectors (2: x, y,
-# rad), and the world's vertical in its root's frame at the last step (3)
+# rad), the world's vertical in its root's frame at the last step (3), the target's horizontal
+# travel while it touched the target (m) and while nobody did after its first touch (m), and the
+# target's horizontal position at the last step (2)
 (_T_LOW, _T_TOWARD, _T_COM, _T_FIRST, _T_FALLING, _T_ZMIN, _T_OPP, _T_PUSH, _T_COVER, _T_IMPULSE, _T_GROUND,
- _T_ROLL, _T_NET, _T_UP, _TCOLS) = 0, 1, 2, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 16, 19  # fmt: skip
+ _T_ROLL, _T_NET, _T_UP, _T_CARRIED, _T_LOOSE, _T_AT, _TCOLS) = 0, 1, 2, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 16, 19, 20, 21, 23  # fmt: skip
 _C_DIST = 0  # the contact view's column of `dist` (world.mjdata.contact_views starts at it)
 # part table columns
 _P_BODY, _P_CRE, _P_ROW, _P_MIRROR, _P_Q, _PCOLS = 0, 1, 2, 3, 4, 7

@@ -21,7 +21,9 @@ Flags (`Ticker(track=...)`), each creature's values in the state array (world.ta
   at this step and at the last (u), which turning about the vertical leaves where it is; and
   those turns summed as vectors (world x, y), so that rocking back and forth cancels. The step
   took the world's vertical to w = R u: its turn is the angle atan2(|w_xy|, w_z) about the
-  horizontal axis (-w_y, w_x, 0) / |w_xy|.
+  horizontal axis (-w_y, w_x, 0) / |w_xy|. And the target's horizontal travel, step by step,
+  while the creature touched it (carried, pushed) and while nobody did after its first touch
+  (loose: batted away, sliding on).
 
 When. The loop calls `follow` after mj_step2 (world.loop), with the address of the step's
 constraint forces (`efc`, mjData.efc_force: world.mjdata.struct_views): the contacts are still
@@ -69,12 +71,15 @@ from bestiary.world.tables import (
     _P_ROW,
     _PCOLS,
     _S_TRACK,
+    _T_AT,
+    _T_CARRIED,
     _T_COM,
     _T_COVER,
     _T_FALLING,
     _T_FIRST,
     _T_GROUND,
     _T_IMPULSE,
+    _T_LOOSE,
     _T_LOW,
     _T_NET,
     _T_OPP,
@@ -151,7 +156,7 @@ def follow(buf, cf, ci, ncon, I, F, S, step, efc=0):
 @numba.njit(nogil=True)
 def _describe(buf, cf, ci, ncon, I, F, S, step, efc):
     """DESCRIBE's accounts for this step (before the centres of mass of the last step are replaced)."""
-    base, n_cre, subcom, xmat = I[_S_TRACK], I[_NCRE], I[_B_SUBCOM], I[_B_XMAT]
+    base, n_cre, subcom, xmat, xpos, target = I[_S_TRACK], I[_NCRE], I[_B_SUBCOM], I[_B_XMAT], I[_B_XPOS], I[_TARGET]
     geom_part, geom_target, parts, g_col = I[_O_GEOMPART], I[_O_GEOMTARGET], I[_O_PARTS], I[_C_GEOM]
     ground, d_col, e_col = I[_GROUND], I[_C_DIM], I[_C_EFC]
     arena = cf.reshape(cf.size)  # the contact view's arena, flat: where the step's efc_force lies
@@ -216,6 +221,15 @@ def _describe(buf, cf, ci, ncon, I, F, S, step, efc):
                 S[row + _T_NET] -= angle * wy / sine
                 S[row + _T_NET + 1] += angle * wx / sine
         S[up], S[up + 1], S[up + 2] = buf[rot + 6], buf[rot + 7], buf[rot + 8]  # xmat's third row
+        if target >= 0:  # the target's travel: with this creature on it, or loose after its first touch
+            at, tx, ty = row + _T_AT, buf[xpos + 3 * target], buf[xpos + 3 * target + 1]
+            if step > 0:
+                moved = math.sqrt((tx - S[at]) ** 2 + (ty - S[at + 1]) ** 2)
+                if mine:
+                    S[row + _T_CARRIED] += moved
+                elif not (theirs and n_cre == 2) and S[row + _T_FIRST] > 0.0:
+                    S[row + _T_LOOSE] += moved
+            S[at], S[at + 1] = tx, ty
         if n_cre == 2:
             S[row + _T_IMPULSE] += pressed * F[_DT]
         if touching and n_cre == 2 and step > 0:
