@@ -5,7 +5,9 @@ the run directory, so a second call plays nothing) and, per run, this prints: ea
 the generation each species' champion first showed it and in how many generations it did (from
 the strategy timelines, every generation); the lead changes in words and how many were
 counter-strategies (the new leader with other strategies than it lost the lead with); the
-dominance levels; the champions against the reference panel (first, best, last); and the adaptive
+dominance levels; the champions against the reference panel (first, best, last); how often each
+species' champion changes strategy and how often a strategy returns after more than ten generations away, beside
+the master and panel scores of the first and last third of the run (cycling or improving?); and the adaptive
 champions. Then, over the runs: in how many runs each strategy appears, and when it first did.
 
     python benchmarks/outcome.py --strategies runs/fullrun-v14-seed2 runs/fr27-s3 --every 5
@@ -20,6 +22,12 @@ from bestiary import analyze
 from bestiary.analysis.adaptive import SHIFTS
 from bestiary.evolution.run import open_run
 from bestiary.viz.plot import SPECIES_NAMES
+
+AWAY = 10  # generations: a strategy absent from a species' champions longer than this, then back, "returns"
+
+
+def _mean(xs) -> float:  # type: ignore[no-untyped-def]
+    return sum(xs) / len(xs) if len(xs) else float("nan")
 
 
 def report(path: Path, every: int, workers: int) -> dict[str, int]:
@@ -50,6 +58,24 @@ def report(path: Path, every: int, workers: int) -> dict[str, int]:
         best = max(range(len(scores)), key=scores.__getitem__)
         print(f"  panel {SPECIES_NAMES[s]}: first {scores[0]:.3f}, best {scores[best]:.3f} (generation "
               f"{result.panel.generations[best]}), last {scores[-1]:.3f}")
+    # cycling or improving: strategies that leave and come back, beside the master and panel scores
+    for points in result.timelines:
+        labels = [p.label for p in points]
+        switches = sum(x != y for x, y in zip(labels, labels[1:]))
+        last: dict[str, int] = {}
+        returns = 0
+        for g, name in enumerate(labels):
+            returns += name in last and g - last[name] > AWAY
+            last[name] = g
+        s = SPECIES_NAMES[points[0].species] if points else "?"
+        print(f"  timeline {s}: the champion's strategies change in {switches} of {len(labels) - 1} generations; "
+              f"a strategy comes back after more than {AWAY} generations away {returns} times")
+    third = max(1, len(result.ciao.generations) // 3)
+    for k, s in enumerate(result.ciao.species):
+        master, scores = result.master.scores[k], dict(zip(result.panel.species, result.panel.scores))[s]
+        print(f"  {SPECIES_NAMES[s]} first third / last third of the analysed generations: master "
+              f"{_mean(master[:third]):.3f} / {_mean(master[-third:]):.3f}, panel {_mean(scores[:third]):.3f} / "
+              f"{_mean(scores[-third:]):.3f}")
     found = [x for x in result.adaptivity if x.adaptive]
     print(f"  adaptive champions (the cube moved {max(SHIFTS):g} m either way): {len(found)} of {len(result.adaptivity)}"
           + "".join(f"; {SPECIES_NAMES[x.species]} gen {x.generation} ({x.reached_moved}/{x.moved})" for x in found))
