@@ -16,6 +16,7 @@ champions. Then, over the runs: in how many runs each strategy appears, and when
 from __future__ import annotations
 
 import argparse
+from collections.abc import Sequence
 from pathlib import Path
 
 from bestiary import analyze
@@ -26,7 +27,7 @@ from bestiary.viz.plot import SPECIES_NAMES
 AWAY = 10  # generations: a strategy absent from a species' champions longer than this, then back, "returns"
 
 
-def _mean(xs) -> float:  # type: ignore[no-untyped-def]
+def _mean(xs: Sequence[float]) -> float:
     return sum(xs) / len(xs) if len(xs) else float("nan")
 
 
