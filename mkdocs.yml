@@ -35,6 +35,7 @@ nav:
       - Evolution and runs: guide/evolution.md
       - Tournaments and arms races: guide/analysis.md
       - Ray: guide/ray.md
+      - Gymnasium and batch evaluation: guide/gymnasium.md
   - Physics: physics.md
   - Design: design.md
   - Departures from the paper: departures.md

@@ -25,7 +25,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("brain",),
     ("world",),
     ("tasks", "trial", "contest", "export"),
-    ("compute", "store", "cluster"),
+    ("compute", "store", "cluster", "batch", "gym"),
     ("evolution",),
     ("tournament", "analysis", "viz"),
     ("commands", "cli"),

@@ -40,6 +40,7 @@ _API = {
     "open_run": ("bestiary.evolution.run", "open_run"),
     "tournament": ("bestiary.analysis.tournament", "tournament"),
     "analyze": ("bestiary.analysis.arms", "analyze"),
+    "evaluate": ("bestiary.batch", "evaluate"),
 }
 __all__ = sorted(_API)
 
