@@ -1,15 +1,10 @@
-"""What an installed Bestiary carries: the example genomes as package data, and its licence."""
+"""What an installed Bestiary carries: the example genomes as package data, and its licence
+(the wheel built and installed: tests/test_wheel.py)."""
 
 from __future__ import annotations
 
-import shutil
-import subprocess
-import sys
-import zipfile
 from importlib import resources
 from pathlib import Path
-
-import pytest
 
 from bestiary.examples import DESCRIPTIONS
 from bestiary.genome.io import example_names, load
@@ -38,21 +33,5 @@ def test_the_licence_is_mit() -> None:
     assert 'license = "MIT"' in (ROOT / "pyproject.toml").read_text()
 
 
-def test_the_wheel_ships_the_examples_and_the_licence(tmp_path: Path) -> None:
-    source = tmp_path / "source"  # a copy, so the build leaves nothing in the work tree
-    source.mkdir()
-    for name in ("pyproject.toml", "README.md", "LICENSE"):
-        shutil.copy(ROOT / name, source / name)
-    shutil.copytree(ROOT / "src", source / "src", ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
-    done = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--quiet", "-w", str(tmp_path),
-                           str(source)], capture_output=True, text=True, timeout=300)
-    if done.returncode and "satisfies the requirement setuptools" in done.stderr:
-        pytest.skip("the build backend cannot be installed here (no package index)")
-    assert done.returncode == 0, done.stderr[-2000:]
-    (wheel,) = tmp_path.glob("bestiary-*.whl")
-    names = zipfile.ZipFile(wheel).namelist()
-    for example in example_names():
-        assert f"bestiary/examples/genomes/{example}.json" in names
-    assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names)
-    metadata = next(n for n in names if n.endswith(".dist-info/METADATA"))
-    assert "License-Expression: MIT" in zipfile.ZipFile(wheel).read(metadata).decode()
+
+# The wheel itself (what it holds, and a new virtual environment running it): tests/test_wheel.py.

@@ -13,6 +13,8 @@ wrong (`EXIT_USAGE`, also what click's usage errors exit with); 130 interrupted.
 from __future__ import annotations
 
 import os
+import shlex
+import shutil
 import signal
 import sqlite3
 import sys
@@ -60,8 +62,9 @@ def one_line(text: str) -> str:
 
 
 def error(message: str) -> None:
-    """Print `error: message` on one line to standard error (soft-wrapped, even on a terminal)."""
-    console(stderr=True).print(Text.assemble(("error:", "red"), " ", one_line(message)), soft_wrap=True)
+    """Print `error: message` on one line to standard error (soft-wrapped, even on a terminal);
+    a `bestiary ...` hint in it names the command as the user invoked it (`as_invoked`)."""
+    console(stderr=True).print(Text.assemble(("error:", "red"), " ", one_line(as_invoked(message))), soft_wrap=True)
 
 
 def fail(message: str, code: int = EXIT_FAILURE) -> typer.Exit:
@@ -71,13 +74,104 @@ def fail(message: str, code: int = EXIT_FAILURE) -> typer.Exit:
 
 
 def note(message: str) -> None:
-    """A line for the person watching (a banner, "wrote ..."): standard error, not data."""
-    console(stderr=True).print(Text(message), soft_wrap=True)
+    """A line for the person watching (a banner, "wrote ..."): standard error, not data; its
+    `bestiary ...` hints as the user invoked the command (`as_invoked`)."""
+    console(stderr=True).print(Text(as_invoked(message)), soft_wrap=True)
 
 
 def usage(message: str) -> Exception:
     """A usage error (exit status 2) that names no single option: `raise usage("...")`."""
     return UsageError(message)
+
+
+# --- hints: the command as the user invoked it ---
+
+_PACKAGE = Path(__file__).resolve().parents[1]  # src/bestiary, or site-packages/bestiary
+
+
+def program(argv0: str | None = None) -> str:
+    """How the user ran Bestiary (`argv0`, default sys.argv[0]), as a hint should say it.
+
+    `bestiary` when that is what PATH finds (an activated venv, a pipx or user install); the
+    script as typed otherwise (`.venv/bin/bestiary`, `/opt/x/bin/bestiary`); `python -m
+    bestiary.cli` (or `python -m bestiary`) with the interpreter as PATH finds it or as its path
+    (`.venv/bin/python -m bestiary.cli`); and plain `bestiary` when argv[0] is not Bestiary's
+    (a test runner, a notebook, a program that embeds the app).
+    """
+    argv0 = sys.argv[0] if argv0 is None else argv0
+    if not argv0:
+        return "bestiary"
+    here = Path(os.path.abspath(argv0))
+    if here.parent == _PACKAGE and here.name in ("cli.py", "__main__.py"):  # python -m ...
+        module = "bestiary.cli" if here.name == "cli.py" else "bestiary"
+        return f"{_typed(sys.executable, ('python', 'python3'))} -m {module}"
+    name = here.name.removesuffix(".exe").removesuffix("-script.py")
+    if name != "bestiary" or not here.exists():
+        return "bestiary"
+    return _typed(argv0, ("bestiary",))
+
+
+def _typed(path: str, names: tuple[str, ...]) -> str:
+    """`path` as a person types it: the first of `names` that PATH resolves to this very file
+    (compared unresolved: a venv's python is a link to the system's, and differs from it), else
+    the path itself, relative to the working directory when under it."""
+    absolute = os.path.abspath(path)
+    for name in names:
+        found = shutil.which(name)
+        if found is not None and os.path.abspath(found) == absolute:
+            return name
+    if os.path.isabs(path):
+        relative = os.path.relpath(absolute)
+        path = absolute if relative.startswith("..") else relative
+    if os.sep not in path:  # a bare name would be looked up on PATH, which finds another one
+        path = os.path.join(".", path)
+    return shlex.quote(path)
+
+
+def command(*args: object) -> str:
+    """A command line to suggest, in backticks, named as the user invoked Bestiary (`program`):
+    command("status", "runs/x") is "`.venv/bin/bestiary status runs/x`" when the user typed
+    `.venv/bin/bestiary evolve`. Arguments are shell-quoted."""
+    return "`" + " ".join([program(), *(shlex.quote(str(a)) for a in args)]) + "`"
+
+
+def as_invoked(text: str) -> str:
+    """`text` with each hint "`bestiary ...`" (as the library's messages say it, e.g. a
+    StoreError's "use `bestiary resume runs/x`") naming the command as the user invoked it."""
+    name = program()
+    return text if name == "bestiary" else text.replace("`bestiary ", f"`{name} ")
+
+
+# --- the compiled physics: numba's cache ---
+
+COMPILING = "Compiling the physics loop, once: about a minute (numba caches it; later runs start at once)."
+
+
+def physics_compiled() -> bool | None:
+    """Whether numba's on-disk cache already holds the compiled physics loop (world.loop's entry
+    and the brains' kernel, bestiary.brain.step_kernel) for this installation, Python, CPU and
+    source; False when the first contest will compile it (a minute or so). None when it cannot
+    tell: no cache (NUMBA_DISABLE_JIT), or a numba whose cache is laid out otherwise.
+
+    numba keys a cache entry on (signature, CPU, hashes of the function's bytecode and closure)
+    and drops the whole index when the source file's time stamp or size changed; an entry
+    for this CPU, bytecode and closure is the compiled loop (the loop has one signature). Reading
+    the index files compiles nothing and takes milliseconds. It looks at this machine's cache:
+    Ray workers on other nodes keep their own.
+    """
+    try:
+        from bestiary import brain
+        from bestiary.world import loop
+
+        dispatchers: tuple[Any, ...] = (loop._advance, brain.step_kernel)
+        for dispatcher in dispatchers:
+            cache = dispatcher._cache
+            wanted = cache._index_key(None, dispatcher.targetctx.codegen())[1:]
+            if not any(tuple(key[1:]) == wanted for key in cache._cache_file._load_index()):
+                return False
+        return True
+    except Exception:  # numba's cache is not public API: not knowing is not an error
+        return None
 
 
 # --- click's errors as one line ---
@@ -105,7 +199,8 @@ def click_error_line(e: Exception) -> str:
     line = f"{hint}: {message}" if hint else message
     ctx = getattr(e, "ctx", None)
     if isinstance(e, UsageError) and ctx is not None:
-        line += f" (see {ctx.command_path} --help)"
+        subcommands = ctx.command_path[len(ctx.find_root().command_path):]  # " evolve", or ""
+        line += f" (see {program()}{subcommands} --help)"
     return one_line(line)
 
 

@@ -156,16 +156,17 @@ def evolve_command(
     out = out if out is not None else default_out()
     try:
         # The banner waits for the run's first event: by then every check has passed.
-        with _Bars(banner=f"Evolving into {out}: {_summary(run_config)}", unit=_unit(run_config)) as bars:
+        with _Bars(banner=f"Evolving into {out}: {_summary(run_config)}", unit=_unit(run_config),
+                   compiling=common.physics_compiled() is False) as bars:
             run = evolve(run_config, out, progress=bars)
     except StoreWriteError as e:
         raise _write_failed(e, out) from None
     except (ConfigError, StoreError, ValueError) as e:
         raise fail(str(e), EXIT_USAGE if isinstance(e, ConfigError) else EXIT_FAILURE) from None
     except KeyboardInterrupt:
-        raise fail(f"interrupted; continue with `bestiary resume {out}`", EXIT_INTERRUPTED) from None
+        raise fail(f"interrupted; continue with {common.command('resume', out)}", EXIT_INTERRUPTED) from None
     note(f"Done: {run.generations} generations in {run.path}. "
-         f"Next: `bestiary status {run.path}`, `bestiary plot {run.path}`.")
+         f"Next: {common.command('status', run.path)}, {common.command('plot', run.path)}.")
 
 
 def resume_command(
@@ -199,7 +200,7 @@ def resume_command(
             return
         pool = resumed_evaluator(config, evaluator.value if evaluator else None, address, workers)
         with _Bars(banner=f"Resuming {run} at generation {before.generations}: {_summary(config)}",
-                   unit=_unit(config)) as bars, \
+                   unit=_unit(config), compiling=common.physics_compiled() is False) as bars, \
                 closing(pool) if pool is not None else nullcontext():
             done = resume(run, pool, progress=bars, generations=generations, workers=workers, force=force)
     except StoreWriteError as e:
@@ -207,14 +208,14 @@ def resume_command(
     except (ConfigError, StoreError, ValueError) as e:
         raise fail(str(e), EXIT_USAGE if isinstance(e, ConfigError) else EXIT_FAILURE) from None
     except KeyboardInterrupt:
-        raise fail(f"interrupted; continue with `bestiary resume {run}`", EXIT_INTERRUPTED) from None
+        raise fail(f"interrupted; continue with {common.command('resume', run)}", EXIT_INTERRUPTED) from None
     note(f"Done: {done.generations} generations in {done.path}.")
 
 
 def _write_failed(e: Exception, run: Path) -> typer.Exit:
     """The one-line error of a run whose run.db could not be written (a full disk, ...)."""
-    return fail(f"{e}; every complete generation is kept: `bestiary resume {run}` continues once it can "
-                "be written (free some space)")
+    return fail(f"{e}; every complete generation is kept: {common.command('resume', run)} continues once it "
+                "can be written (free some space)")
 
 
 def status_command(
@@ -381,20 +382,24 @@ class _Bars(Progress):
     one line per generation on standard output.
 
     `banner` is printed at the run's first event, so it never precedes an error from the
-    checks before a run starts. On a terminal the bar redraws in place, with the elapsed time
-    and the time left labelled (not on a pipe or file: no bar there). Standard output goes
-    through the bar (printed above it) only when it is the terminal too; redirected, it gets the
-    generation lines and nothing else.
+    checks before a run starts. `compiling` (numba's cache does not hold the physics loop yet:
+    common.physics_compiled) is said once, after the banner (common.COMPILING), and the bar's
+    label ends in "(compiling)" until the run's first task is done. On a terminal the bar
+    redraws in place, with the elapsed time and the time left labelled (not on a pipe or file:
+    no bar there). Standard output goes through the bar (printed above it) only when it is the
+    terminal too; redirected, it gets the generation lines and nothing else.
     """
 
-    def __init__(self, banner: str = "", unit: str = "m") -> None:
+    def __init__(self, banner: str = "", unit: str = "m", compiling: bool = False) -> None:
         self.banner, self.unit = banner, unit
+        self.compiling, self._compile_noted = compiling, False
         console = common.console(stderr=True)
         self.bar = RichBar(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), _Rate(),
                            TextColumn("elapsed"), TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn(),
                            console=console, transient=True, disable=not console.is_terminal,
                            redirect_stdout=sys.stdout.isatty())
         self.task: Any = None
+        self.label = ""
 
     def __enter__(self) -> _Bars:
         self.bar.start()
@@ -407,15 +412,25 @@ class _Bars(Progress):
         if self.banner:
             self.bar.console.print(Text(self.banner), soft_wrap=True)
             self.banner = ""
+        if self.compiling and not self._compile_noted:
+            self.bar.console.print(Text(common.COMPILING), soft_wrap=True)
+            self._compile_noted = True
+
+    def _description(self) -> str:
+        return f"{self.label} (compiling)" if self.compiling else self.label
 
     # Progress protocol (bestiary.evolution.run.Progress)
     def batch(self, generation: int, label: str, total: int) -> None:
         self._started()
         if self.task is not None:
             self.bar.remove_task(self.task)
-        self.task = self.bar.add_task(f"gen {generation} {label}", total=total)
+        self.label = f"gen {generation} {label}"
+        self.task = self.bar.add_task(self._description(), total=total)
 
     def advance(self, done: int, total: int) -> None:
+        if self.compiling and done > 0:  # the first task is done: the loop is compiled (or loaded)
+            self.compiling = False
+            self.bar.update(self.task, description=self._description())
         self.bar.update(self.task, completed=done)
 
     def generation(self, metrics: dict[str, Any]) -> None:
