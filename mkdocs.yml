@@ -31,6 +31,7 @@ nav:
   - User guide:
       - The command line: guide/cli.md
       - The Python API: guide/python.md
+      - Notebooks: guide/notebooks.md
       - Tasks: guide/tasks.md
       - Evolution and runs: guide/evolution.md
       - Tournaments and arms races: guide/analysis.md

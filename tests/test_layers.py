@@ -28,7 +28,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("compute", "store", "cluster", "batch", "gym"),
     ("evolution",),
     ("tournament", "analysis", "viz"),
-    ("commands", "cli"),
+    ("commands", "cli", "notebook"),  # notebook: the displays in Jupyter, a front end like the CLI
 ]
 
 

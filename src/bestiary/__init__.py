@@ -11,12 +11,18 @@ The Python API mirrors the CLI:
 The task of a trial is `ContestConfig(task=...)`: "cube" (the default), "walk" or "swim", alone
 (`bestiary.solo(genome, bestiary.ContestConfig(task="walk"))`); `bestiary.tasks` lists them.
 Names are imported on first use, so `import bestiary` stays light (no MuJoCo, no numba).
+
+In a notebook (under IPython), `import bestiary` also registers rich displays
+(`bestiary.notebook`): a genome shows its diagram, a contest recorded by `bestiary.replay(a, b)`
+its 3D replay, a run its status table and Figure 8; `evolve(..., progress="notebook")` draws a
+progress bar and `run.frame()` is Run.metrics as a pandas DataFrame.
 """
 
 from __future__ import annotations
 
 import importlib
 import os
+import sys
 
 __version__ = "0.1.0"
 
@@ -38,6 +44,8 @@ _API = {
     "evolve": ("bestiary.evolution.run", "evolve"),
     "resume": ("bestiary.evolution.run", "resume"),
     "open_run": ("bestiary.evolution.run", "open_run"),
+    "NotebookProgress": ("bestiary.evolution.run", "NotebookProgress"),
+    "replay": ("bestiary.notebook", "replay"),
     "tournament": ("bestiary.analysis.tournament", "tournament"),
     "analyze": ("bestiary.analysis.arms", "analyze"),
     "evaluate": ("bestiary.batch", "evaluate"),
@@ -56,3 +64,20 @@ def __getattr__(name: str) -> object:
 def __dir__() -> list[str]:
     """The API names (imported on first use) as well as what the module already holds."""
     return sorted(set(globals()) | set(_API))
+
+
+def _register_displays() -> None:
+    """Under IPython (a notebook, an IPython shell), register bestiary.notebook's rich displays;
+    IPython is not imported when it is not already running, and a failure never stops the import."""
+    ipython = sys.modules.get("IPython")
+    if ipython is None or getattr(ipython, "get_ipython", lambda: None)() is None:
+        return
+    try:
+        from bestiary import notebook
+
+        notebook.register()
+    except Exception:  # a display is a convenience: never a reason for `import bestiary` to fail
+        pass
+
+
+_register_displays()

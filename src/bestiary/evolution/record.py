@@ -4,6 +4,7 @@ rows it is made of, as the driver and every reader of a run take them back.
     run = open_run("runs/first")         # read only; checks run.db whole first
     run.metrics[-1]["best_fitness"]      # per species
     run.best(species=1)                  # a Genome
+    run.frame()                          # the metrics as a pandas DataFrame (with pandas installed)
 """
 
 from __future__ import annotations
@@ -64,6 +65,11 @@ class Run:
         m), mean_fitness, mean_parts, viable, disqualified, cut_individuals."""
         with Store.open(self.path) as store:
             return read_metrics(store)
+
+    def frame(self) -> Any:  # -> pandas.DataFrame
+        """`metrics` as a pandas DataFrame (`metrics_frame`): one row per generation and species.
+        Needs pandas (`pip install pandas`, or the `notebook` extra); ImportError saying so without."""
+        return metrics_frame(self.metrics)
 
     def best(self, generation: int | None = None, species: int = 0) -> Genome:
         """The genome of the fittest member of `species` in `generation` (default: the last
@@ -148,10 +154,35 @@ def read_metrics(store: Store, generation: int | None = None) -> list[dict[str, 
             for g in store.table("generations", generation)]
 
 
+SPECIES_KEYS = ("best_index", "best_fitness", "best_distance", "mean_fitness", "mean_parts", "viable",
+                "disqualified", "cut_individuals")  # Run.metrics' lists, one entry per species
+GENERATION_KEYS = ("generation", "contests", "cut", "cost", "rounds", "wall_seconds")
+
+
+def metrics_frame(metrics: Sequence[Mapping[str, Any]]) -> Any:  # -> pandas.DataFrame
+    """Run.metrics as a pandas DataFrame in long form: one row per generation and species, with
+    the columns generation, species (its letter: A, B, ...), the generation's contests, cut,
+    cost, rounds and wall_seconds, and the species' best_index, best_fitness, best_distance
+    (None where it never scored: NaN), mean_fitness, mean_parts, viable, disqualified and
+    cut_individuals. `frame.pivot(index="generation", columns="species", values="best_fitness")`
+    gives one column per species. ImportError, saying how to install it, without pandas."""
+    try:
+        import pandas
+    except ImportError:
+        raise ImportError("Run.frame() needs pandas, which is not installed: pip install pandas "
+                          "(or bestiary's notebook extra, pip install 'bestiary[notebook]')") from None
+    rows = [{"generation": m["generation"], "species": "ABCDEFGHIJKLMNOP"[s],
+             **{k: m[k] for k in GENERATION_KEYS[1:]}, **{k: m[k][s] for k in SPECIES_KEYS}}
+            for m in metrics for s in range(len(m["best_fitness"]))]
+    frame = pandas.DataFrame(rows, columns=["generation", "species", *GENERATION_KEYS[1:], *SPECIES_KEYS])
+    frame["best_distance"] = frame["best_distance"].astype(float)  # a score never reached (None) is NaN
+    return frame
+
+
 def metrics_entry(gen_row: dict[str, Any], species_rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """One generation's entry of Run.metrics, from its generations row and its species_metrics
     rows (in species order)."""
-    entry = {k: gen_row[k] for k in ("generation", "contests", "cut", "cost", "rounds", "wall_seconds")}
+    entry = {k: gen_row[k] for k in GENERATION_KEYS}
     for key in ("best_index", "best_fitness", "best_distance", "mean_fitness", "mean_parts",
                 "viable", "disqualified"):
         entry[key] = [r[key] for r in species_rows]

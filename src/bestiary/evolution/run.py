@@ -5,6 +5,8 @@
     run.best(species=1)                  # a Genome
     run = resume("runs/first")           # after an interruption
     run = open_run("runs/first")         # read only
+    run = evolve(config, progress="notebook")   # a progress bar in a Jupyter notebook
+    run.frame()                          # Run.metrics as a pandas DataFrame
 
 A run directory holds `config.toml` (the resolved configuration, for people) and `run.db` (the
 record, see `bestiary.store`; its copy of the configuration is the one resume uses). It appears
@@ -24,17 +26,19 @@ deterministic function of its two genomes and the contest configuration. `Run` a
 from __future__ import annotations
 
 import errno
+import html
 import json
 import os
 import secrets
 import shutil
 import sqlite3
+import sys
 import time
 from datetime import datetime
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
-from bestiary import versions
+from bestiary import tasks, versions
 from bestiary.cluster import evaluator_for
 from bestiary.compute import CachingEvaluator, Evaluator
 from bestiary.evolution import config as config_io
@@ -49,7 +53,8 @@ from bestiary.genome.model import Genome
 from bestiary.genome.validate import GenomeError
 from bestiary.store import Store, StoreError, write_reason
 
-__all__ = ["CONFIG_NAME", "Progress", "Run", "default_out", "evolve", "load_seed_genomes", "open_run", "resume"]
+__all__ = ["CONFIG_NAME", "NotebookProgress", "Progress", "Run", "default_out", "evolve", "load_seed_genomes",
+           "open_run", "resume"]
 
 CONFIG_NAME = "config.toml"
 
@@ -68,12 +73,16 @@ def default_out(root: str | Path = "runs") -> Path:
 
 
 def evolve(config: RunConfig, out: str | Path | None = None, evaluator: Evaluator | None = None,
-           progress: Progress | None = None) -> Run:
+           progress: Progress | str | None = None) -> Run:
     """Run an evolution into a new directory `out` (default: a dated name under runs/).
 
     An existing non-empty `out` is refused (use `resume`). Without an evaluator, one is made
-    for `config.workers` and closed at the end; a given one is left open.
+    for `config.workers` and closed at the end; a given one is left open. `progress` is told
+    of the run's progress as it goes (a `Progress`: each batch of contests, the tasks done, each
+    generation written); "notebook" draws a progress bar in a Jupyter notebook and plain lines
+    elsewhere (`NotebookProgress`), "text" plain lines; None says nothing.
     """
+    progress = _progress(progress)
     out = Path(out) if out is not None else default_out()
     if _occupied(out):
         raise StoreError(f"{out} already exists; use `bestiary resume {out}` to continue a run there")
@@ -91,7 +100,7 @@ def evolve(config: RunConfig, out: str | Path | None = None, evaluator: Evaluato
             evaluator.close()
 
 
-def resume(path: str | Path, evaluator: Evaluator | None = None, progress: Progress | None = None,
+def resume(path: str | Path, evaluator: Evaluator | None = None, progress: Progress | str | None = None,
            *, generations: int | None = None, workers: int | None = None, force: bool = False) -> Run:
     """Continue a run from its last complete generation, exactly as if never interrupted.
 
@@ -99,8 +108,10 @@ def resume(path: str | Path, evaluator: Evaluator | None = None, progress: Progr
     worker count (neither changes the generations already planned). A run written under another
     environment (`bestiary.versions`; a run.db that predates the record counts as another) is
     refused with a StoreError saying what differs, unless `force`: it then continues and is
-    marked as no longer reproducible (Run.reproducible, Run.reproducibility_note).
+    marked as no longer reproducible (Run.reproducible, Run.reproducibility_note). `progress`
+    as in `evolve`.
     """
+    progress = _progress(progress)
     changes: dict[str, Any] = {}
     if generations is not None:
         changes["generations"] = generations
@@ -119,6 +130,146 @@ def load_seed_genomes(config: RunConfig) -> list[Genome | None]:
             except GenomeError as e:
                 raise ConfigError(f"seed_genomes[{i}]: {e}") from None
     return seeds
+
+
+# --- progress ---
+
+PROGRESS_NAMES = ("notebook", "text")
+
+
+def _progress(progress: Progress | str | None) -> Progress:
+    """The Progress that `progress` names (evolve's argument); ValueError for an unknown name."""
+    if progress is None:
+        return Progress()
+    if isinstance(progress, str):
+        if progress not in PROGRESS_NAMES:
+            raise ValueError(f"progress: {progress!r} is neither a Progress nor one of "
+                             f"{', '.join(repr(n) for n in PROGRESS_NAMES)}")
+        return NotebookProgress(text=progress == "text" or None)
+    return progress
+
+
+def _clock(seconds: float) -> str:
+    seconds = max(0, round(seconds))
+    return f"{seconds // 3600}:{seconds // 60 % 60:02d}:{seconds % 60:02d}"
+
+
+class NotebookProgress(Progress):
+    """A run's progress in a Jupyter notebook: `evolve(config, progress="notebook")`.
+
+    In a notebook (an IPython kernel) it is one output that updates in place: a bar over the
+    run's generations with the time elapsed and left, a bar over the batch of contests under way,
+    and a line per generation written (each species' best fitness and score, the contests, the
+    time taken). It is HTML (a `<progress>` element) with a plain-text twin, drawn through
+    IPython's display updates, so it needs no widget library and a notebook saved or exported
+    after the run still shows where it ended. Elsewhere (a script, a terminal IPython), or with
+    `text=True`, it prints plain lines to `out` (default standard output): a line as each batch
+    starts and one per generation. The driver tells it the generations planned (`plan`).
+    `every`: seconds between two redraws while a batch runs.
+    """
+
+    def __init__(self, text: bool | None = None, out: TextIO | None = None, every: float = 0.25) -> None:
+        self.text = not _in_kernel() if text is None else text
+        self.out, self.every = out, every
+        self.first, self.unit = 0, "m"
+        self.planned: int | None = None
+        self.lines: list[str] = []
+        self.label, self.done, self.total = "", 0, 0
+        self.complete: int | None = None  # generations complete, once one is written
+        self.started: float | None = None
+        self._drawn = 0.0
+        self._handle: Any = None
+
+    def plan(self, first: int, generations: int, unit: str = "m") -> None:
+        """A run starts: it goes from generation `first` to `generations` - 1 and its score is in
+        `unit` (the driver calls this; a NotebookProgress used again draws a new output)."""
+        self.first, self.planned, self.unit = first, generations, unit
+        self.lines, self.complete, self.started, self._handle = [], None, None, None
+        self.label, self.done, self.total = "", 0, 0
+
+    # Progress protocol
+    def batch(self, generation: int, label: str, total: int) -> None:
+        if self.started is None:
+            self.started = time.perf_counter()
+        self.label, self.done, self.total = f"gen {generation} {label}", 0, total
+        if self.text:
+            self._print(f"{self.label}: {total} tasks")
+        else:
+            self._draw(force=True)
+
+    def advance(self, done: int, total: int) -> None:
+        self.done, self.total = done, total
+        if not self.text:
+            self._draw()
+
+    def generation(self, metrics: dict[str, Any]) -> None:
+        if self.started is None:
+            self.started = time.perf_counter()
+        self.lines.append(self._line(metrics))
+        self.label, self.done, self.total = "", 0, 0
+        self.complete = metrics["generation"] + 1
+        if self.text:
+            self._print(self.lines[-1])
+        else:
+            self._draw(force=True)
+
+    def _line(self, m: dict[str, Any]) -> str:
+        """One generation: each species' best fitness and score, the contests and the time."""
+        def score(d: float | None) -> str:
+            return "-" if d is None else f"{d:.2f} {self.unit}"
+
+        species = "  ".join(f"{'ABCDEFGHIJKLMNOP'[s]} best {m['best_fitness'][s]:.3f}, {score(m['best_distance'][s])}"
+                            for s in range(len(m["best_fitness"])))
+        cut = f", {m['cut']} cut" if m["cut"] else ""
+        return f"gen {m['generation']}: {species} ({m['contests']} contests{cut}, {m['wall_seconds']:.1f} s)"
+
+    def _print(self, line: str) -> None:
+        print(line, file=self.out or sys.stdout, flush=True)
+
+    def _state(self) -> tuple[str, float | None]:
+        """The run's line (generations, elapsed, left) and the share of it done (None: unknown)."""
+        elapsed = time.perf_counter() - (self.started or time.perf_counter())
+        complete = self.complete if self.complete is not None else self.first
+        if self.planned is None:
+            return f"{complete} generations complete, {_clock(elapsed)} elapsed", None
+        todo = max(1, self.planned - self.first)
+        share = min(1.0, (complete - self.first + (self.done / self.total if self.total else 0.0)) / todo)
+        if complete >= self.planned:
+            return f"done: {self.planned} of {self.planned} generations, {_clock(elapsed)}", 1.0
+        left = f", about {_clock(elapsed * (1 - share) / share)} left" if share > 0 else ""
+        return f"{complete} of {self.planned} generations complete, {_clock(elapsed)} elapsed{left}", share
+
+    def _draw(self, force: bool = False) -> None:
+        now = time.perf_counter()
+        if not force and now - self._drawn < self.every:
+            return
+        self._drawn = now
+        from IPython.display import display
+
+        head, share = self._state()
+        batch = f"{self.label}: {self.done}/{self.total}" if self.label else ""
+        plain = "\n".join([head, *([batch] if batch else []), *self.lines])
+        escape = html.escape
+        bar = (f'<progress class="run" max="1000" value="{round(1000 * share)}" style="width: 100%;"></progress>'
+               if share is not None else "")
+        under_way = (f'<div>{escape(batch)}</div><progress class="batch" max="{self.total}" value="{self.done}" '
+                     f'style="width: 100%;"></progress>' if batch else "")
+        lines = (f'<pre style="max-height: 12em; overflow: auto; margin: 4px 0;">{escape(chr(10).join(self.lines))}</pre>'
+                 if self.lines else "")
+        page = (f'<div class="bestiary-progress" style="font-size: 13px; max-width: 60em;">'
+                f"<div>{escape(head)}</div>{bar}{under_way}{lines}</div>")
+        bundle = {"text/html": page, "text/plain": plain}
+        if self._handle is None:
+            self._handle = display(bundle, raw=True, display_id=True)
+        else:
+            self._handle.update(bundle, raw=True)
+
+
+def _in_kernel() -> bool:
+    """Whether this runs in an IPython kernel (a notebook), whose outputs show HTML."""
+    ipython = sys.modules.get("IPython")
+    shell = ipython.get_ipython() if ipython is not None else None
+    return shell is not None and getattr(shell, "kernel", None) is not None
 
 
 # --- the run directory ---
@@ -212,14 +363,15 @@ def _mark_not_reproducible(store: Store, generation: int, differs: str, how: str
 # --- the generation loop ---
 
 
-def _continue(path: Path, evaluator: Evaluator | None, progress: Progress | None,
+def _continue(path: Path, evaluator: Evaluator | None, progress: Progress,
               changes: dict[str, Any] | None = None, force: bool = False) -> Run:
-    progress = progress or Progress()
     with _Lock(path), Store.open(path, write=True, check=True) as store:  # never write into a damaged file
         config = stored_config(store)
         if changes:
             config = config_io.from_dict({**config_io.to_dict(config), **changes})
         last = store.last_complete()
+        if isinstance(progress, NotebookProgress):
+            progress.plan(last + 1, config.generations, tasks.get(config.task).score_kind.unit)
         if last + 1 < config.generations:  # generations will be written: checked before any change
             differs = _environment_changes(store, force)
             store.upgrade()
