@@ -4,6 +4,7 @@ Each command group lives in its own module under `bestiary.commands` and registe
 The root command turns click's usage errors (a value that is not a number, an unknown option, a
 missing argument) into one line and exit status 2, for every command, `genome ...` included, and
 any file or database error a command did not report itself into one line and exit status 1.
+Every command's help is made to read well in one place, here (`_readable`: common.Command).
 """
 
 from __future__ import annotations
@@ -14,12 +15,13 @@ from collections.abc import Sequence
 from typing import Any
 
 import typer
-from typer.core import TyperGroup
+from typer.core import TyperCommand
+from typer.models import DefaultPlaceholder
 
 from bestiary.commands import common, contest, evolve, genome, report, tournament, watch
 
 
-class _OneLineErrors(TyperGroup):
+class _OneLineErrors(common.Group):
     """The root group: click's errors as one `error: ...` line instead of a usage box."""
 
     def main(self, args: Sequence[str] | None = None, prog_name: str | None = None,  # type: ignore[override]
@@ -57,6 +59,22 @@ evolve.register(app)
 tournament.register(app)
 watch.register(app)
 report.register(app)
+
+
+def _readable(group: typer.Typer) -> None:
+    """Give every command of `group` and of its subgroups the class whose help reads well
+    (common.Command and common.Group: paragraphs that flow, flags as flags, defaults plain)."""
+    for info in group.registered_commands:
+        if info.cls in (None, TyperCommand):  # typer's default: no class chosen on purpose
+            info.cls = common.Command
+    for sub in group.registered_groups:
+        if sub.typer_instance is not None:
+            if isinstance(sub.cls, DefaultPlaceholder) and isinstance(sub.typer_instance.info.cls, DefaultPlaceholder):
+                sub.cls = common.Group
+            _readable(sub.typer_instance)
+
+
+_readable(app)
 
 if __name__ == "__main__":
     app()

@@ -25,9 +25,9 @@ def output(result) -> str:  # type: ignore[no-untyped-def]
     return " ".join((result.output + (result.stderr if result.stderr_bytes is not None else "")).split())
 
 
-GENERATION_LINE = re.compile(r"gen +(\d+)  A: best \d\.\d{3}, dist \d+\.\d{3} m, parts \d+\.\d  \|  "
-                             r"B: best \d\.\d{3}, dist \d+\.\d{3} m, parts \d+\.\d  \(\d+ contests(, \d+ cut)?, "
-                             r"\d+\.\d s\)")
+GENERATION_LINE = re.compile(r"gen +(\d+)  A: best \d\.\d{3} \d+\.\d{2} m \d+\.\d parts  "
+                             r"B: best \d\.\d{3} \d+\.\d{2} m \d+\.\d parts  \d+ contests( \d+ cut)? "
+                             r"\d+(\.\d)? s")
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +40,11 @@ def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     assert [GENERATION_LINE.fullmatch(line) is not None for line in result.stdout.splitlines()] == [True, True]
     assert [GENERATION_LINE.fullmatch(line)[1] for line in result.stdout.splitlines()] == ["0", "1"]
     assert result.stderr.splitlines()[0] == (f"Evolving into {out}: task cube, 2 species x 4, 2 generations, all-vs-best, "
-                                             "0.5 s contests, seed 2")
+                                             "0.5 s contests, seed 2. Each line: per species, \"best\" is its best "
+                                             "fitness, relative to the other species (1 = even, at most 2: it falls "
+                                             "when the other species gets better, which is not failure), then its "
+                                             "best distance to the cube (m) and its mean parts; then the contests "
+                                             "and the time.")
     assert result.stderr.splitlines()[-1].startswith(f"Done: 2 generations in {out}.")
     return out
 
@@ -70,6 +74,10 @@ def test_best_writes_a_loadable_genome(tiny_run: Path, tmp_path: Path) -> None:
     from bestiary.evolution.run import open_run
 
     assert load(tmp_path / "g.json") == open_run(tiny_run).best(1, 1)
+    named = run("best", tiny_run, "--gen", "1", "--species", "B", "-o", tmp_path / "b.json")  # B is species 1
+    assert named.exit_code == 0, output(named)
+    assert load(tmp_path / "b.json") == load(tmp_path / "g.json")
+    assert run("best", tiny_run, "-s", "b").output == run("best", tiny_run, "-s", "1").output
     printed = run("best", tiny_run)
     assert printed.exit_code == 0 and '"format"' in printed.output
 
@@ -108,7 +116,7 @@ def test_evolve_help_shows_the_run_config_defaults() -> None:
     text = " ".join(run("evolve", "--help").output.split())
     d = RunConfig()
     for value in (d.population, d.generations, d.pattern, d.survival, d.contest.seconds):
-        assert f"[default: ({value})]" in text
+        assert f"[default: {value}]" in text
 
 
 @pytest.mark.parametrize("args, message", [

@@ -53,7 +53,7 @@ def test_help_shows_every_option_help_and_default_whole(path: tuple[str, ...], c
         if param.help:
             assert _flat(param.help) in shown, f"{param.name}: {param.help!r}"
         if isinstance(getattr(param, "show_default", None), str):
-            assert f"[default: ({param.show_default})]" in shown, param.name
+            assert f"[default: {param.show_default}]" in shown, param.name  # plain: no parentheses
     for bracketed in re.findall(r"\[[^\]]*\]", command.help or ""):
         assert _flat(bracketed) in shown
 
@@ -61,7 +61,7 @@ def test_help_shows_every_option_help_and_default_whole(path: tuple[str, ...], c
 @pytest.mark.parametrize("path, default", [(("best",), "the last complete"), (("plot",), "RUN/fitness.png"),
                                            (("contest",), "the exact start")])
 def test_defaults_said_in_words_are_shown(path: tuple[str, ...], default: str) -> None:
-    assert f"[default: ({default})]" in _flat(runner.invoke(app, [*path, "--help"]).stdout)
+    assert f"[default: {default}]" in _flat(runner.invoke(app, [*path, "--help"]).stdout)
 
 
 def test_the_app_help_documents_the_exit_status() -> None:

@@ -127,9 +127,10 @@ def test_the_camera_keeps_the_cube_and_the_nearer_creature_when_one_wanders_off(
     assert np.linalg.norm(lookat - scene.cube_centre(data)) < 2.0
 
 
-def test_framing_distance_is_clamped():
-    assert Framing.box(np.array([[0.0, 0, 0], [100.0, 0, 0]]))[1] == MAX_DISTANCE
-    assert Framing.box(np.array([[0.0, 0, 0], [0.01, 0, 0]]))[1] == MIN_DISTANCE
+def test_framing_distance_is_clamped(record):
+    framing = Framing(Scene.of(record.model))
+    assert framing.box(np.array([[0.0, 0, 0], [100.0, 0, 0]]))[1] == MAX_DISTANCE
+    assert framing.box(np.array([[0.0, 0, 0], [0.01, 0, 0]]))[1] == MIN_DISTANCE
 
 
 def test_a_follow_camera_moves_with_the_scene_and_a_still_one_does_not(record):

@@ -1,4 +1,6 @@
-"""What every command shares: where output goes, one-line errors, files written, end reasons.
+"""What every command shares: where output goes, one-line errors, files written, end reasons,
+help that reads well (`Command`, `Group`), species named A, B, ... (`species_index`), and progress
+bars with a count and the time left (`Bar`).
 
 Streams. Data (result tables, per-generation lines, genomes) go to standard output; banners,
 progress bars, notes and errors to standard error, so `bestiary evolve | tee log` keeps exactly
@@ -13,6 +15,7 @@ wrong (`EXIT_USAGE`, also what click's usage errors exit with); 130 interrupted.
 from __future__ import annotations
 
 import os
+import re
 import shlex
 import shutil
 import signal
@@ -24,7 +27,9 @@ from typing import Annotated, Any
 
 import typer
 from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, ProgressColumn, Task, TextColumn, TimeElapsedColumn
 from rich.text import Text
+from typer.core import TyperCommand, TyperGroup, TyperOption
 
 EXIT_FAILURE = 1
 EXIT_USAGE = 2
@@ -82,6 +87,170 @@ def note(message: str) -> None:
 def usage(message: str) -> Exception:
     """A usage error (exit status 2) that names no single option: `raise usage("...")`."""
     return UsageError(message)
+
+
+# --- help that reads well ---
+
+# The panels a command's options are grouped in (typer's rich_help_panel), in this order.
+RUN_PANEL, EVOLUTION_PANEL, CONTEST_PANEL, COMPUTE_PANEL, OUTPUT_PANEL = "Run", "Evolution", "Contest", "Compute", "Output"
+
+
+def flow(text: str | None) -> str | None:
+    """A docstring's paragraphs as flowing text: the line breaks inside a paragraph made spaces,
+    paragraphs kept apart by a blank line (one starting with click's \\b kept as written, and
+    anything after \\f too).
+
+    typer's rich help keeps a docstring's single line breaks in the command list and in every
+    paragraph after the first, so a docstring wrapped at 100 columns broke its rows mid-sentence
+    wherever the terminal was wider or narrower; flowed, rich wraps them to the terminal."""
+    if not text:
+        return text
+    head, cut, tail = text.partition("\f")
+    paragraphs = [p if p.startswith("\b") else " ".join(p.split()) for p in re.split(r"\n[ \t]*\n", head.strip())]
+    return "\n\n".join(p for p in paragraphs if p) + cut + tail
+
+
+class _ReadableOption(TyperOption):
+    """An option as its help shows it: a flag without a value type (`--videos / --no-videos`,
+    not `<bool>`), and a default said in words as written (`[default: the run's]`, not
+    `[default: (the run's)]`)."""
+
+    def display_type_rich(self, ctx: Any) -> str | None:
+        return None if self.is_flag else super().display_type_rich(ctx)
+
+    def _get_default_string(self, *, ctx: Any, show_default_is_str: bool, default_value: Any) -> str:
+        if show_default_is_str:
+            return str(self.show_default)
+        return super()._get_default_string(ctx=ctx, show_default_is_str=False, default_value=default_value)
+
+
+def _readable(param: Any) -> None:
+    if type(param) is TyperOption:  # the same option, shown as _ReadableOption says
+        param.__class__ = _ReadableOption
+
+
+class _ReadableHelp:
+    """What makes a command's (or group's) help read well: its help flows (`flow`), its options
+    show as `_ReadableOption` says, and --help sits in the last panel of a command whose options
+    are grouped in panels (else it would be alone in a panel of its own, on top)."""
+
+    params: list[Any]
+    help: str | None
+
+    def _tidy(self) -> None:
+        self.help = flow(self.help)
+        for param in self.params:
+            _readable(param)
+
+    def get_help_option(self, ctx: Any) -> Any:
+        option = super().get_help_option(ctx)  # type: ignore[misc]
+        if option is not None:
+            _readable(option)
+            panels = [p.rich_help_panel for p in self.params if getattr(p, "rich_help_panel", None)]
+            if panels and isinstance(option, TyperOption):
+                option.rich_help_panel = panels[-1]
+        return option
+
+
+class Command(_ReadableHelp, TyperCommand):
+    """Every Bestiary command (cli.py gives this class to all of them): help that reads well."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._tidy()
+
+
+class Group(_ReadableHelp, TyperGroup):
+    """Every Bestiary command group (the root, `genome`): help that reads well."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._tidy()
+
+
+# The species' names (bestiary.viz.plot.SPECIES_NAMES: not imported, it loads matplotlib)
+SPECIES_NAMES = "ABCDEFGHIJKLMNOP"
+SPECIES_HELP = "A, B, ... (or its 0-based index: 0 = A, 1 = B)"
+SPECIES_METAVAR = "<A|B|...>"
+
+
+def species_index(text: str, option: str = "--species") -> int:
+    """A species as a user names it, `A`, `b` or its 0-based index `0`, as its index; a
+    usage error naming `option` for anything else."""
+    word = str(text).strip()
+    if len(word) == 1 and word.upper() in SPECIES_NAMES:
+        return SPECIES_NAMES.index(word.upper())
+    if word.isdigit() and int(word) < len(SPECIES_NAMES):
+        return int(word)
+    raise typer.BadParameter(f"{text!r} is not a species (name it A, B, ... or by its 0-based index)",
+                             param_hint=option)
+
+
+def check_species(index: int, given: str, count: int, option: str = "--species") -> None:
+    """A one-line usage error (exit status 2) unless species `index` (as the user `given` it)
+    is one of a run's `count` species."""
+    if not 0 <= index < count:
+        names = ", ".join(SPECIES_NAMES[:count])
+        if str(given).strip().isdigit():
+            raise fail(f"{option}: {index} is outside [0, {count - 1}] (the run's species: {names})", EXIT_USAGE)
+        raise fail(f"{option}: {str(given).strip().upper()} is not one of the run's species ({names})", EXIT_USAGE)
+
+
+# --- progress with a count and the time left ---
+
+
+class _TimeLeft(ProgressColumn):
+    """The time left at the pace so far, counting down between steps: the steps still to do at the
+    mean time of those done (`done_at`: the elapsed time when the last one was done), less the
+    time since. Known after the first step however long the steps are (rich's own column waits
+    for two within 30 s)."""
+
+    max_refresh = 0.5
+
+    def render(self, task: Task) -> Text:
+        done_at = task.fields.get("done_at")
+        if task.finished:
+            return Text("0:00:00", style="progress.remaining")
+        if not task.completed or not task.total or task.elapsed is None or done_at is None:
+            return Text("-:--:--", style="progress.remaining")
+        pace = done_at / task.completed
+        left = max(0, round(pace * (task.total - task.completed) - (task.elapsed - done_at)))
+        return Text(f"{left // 3600}:{left // 60 % 60:02d}:{left % 60:02d}", style="progress.remaining")
+
+
+class Bar:
+    """A progress bar on standard error (drawn on a terminal only, gone when done): the label,
+    the bar, done/total and `unit` ("frames", "champions"), the time elapsed and the time left
+    (`_TimeLeft`; `clock`, seconds, for tests).
+    Fed by (done, total) calls: a new bar starts at done == 0 once the last had begun (a new
+    batch); `label` renames it."""
+
+    def __init__(self, label: str, unit: str = "", clock: Callable[[], float] | None = None) -> None:
+        out = console(stderr=True)
+        self.label = label
+        self.bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn(unit),
+                            TextColumn("elapsed"), TimeElapsedColumn(), TextColumn("left"), _TimeLeft(),
+                            console=out, transient=True, disable=not out.is_terminal, get_time=clock)
+        self.task: Any = None
+
+    def __call__(self, done: int, total: int, label: str | None = None) -> None:
+        if label is not None:
+            self.label = label
+        if self.task is None or (done == 0 and self.bar.tasks[-1].completed > 0):
+            if self.task is not None:
+                self.bar.remove_task(self.task)
+            self.task = self.bar.add_task(self.label, total=total, done_at=None)
+        task = self.bar.tasks[-1]
+        if done != task.completed:  # a step done: the pace so far is known to this moment
+            self.bar.update(self.task, done_at=task.elapsed)
+        self.bar.update(self.task, completed=done, total=total, description=self.label)
+
+    def __enter__(self) -> Bar:
+        self.bar.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.bar.stop()
 
 
 # --- hints: the command as the user invoked it ---
@@ -241,14 +410,20 @@ def check_interval(value: float) -> float:
     return value
 
 
-def follow_option(meanwhile: str) -> Any:
+def follow_option(meanwhile: str, panel: str | None = None) -> Any:
     """The --follow/-f flag of a command that keeps watching a run while `evolve` or `resume`
     writes it: `meanwhile` says what the command does meanwhile (for its help)."""
-    return typer.Option("--follow", "-f", help=f"{meanwhile}; stop when the run is complete, or on Ctrl-C.")
+    return typer.Option("--follow", "-f", help=f"{meanwhile}; stop when the run is complete, or on Ctrl-C.",
+                        rich_help_panel=panel)
 
 
-Interval = Annotated[float, typer.Option(help="With --follow: seconds between looks at run.db.",
-                                         callback=check_interval)]  # = DEFAULT_INTERVAL
+def interval_option(panel: str | None = None) -> Any:
+    """The --interval of a command with --follow."""
+    return typer.Option(help="With --follow: seconds between looks at run.db.", callback=check_interval,
+                        rich_help_panel=panel)
+
+
+Interval = Annotated[float, interval_option()]  # = DEFAULT_INTERVAL
 
 
 def leave_on_interrupt() -> None:

@@ -19,6 +19,8 @@ from bestiary.tasks import DEFAULT, NAMES
 _OPTIONS = {"seconds": "--seconds", "placement_seed": "--seed", "task": "--task", "target_shift": "--cube-shift"}  # ContestConfig fields set by options
 
 
+CONTEST, OUTPUT = common.CONTEST_PANEL, common.OUTPUT_PANEL
+
 TaskName = Enum("TaskName", {name: name for name in NAMES}, type=str)  # type: ignore[misc]
 """The tasks' names as a CLI choice."""
 
@@ -34,22 +36,29 @@ def contest_command(
     b: Annotated[Optional[Path], typer.Argument(help="The opponent's genome file or example:NAME (leave out "
                                                 "with --solo, or for --task walk or swim).",
                                                 show_default=False)] = None,
-    solo: Annotated[bool, typer.Option(help="One creature alone with the cube.")] = False,
+    solo: Annotated[bool, typer.Option("--solo", help="One creature alone with the cube.",
+                                       rich_help_panel=CONTEST)] = False,
     task: Annotated[TaskName, typer.Option(help="What the trial asks: the contest for the cube, or walking, "
-                                           "swimming, jumping or following a light alone (one genome).")] = TaskName(DEFAULT),
-    seconds: Annotated[float, typer.Option(help="Simulated contest time, seconds.")] = 8.0,
+                                           "swimming, jumping or following a light alone (one genome).",
+                                           rich_help_panel=CONTEST)] = TaskName(DEFAULT),
+    seconds: Annotated[float, typer.Option(help="Simulated contest time, seconds.", rich_help_panel=CONTEST)] = 8.0,
     seed: Annotated[Optional[int], typer.Option(help="Turn and shift each start a little, seeded, to test "
-                                                "a strategy's robustness.", show_default="the exact start")] = None,
+                                                "a strategy's robustness.", show_default="the exact start",
+                                                rich_help_panel=CONTEST)] = None,
     cube_shift: Annotated[float, typer.Option(help="Start the cube this many metres to one side (across the "
                                               "line between the starting zones), to see whether a creature "
-                                              "still finds it.")] = 0.0,
+                                              "still finds it.", rich_help_panel=CONTEST)] = 0.0,
     video: Annotated[Optional[Path], typer.Option(help="Render the contest to this .mp4 (30 frames per "
-                                                  "second) or .gif (15), headless.", show_default=False)] = None,
-    size: Annotated[str, typer.Option(help="With --video: its WIDTHxHEIGHT in pixels (even numbers).")] = "640x480",
+                                                  "second) or .gif (15), headless.", show_default=False,
+                                                  rich_help_panel=OUTPUT)] = None,
+    size: Annotated[str, typer.Option(help="With --video: its WIDTHxHEIGHT in pixels (even numbers).",
+                                      rich_help_panel=OUTPUT)] = "640x480",
     overlay: Annotated[bool, typer.Option(help="With --video: the time and each creature's distance to the "
-                                          "cube on screen (the colour legend is always there).")] = True,
+                                          "cube on screen (the colour legend is always there).",
+                                          rich_help_panel=OUTPUT)] = True,
     camera: Annotated[str, typer.Option(help="With --video: 'still' (frames the cube and the nearer "
-                                        "creature for the whole contest) or 'follow'.")] = "still",
+                                        "creature for the whole contest) or 'follow'.",
+                                        rich_help_panel=OUTPUT)] = "still",
 ) -> None:
     """Run the contest for the cube between two creatures (or one, with --solo), or a walking or
     swimming trial of one (--task), and print the scores."""
@@ -164,7 +173,8 @@ def _write_video(record, target: common.OutputFile, options) -> None:
     if record.model is None or not record.frames:
         raise common.fail("--video: nothing to render (the contest never started)")
     try:
-        target.write(lambda path: render_recording(record, path, options))
+        with common.Bar(f"rendering {target.path.name}", "frames") as bar:
+            target.write(lambda path: render_recording(record, path, options, progress=bar))
     except RenderError as e:
         raise common.fail(f"--video: {e}") from None
     common.note(f"wrote {target.path} ({len(record.frames)} frames, {record.fps:g} per second)")

@@ -61,55 +61,67 @@ def register(app: typer.Typer) -> None:
     app.command("plot")(plot_command)
 
 
-def _option(help: str, default: object, *names: str) -> Any:
+def _option(help: str, default: object, *names: str, panel: str | None = None) -> Any:
     """An option whose value is None unless given, showing the RunConfig default."""
-    return typer.Option(*names, help=help, show_default=str(default))
+    return typer.Option(*names, help=help, show_default=str(default), rich_help_panel=panel)
 
 
 _D = RunConfig()
+RUN, EVOLUTION, CONTEST, COMPUTE = common.RUN_PANEL, common.EVOLUTION_PANEL, common.CONTEST_PANEL, common.COMPUTE_PANEL
 
 
 def evolve_command(
     config: Annotated[Optional[Path], typer.Option("--config", "-c", help="A run configuration TOML file "
-                                                   "(options given here override it).",
-                                                   show_default=False)] = None,
-    out: Annotated[Optional[Path], _option("The new run directory.", "runs/<date>-<time>", "--out", "-o")] = None,
-    species: Annotated[Optional[int], _option("Number of species.", _D.species)] = None,
-    population: Annotated[Optional[int], _option("Individuals per species.", _D.population)] = None,
-    generations: Annotated[Optional[int], _option("Generations to run.", _D.generations)] = None,
-    task: Annotated[Optional[TaskName], _option("What a trial asks: the contest for the cube, or walking, "
-                                                "swimming, jumping or following a light alone (then the pattern is solo, one species, "
-                                                "unless given).", _D.task)] = None,
-    pattern: Annotated[Optional[Pattern], _option("Competition pattern.", _D.pattern)] = None,
+                                                   "(options given here override it; the repository's examples/run.toml lists "
+                                                   "every setting).", show_default=False, rich_help_panel=RUN)] = None,
+    out: Annotated[Optional[Path], _option("The new run directory.", "runs/<date>-<time>", "--out", "-o",
+                                           panel=RUN)] = None,
+    generations: Annotated[Optional[int], _option("Generations to run.", _D.generations, panel=RUN)] = None,
+    seed: Annotated[Optional[int], _option("Random seed.", _D.seed, panel=RUN)] = None,
+    species: Annotated[Optional[int], _option("Number of species; they are named A, B, ... (in the line per "
+                                              "generation, `status`, `best --species`).", _D.species,
+                                              panel=EVOLUTION)] = None,
+    population: Annotated[Optional[int], _option("Individuals per species.", _D.population, panel=EVOLUTION)] = None,
+    pattern: Annotated[Optional[Pattern], typer.Option(
+        metavar="<pattern>", help="Competition pattern: " + ", ".join(p.value for p in Pattern) + ".",
+        show_default=str(_D.pattern), rich_help_panel=EVOLUTION)] = None,
     opponents: Annotated[Optional[int], _option("k, the opponents per individual for k-random.",
-                                                _D.opponents)] = None,
+                                                _D.opponents, panel=EVOLUTION)] = None,
     hall_of_fame: Annotated[Optional[int], _option(
         "K: each individual also meets K champions drawn from the other species' earlier generations "
-        "(0: none).", _D.hall_of_fame, "--hall-of-fame")] = None,
+        "(0: none).", _D.hall_of_fame, "--hall-of-fame", panel=EVOLUTION)] = None,
     hall_of_fame_only: Annotated[bool, typer.Option(
         "--hall-of-fame-only", help="Meet the hall-of-fame champions instead of the pattern's opponents "
-        "(from generation 1 on).")] = False,
-    survival: Annotated[Optional[float], _option("Fraction surviving each generation.", _D.survival)] = None,
-    asexual: Annotated[Optional[float], _option("Chance a child is a mutated copy.", _D.asexual)] = None,
-    crossover: Annotated[Optional[float], _option("Chance a child is a crossover.", _D.crossover)] = None,
-    graft: Annotated[Optional[float], _option("Chance a child is a graft.", _D.graft)] = None,
-    seed: Annotated[Optional[int], _option("Random seed.", _D.seed)] = None,
-    seconds: Annotated[Optional[float], _option("Simulated seconds per contest.", _D.contest.seconds)] = None,
-    workers: Annotated[Optional[int], _option("Worker processes, 0 for one per CPU; never changes results.",
-                                              _D.workers)] = None,
-    seed_genome: Annotated[Optional[list[Path]], _option(
-        "Seed a species from a genome file (repeat: the i-th seeds species i).", "random", "--seed-genome")] = None,
-    straggler_fraction: Annotated[Optional[float], _option(
-        "Fraction of each generation's contests, the costliest, that are cut.", _D.straggler_fraction)] = None,
-    max_cost: Annotated[Optional[int], _option("Work budget per contest; contests over it are cut.",
-                                               "none")] = None,
+        "(from generation 1 on).", rich_help_panel=EVOLUTION)] = False,
+    survival: Annotated[Optional[float], _option("Fraction surviving each generation.", _D.survival,
+                                                 panel=EVOLUTION)] = None,
+    asexual: Annotated[Optional[float], _option("Chance a child is a mutated copy.", _D.asexual,
+                                                panel=EVOLUTION)] = None,
+    crossover: Annotated[Optional[float], _option("Chance a child is a crossover.", _D.crossover,
+                                                  panel=EVOLUTION)] = None,
+    graft: Annotated[Optional[float], _option("Chance a child is a graft.", _D.graft, panel=EVOLUTION)] = None,
+    seed_genome: Annotated[Optional[list[Path]], typer.Option(
+        "--seed-genome", metavar="<path>", help="Seed a species from a genome file or example:NAME (repeat: the "
+        "first seeds species A, the second B, ...).", show_default="random", rich_help_panel=EVOLUTION)] = None,
     initial_rounds: Annotated[Optional[int], _option("At most this many rounds redraw generation 0.",
-                                                     _D.initial_rounds)] = None,
-    evaluator: Annotated[Optional[EvaluatorKind], _option(EVALUATOR_HELP, "process")] = None,
-    address: Annotated[Optional[str], _option(ADDRESS_HELP, "local")] = None,
+                                                     _D.initial_rounds, panel=EVOLUTION)] = None,
+    task: Annotated[Optional[TaskName], _option("What a trial asks: the contest for the cube, or walking, "
+                                                "swimming, jumping or following a light alone (then the pattern is solo, one species, "
+                                                "unless given).", _D.task, panel=CONTEST)] = None,
+    seconds: Annotated[Optional[float], _option("Simulated seconds per contest.", _D.contest.seconds,
+                                                panel=CONTEST)] = None,
+    straggler_fraction: Annotated[Optional[float], _option(
+        "Fraction of each generation's contests, the costliest, that are cut.", _D.straggler_fraction,
+        panel=CONTEST)] = None,
+    max_cost: Annotated[Optional[int], _option("Work budget per contest; contests over it are cut.",
+                                               "none", panel=CONTEST)] = None,
+    workers: Annotated[Optional[int], _option("Worker processes, 0 for one per CPU; never changes results.",
+                                              _D.workers, panel=COMPUTE)] = None,
+    evaluator: Annotated[Optional[EvaluatorKind], _option(EVALUATOR_HELP, "process", panel=COMPUTE)] = None,
+    address: Annotated[Optional[str], _option(ADDRESS_HELP, "local", panel=COMPUTE)] = None,
     straggler_seconds: Annotated[Optional[float], _option(
         "With Ray: cut contests unfinished this many seconds into a batch (the paper's rule; the run "
-        "is then not reproducible).", "none")] = None,
+        "is then not reproducible).", "none", panel=COMPUTE)] = None,
 ) -> None:
     """Evolve creatures by competition into a new run directory."""
     from bestiary import tasks
@@ -156,7 +168,7 @@ def evolve_command(
     out = out if out is not None else default_out()
     try:
         # The banner waits for the run's first event: by then every check has passed.
-        with _Bars(banner=f"Evolving into {out}: {_summary(run_config)}", unit=_unit(run_config),
+        with _Bars(banner=f"Evolving into {out}: {_summary(run_config)}. {_legend(run_config)}", unit=_unit(run_config),
                    compiling=common.physics_compiled() is False) as bars:
             run = evolve(run_config, out, progress=bars)
     except StoreWriteError as e:
@@ -173,15 +185,16 @@ def resume_command(
     run: RunDir,
     generations: Annotated[Optional[int], typer.Option(help="Change the planned number of generations "
                                                        "(e.g. to extend a finished run).",
-                                                       show_default=False)] = None,
-    workers: Annotated[Optional[int], typer.Option(help="Worker processes, 0 for one per CPU.",
-                                                   show_default=False)] = None,
+                                                       show_default="the run's", rich_help_panel=RUN)] = None,
     force: Annotated[bool, typer.Option("--force", help="Continue even under another physics version or "
                                         "other library versions than the run was written with; the run "
-                                        "is then marked as no longer reproducible.")] = False,
+                                        "is then marked as no longer reproducible.", rich_help_panel=RUN)] = False,
+    workers: Annotated[Optional[int], typer.Option(help="Worker processes, 0 for one per CPU.",
+                                                   show_default="the run's", rich_help_panel=COMPUTE)] = None,
     evaluator: Annotated[Optional[EvaluatorKind], typer.Option(help=EVALUATOR_HELP + " For this resumption.",
-                                                           show_default="the run's")] = None,
-    address: Annotated[Optional[str], typer.Option(help=ADDRESS_HELP, show_default="the run's")] = None,
+                                                           show_default="the run's", rich_help_panel=COMPUTE)] = None,
+    address: Annotated[Optional[str], typer.Option(help=ADDRESS_HELP, show_default="the run's",
+                                                   rich_help_panel=COMPUTE)] = None,
 ) -> None:
     """Continue a run from its last complete generation, exactly as if never interrupted."""
     from bestiary.evolution.config import ConfigError
@@ -199,7 +212,8 @@ def resume_command(
             note(f"{run} is complete ({before.generations} generations); nothing to do.")
             return
         pool = resumed_evaluator(config, evaluator.value if evaluator else None, address, workers)
-        with _Bars(banner=f"Resuming {run} at generation {before.generations}: {_summary(config)}",
+        with _Bars(banner=f"Resuming {run} at generation {before.generations}: {_summary(config)}. "
+                          f"{_legend(config)}",
                    unit=_unit(config), compiling=common.physics_compiled() is False) as bars, \
                 closing(pool) if pool is not None else nullcontext():
             done = resume(run, pool, progress=bars, generations=generations, workers=workers, force=force)
@@ -292,7 +306,8 @@ def best_command(
     run: RunDir,
     gen: Annotated[Optional[int], typer.Option("--gen", "-g", help="Generation.",
                                                show_default="the last complete")] = None,
-    species: Annotated[int, typer.Option("--species", "-s", help="Species (0 = A).")] = 0,
+    species: Annotated[str, typer.Option("--species", "-s", metavar=common.SPECIES_METAVAR,
+                                         help=f"The species: {common.SPECIES_HELP}.")] = "A",
     output: Annotated[Optional[Path], typer.Option("--output", "-o", help="Genome file to write; standard "
                                                    "output if left out.", show_default=False)] = None,
 ) -> None:
@@ -301,9 +316,12 @@ def best_command(
     from bestiary.genome.io import dumps, save
     from bestiary.store import StoreError
 
+    index = common.species_index(species)
     with common.OutputFile(output, "--output") if output is not None else nullcontext() as target:
         try:
-            genome = open_run(run).best(gen, species)
+            opened = open_run(run)
+            common.check_species(index, species, opened.config.species)
+            genome = opened.best(gen, index)
         except (StoreError, ValueError) as e:
             raise fail(str(e)) from None
         if target is None:
@@ -441,14 +459,44 @@ class _Bars(Progress):
         print(_generation_line(metrics, self.unit), flush=True)  # sys.stdout: the bar's proxy while it draws on the terminal
 
 
+def _legend(config: Any) -> str:
+    """What the numbers of the line per generation are: above all what "best" (the best
+    fitness) is relative to, so that a best that falls does not read as failure."""
+    from bestiary import tasks
+    from bestiary.evolution.patterns import Pattern
+
+    task = tasks.get(config.task)
+    score = f"{task.score_kind.label} ({task.score_kind.unit})"
+    if not task.relative:
+        best = f"its best {task.fitness_label}"
+    elif str(getattr(config.pattern, "value", config.pattern)) == Pattern.SOLO.value:
+        best = ("its best fitness, relative to a still opponent at the starting line (1 = no nearer the cube "
+                "than that, at most 2)")
+    elif config.species > 1:
+        best = ("its best fitness, relative to the other species (1 = even, at most 2: it falls when the other "
+                "species gets better, which is not failure)")
+    else:
+        best = "its best fitness, relative to the other members it met (1 = even, at most 2)"
+    return (f'Each line: per species, "best" is {best}, then its best {score} and its mean parts; then the '
+            "contests and the time.")
+
+
+def _seconds(value: float) -> str:
+    return f"{value:.1f}" if value < 100 else f"{value:.0f}"
+
+
 def _generation_line(metrics: dict[str, Any], unit: str = "m") -> str:
-    """One generation of Run.metrics as a line: each species' best fitness, best distance to the
-    cube (or the task's score, in `unit`) and mean parts, then the contests, the cut and the time taken."""
+    """One generation of Run.metrics as a line (the banner's legend says what the numbers are):
+    each species' best fitness, best distance to the cube (or the task's score, in `unit`) and
+    mean parts, then the contests, the cut and the time taken, e.g. `gen   3  A: best 1.198 0.53 m
+    3.4 parts  B: best 0.694 0.81 m 5.1 parts  60 contests 8.3 s`. For two species it fits 100
+    columns up to generation 999, 999 contests, 99 cut, 999 s and 99.9 parts (a terminal
+    would wrap a longer one between a number and its unit)."""
     parts = []
     for s in range(len(metrics["best_fitness"])):
-        parts.append(f"{_letter(s)}: best {metrics['best_fitness'][s]:.3f}, "
-                     f"dist {_number(metrics['best_distance'][s])} {unit}, "
-                     f"parts {_number(metrics['mean_parts'][s], 1)}")
-    cut = f", {metrics['cut']} cut" if metrics["cut"] else ""
-    return (f"gen {metrics['generation']:>3}  " + "  |  ".join(parts)
-            + f"  ({metrics['contests']} contests{cut}, {metrics['wall_seconds']:.1f} s)")
+        parts.append(f"{_letter(s)}: best {metrics['best_fitness'][s]:.3f} "
+                     f"{_number(metrics['best_distance'][s], 2)} {unit} "
+                     f"{_number(metrics['mean_parts'][s], 1)} parts")
+    cut = f" {metrics['cut']} cut" if metrics["cut"] else ""
+    return (f"gen {metrics['generation']:>3}  " + "  ".join(parts)
+            + f"  {metrics['contests']} contests{cut} {_seconds(metrics['wall_seconds'])} s")

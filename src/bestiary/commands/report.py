@@ -9,6 +9,7 @@ import typer
 
 from bestiary.commands import common
 
+RUN, CONTEST, OUTPUT = common.RUN_PANEL, common.CONTEST_PANEL, common.OUTPUT_PANEL
 REFRESH = 10.0  # s: how often a page written with --follow reloads itself while the run goes on
 
 
@@ -19,19 +20,19 @@ def register(app: typer.Typer) -> None:
 
 def report_command(
     run: Annotated[Path, typer.Argument(help="A run directory (holding run.db).", show_default=False)],
+    follow: Annotated[bool, common.follow_option("Keep the report up to date while the run goes on (the page "
+                                                 "reloads itself)", panel=RUN)] = False,
+    interval: Annotated[float, common.interval_option(panel=RUN)] = common.DEFAULT_INTERVAL,
+    seconds: Annotated[Optional[float], typer.Option(help="Simulated seconds of each champions' contest.",
+                                                     show_default="the run's", rich_help_panel=CONTEST)] = None,
     output: Annotated[Optional[Path], typer.Option("--output", "-o", help="The report folder (made if missing; "
                                                    "an earlier report there is brought up to date).",
-                                                   show_default="RUN/report")] = None,
+                                                   show_default="RUN/report", rich_help_panel=OUTPUT)] = None,
     every: Annotated[Optional[int], typer.Option(help="Show the champions of every K-th generation (and the "
-                                                 "last).", show_default="about 10 shown")] = None,
-    seconds: Annotated[Optional[float], typer.Option(help="Simulated seconds of each champions' contest.",
-                                                     show_default="the run's")] = None,
-    size: Annotated[str, typer.Option(help="Video size, WIDTHxHEIGHT in pixels.")] = "320x240",
+                                                 "last).", show_default="about 10 shown", rich_help_panel=OUTPUT)] = None,
+    size: Annotated[str, typer.Option(help="Video size, WIDTHxHEIGHT in pixels.", rich_help_panel=OUTPUT)] = "320x240",
     videos: Annotated[bool, typer.Option(help="Render a video of each champions' contest (the 3D replay "
-                                         "and the diagrams are always there).")] = True,
-    follow: Annotated[bool, common.follow_option("Keep the report up to date while the run goes on (the page "
-                                                 "reloads itself)")] = False,
-    interval: common.Interval = common.DEFAULT_INTERVAL,
+                                         "and the diagrams are always there).", rich_help_panel=OUTPUT)] = True,
 ) -> None:
     """Write a run's report: index.html with its configuration and table, figures, the champions'
     videos and genomes, a 3D replay of their contests, and the analyses if there are any.
@@ -61,23 +62,21 @@ def report_command(
     out = output if output is not None else run / "report"
     options = ReportOptions(every=every, width=width, height=height, seconds=seconds, videos=videos,
                             refresh=REFRESH if follow else None)
-    bar = common.console(stderr=True)
-
-    def step(text: str) -> None:
-        if bar.is_terminal:
-            bar.print(f"[dim]{text}[/dim]")
-
     try:
-        if not follow:
-            index = write_report(run, out, options, progress=step)
-        else:
-            for opened, metrics in follow_run(run, interval):
-                if not metrics:
-                    common.note(f"{run}: waiting for the first generation")
-                    continue
-                index = write_report(run, out, options, progress=step)  # reloading while the run goes on
-                common.note(f"wrote {index} ({len(metrics)} of {opened.config.generations} generations)")
-            return
+        with common.Bar("report", "champions") as bar:
+            def step(text: str, done: int, total: int) -> None:  # a count and the time left, on a terminal
+                bar(done, total, label=text)
+
+            if not follow:
+                index = write_report(run, out, options, progress=step)
+            else:
+                for opened, metrics in follow_run(run, interval):
+                    if not metrics:
+                        common.note(f"{run}: waiting for the first generation")
+                        continue
+                    index = write_report(run, out, options, progress=step)  # reloading while the run goes on
+                    common.note(f"wrote {index} ({len(metrics)} of {opened.config.generations} generations)")
+                return
     except ReportError as e:
         raise common.fail(f"--output: {e}" if e.folder else str(e)) from None
     except (StoreError, RenderError, ValueError) as e:

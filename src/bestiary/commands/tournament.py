@@ -12,7 +12,6 @@ from pathlib import Path
 from typing import Annotated, Any, Optional
 
 import typer
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 from rich.text import Text
 
@@ -21,6 +20,7 @@ from bestiary.commands import common
 from bestiary.commands.cluster import ADDRESS_HELP, EVALUATOR_HELP, EvaluatorKind, chosen_evaluator
 from bestiary.commands.common import EXIT_INTERRUPTED, EXIT_USAGE, fail, note
 
+RUN, CONTEST, COMPUTE, OUTPUT = common.RUN_PANEL, common.CONTEST_PANEL, common.COMPUTE_PANEL, common.OUTPUT_PANEL
 MAX_EVERY = 100_000
 MAX_WORKERS = 1024
 
@@ -45,32 +45,6 @@ def _contest_config(base: Any, seconds: float | None) -> Any:
     except Invalid as e:
         raise common.usage("; ".join(f"{'--seconds' if name == 'seconds' else name}: {message}"
                                      for name, message in e.problems)) from None
-
-
-class _Bar:
-    """A progress bar on standard error (terminals only) fed by (done, total) callbacks; a new
-    batch starts at done == 0."""
-
-    def __init__(self, label: str) -> None:
-        console = common.console(stderr=True)
-        self.label = label
-        self.bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                            TimeElapsedColumn(), console=console, transient=True, disable=not console.is_terminal)
-        self.task: Any = None
-
-    def __call__(self, done: int, total: int) -> None:
-        if done == 0 or self.task is None:
-            if self.task is not None:
-                self.bar.remove_task(self.task)
-            self.task = self.bar.add_task(self.label, total=total)
-        self.bar.update(self.task, completed=done)
-
-    def __enter__(self) -> _Bar:
-        self.bar.start()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.bar.stop()
 
 
 def _entrants(sources: list[Path], every: int | None) -> list[Any]:
@@ -124,21 +98,29 @@ def _one_line_errors(cache: Path, writing: str, *errors: type[Exception]) -> Ite
 def tournament_command(
     sources: Annotated[list[Path], typer.Argument(help="Genome files, example:NAMEs and run directories (a run "
                                                   "brings the champion of each species).", show_default=False)],
-    output: Annotated[Path, typer.Option("--output", "-o", help="The fitness matrix as an image; its suffix says "
-                                         "the format.")] = Path("tournament.png"),
-    cache: Annotated[Optional[Path], typer.Option(help="The results file (SQLite): contests already in it are not "
-                                                  "played again.", show_default="tournament.db beside --output")] = None,
     every: Annotated[Optional[int], typer.Option(help="From runs, the champions of every K-th generation (and the "
-                                                 "last), not only the last's.", show_default=False)] = None,
-    seconds: Annotated[float, typer.Option(help="Simulated seconds per contest.")] = 8.0,
+                                                 "last), not only the last's.", show_default=False,
+                                                 rich_help_panel=CONTEST)] = None,
+    seconds: Annotated[float, typer.Option(help="Simulated seconds per contest.", rich_help_panel=CONTEST)] = 8.0,
     jitters: Annotated[int, typer.Option(help="Also play each pair from this many seeded jitters of the start "
-                                         "(placement seeds 0, 1, ...), besides the exact start.")] = 0,
-    workers: Annotated[int, typer.Option(help="Worker processes, 0 for one per CPU; never changes results.")] = 0,
-    evaluator: Annotated[Optional[EvaluatorKind], typer.Option(help=EVALUATOR_HELP, show_default="process")] = None,
-    address: Annotated[Optional[str], typer.Option(help=ADDRESS_HELP, show_default="local")] = None,
+                                         "(placement seeds 0, 1, ...), besides the exact start.",
+                                         rich_help_panel=CONTEST)] = 0,
+    workers: Annotated[int, typer.Option(help="Worker processes, 0 for one per CPU; never changes results.",
+                                         rich_help_panel=COMPUTE)] = 0,
+    evaluator: Annotated[Optional[EvaluatorKind], typer.Option(help=EVALUATOR_HELP, show_default="process",
+                                                               rich_help_panel=COMPUTE)] = None,
+    address: Annotated[Optional[str], typer.Option(help=ADDRESS_HELP, show_default="local",
+                                                   rich_help_panel=COMPUTE)] = None,
+    output: Annotated[Path, typer.Option("--output", "-o", help="The fitness matrix as an image; its suffix says "
+                                         "the format.", rich_help_panel=OUTPUT)] = Path("tournament.png"),
+    cache: Annotated[Optional[Path], typer.Option(help="The results file (SQLite): contests already in it are not "
+                                                  "played again.", show_default="tournament.db beside --output",
+                                                  rich_help_panel=OUTPUT)] = None,
     montage: Annotated[Optional[Path], typer.Option(help="Also render the contests among the best-rated creatures "
-                                                    "side by side into this .mp4 or .gif.", show_default=False)] = None,
-    montage_top: Annotated[int, typer.Option(help="With --montage: how many of the best-rated creatures meet.")] = 3,
+                                                    "side by side into this .mp4 or .gif.", show_default=False,
+                                                    rich_help_panel=OUTPUT)] = None,
+    montage_top: Annotated[int, typer.Option(help="With --montage: how many of the best-rated creatures meet.",
+                                             rich_help_panel=OUTPUT)] = 3,
 ) -> None:
     """Round robin between creatures, each pair from both starting sides: a ranking by
     Bradley–Terry rating (Elo scale, ± standard error) and the fitness matrix as a heatmap."""
@@ -168,7 +150,7 @@ def tournament_command(
     cache = cache if cache is not None else output.with_name("tournament.db")
     with common.OutputFile(output, "--output") as target:
         with (_one_line_errors(cache, "--cache", ClusterError), _evaluator(evaluator, address) as pool,
-              _Bar("contests") as bar):
+              common.Bar("contests", "contests") as bar):
             result = tournament(field, config, jitters=jitters, cache=cache, workers=workers, evaluator=pool,
                                 progress=bar)
         _print_standings(result)
@@ -202,15 +184,20 @@ RunDir = Annotated[Path, typer.Argument(help="A run directory (holding run.db) o
 
 def analyze_command(
     run: RunDir,
-    every: Annotated[int, typer.Option(help="Champions of every K-th generation (and the last).")] = 1,
-    species: Annotated[tuple[int, int], typer.Option(help="The two species compared (0 = A).")] = (0, 1),
+    every: Annotated[int, typer.Option(help="Champions of every K-th generation (and the last).",
+                                       rich_help_panel=RUN)] = 1,
+    species: Annotated[tuple[str, str], typer.Option(metavar="<A B>", help="The two species compared: "
+                                                     f"{common.SPECIES_HELP}.", rich_help_panel=RUN)] = ("A", "B"),
     seconds: Annotated[Optional[float], typer.Option(help="Simulated seconds per contest.",
-                                                     show_default="the run's")] = None,
+                                                     show_default="the run's", rich_help_panel=CONTEST)] = None,
     jitters: Annotated[int, typer.Option(help="Also play each pair from this many seeded jitters of the "
-                                         "start, besides the exact start.")] = 0,
-    workers: Annotated[int, typer.Option(help="Worker processes, 0 for one per CPU; never changes results.")] = 0,
-    evaluator: Annotated[Optional[EvaluatorKind], typer.Option(help=EVALUATOR_HELP, show_default="process")] = None,
-    address: Annotated[Optional[str], typer.Option(help=ADDRESS_HELP, show_default="local")] = None,
+                                         "start, besides the exact start.", rich_help_panel=CONTEST)] = 0,
+    workers: Annotated[int, typer.Option(help="Worker processes, 0 for one per CPU; never changes results.",
+                                         rich_help_panel=COMPUTE)] = 0,
+    evaluator: Annotated[Optional[EvaluatorKind], typer.Option(help=EVALUATOR_HELP, show_default="process",
+                                                               rich_help_panel=COMPUTE)] = None,
+    address: Annotated[Optional[str], typer.Option(help=ADDRESS_HELP, show_default="local",
+                                                   rich_help_panel=COMPUTE)] = None,
 ) -> None:
     """CIAO matrix, master tournament, dominance tournament, reference panel and strategy timelines
     (with the lead changes, what beat what) of a run, drawn into RUN/analysis/ (the contests are
@@ -223,6 +210,7 @@ def analyze_command(
     _in_range(every, "--every", 1, MAX_EVERY)
     _in_range(jitters, "--jitters", 0, MAX_JITTERS)
     _in_range(workers, "--workers", 0, MAX_WORKERS)
+    pair = (common.species_index(species[0]), common.species_index(species[1]))
     try:
         opened = open_run(run)
         count = opened.config.species
@@ -230,14 +218,14 @@ def analyze_command(
         raise fail(str(e)) from None
     if count < 2:
         raise fail(f"RUN: {run} has {count} species; the analyses need two or more", EXIT_USAGE)
-    for s in species:
-        _in_range(s, "--species", 0, count - 1)
-    if species[0] == species[1]:
-        raise fail(f"--species: {species[0]} twice; give two different species", EXIT_USAGE)
+    for s, given in zip(pair, species):
+        common.check_species(s, given, count)
+    if pair[0] == pair[1]:
+        raise fail(f"--species: {common.SPECIES_NAMES[pair[0]]} twice; give two different species", EXIT_USAGE)
     config = _contest_config(opened.config.contest, seconds)
     with _one_line_errors(run / CACHE_NAME, f"{run}: cannot write the analysis", StoreError, ValueError):
-        with _evaluator(evaluator, address) as pool, _Bar("contests") as bar:  # a ClusterError is a ValueError
-            result = analyze(opened, every, species, config, jitters, workers, evaluator=pool, progress=bar,
+        with _evaluator(evaluator, address) as pool, common.Bar("contests", "contests") as bar:  # a ClusterError is a ValueError
+            result = analyze(opened, every, pair, config, jitters, workers, evaluator=pool, progress=bar,
                              figures=False)
         drawn = write(result, run / FIGURES_DIR, name=run.resolve().name)
     _print_analysis(result)

@@ -11,6 +11,7 @@ from bestiary.commands import common
 from bestiary.commands.contest import TaskName
 from bestiary.commands.genome import load_or_exit
 
+CONTEST, OUTPUT = common.CONTEST_PANEL, common.OUTPUT_PANEL
 _OPTIONS = {"seconds": "--seconds", "placement_seed": "--seed", "task": "--task"}  # ContestConfig fields set here
 
 
@@ -24,19 +25,23 @@ def watch_command(
                                       "its two champions).", show_default=False)],
     b: Annotated[Optional[Path], typer.Argument(help="The opponent's genome file or example:NAME (leave out "
                                                 "with --solo).", show_default=False)] = None,
-    solo: Annotated[bool, typer.Option(help="One creature alone with the cube.")] = False,
+    solo: Annotated[bool, typer.Option("--solo", help="One creature alone with the cube.",
+                                       rich_help_panel=CONTEST)] = False,
     task: Annotated[Optional[TaskName], typer.Option(help="What the trial asks: the contest for the cube, or "
                                                      "walking, swimming, jumping or following a light alone (one genome).",
-                                                     show_default="cube, or the run's")] = None,
+                                                     show_default="cube, or the run's",
+                                                     rich_help_panel=CONTEST)] = None,
     gen: Annotated[Optional[int], typer.Option("--gen", "-g", help="With a run directory: the generation "
-                                               "whose champions meet.", show_default="the last complete")] = None,
+                                               "whose champions meet.", show_default="the last complete",
+                                               rich_help_panel=CONTEST)] = None,
     seconds: Annotated[Optional[float], typer.Option(help="Simulated contest time, seconds.",
-                                                     show_default="8, or the run's")] = None,
+                                                     show_default="8, or the run's",
+                                                     rich_help_panel=CONTEST)] = None,
     seed: Annotated[Optional[int], typer.Option(help="Turn and shift each start a little, seeded.",
-                                                show_default="the exact start")] = None,
+                                                show_default="the exact start", rich_help_panel=CONTEST)] = None,
     frames: Annotated[Optional[int], typer.Option(help="Close the viewer after this many frames (30 a second; "
                                                   "for demos and scripts).",
-                                                  show_default=False)] = None,
+                                                  show_default=False, rich_help_panel=OUTPUT)] = None,
 ) -> None:
     """Watch a contest in MuJoCo's interactive viewer, in real time, the brains driving.
 

@@ -9,12 +9,20 @@ its colour (creature "a" red, "b" blue, as world.build colours them) with its la
 the control credit the final score subtracts); the simulated time in the top-right corner.
 
 The camera (`Framing`) frames the cube and the creature nearer to it, plus any other creature
-within FOCUS_REACH metres of the cube, at a distance clamped to [MIN_DISTANCE, MAX_DISTANCE]: a
-creature crawling away leaves the picture instead of shrinking everything to nothing. "still"
+within FOCUS_REACH metres of the cube: it looks down at ELEVATION degrees and stands back just far
+enough for all of them to fill FILL of the frame's width or height, centred (their bounding box
+projected through the camera's field of view and the frame's aspect), at a distance clamped to
+[MIN_DISTANCE, MAX_DISTANCE]: a creature crawling away leaves the picture instead of shrinking
+everything to nothing. The viewer (`bestiary watch`) frames the same way. "still"
 (the default) takes that frame over the whole recording and never moves: a still camera lets
 the eye judge motion against the ground, and it is what keeps a GIF small (only the pixels that
 change are stored from one frame to the next: a camera following the scene made an 8 s contest
 11.6 MB as a GIF, 0.2 MB still). "follow" frames each moment, smoothed over SMOOTHING seconds.
+
+The light is the world's own (world.scene.decorate's sun and MuJoCo's headlight), as in the
+viewer: each frame's kinematics are followed by mj_camlight, which points the lights (a light's
+direction is computed in the world frame like a body's; without it the sun shines along a zero
+vector and lights nothing, and the frame is as dark as the headlight alone leaves it).
 
 .mp4 is H.264 through imageio-ffmpeg at 30 frames per second. .gif is 15 frames per second (GIF
 delays are whole hundredths of a second, set here so that the total time is right), one
@@ -27,7 +35,7 @@ from __future__ import annotations
 
 import copy
 import math
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
@@ -43,15 +51,18 @@ if TYPE_CHECKING:
 
 SUFFIXES = (".mp4", ".gif")
 FPS = {".mp4": 30.0, ".gif": 15.0}  # frames per second to record for each format
-MIN_DISTANCE = 2.5  # metres from the look-at point, the closest the camera comes
+MIN_DISTANCE = 1.5  # metres from the look-at point, the closest the camera comes
 MAX_DISTANCE = 6.0  # metres: the farthest it goes back, whatever wanders off
+FILL = 0.8  # the framed points span at most this fraction of the frame's width and of its height
 FOCUS_REACH = 2.0  # m: a creature this close to the cube centre is kept in frame
 SMOOTHING = 0.5  # s, time constant of the "follow" camera
 SIZE_RANGE = (32, 3840)  # pixels, each side of a video (even numbers: H.264 needs them)
 CAMERAS = ("still", "follow")
 PREFIXES = ("a", "b")  # creature name prefixes in the world (world.scene.PREFIXES)
-_ELEVATION = -25.0  # degrees
-_AZIMUTH = 120.0  # degrees
+ELEVATION = -30.0  # degrees: the camera looks down this much
+AZIMUTH = 120.0  # degrees
+ASPECT = 4 / 3  # width / height of the frame framed for when none is said (the viewer's)
+FOVY = 45.0  # degrees, MuJoCo's default vertical field of view (model.vis.global_.fovy)
 _PALETTE_SAMPLES = 8  # frames the GIF's palette is drawn from
 _CUBE = "cube"
 
@@ -171,37 +182,74 @@ class Scene:
         return [box_distance(centre, data.geom_xpos[g], data.geom_xmat[g], model.geom_size[g]) for g in self.creatures]
 
     def focus(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
-        """(n, 3) points the camera must keep in view now: the cube's corners, the nearer
-        creature's box centres, and those of any creature within FOCUS_REACH of the cube (in a
-        task without a cube, walking or swimming: every creature's box centres)."""
+        """(n, 3) points the camera must keep in view now: the cube's corners, the corners of the
+        nearer creature's boxes, and those of any creature within FOCUS_REACH of the cube (in a
+        task without a cube, walking or swimming: every creature's)."""
         if self.cube_geom < 0:  # no cube: every creature
-            return np.concatenate([np.array(data.geom_xpos[g]) for g in self.creatures])
-        centre = self.cube_centre(data)
-        half = float(model.geom_size[self.cube_geom, 0])
-        points = [centre + half * np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])]
+            return np.concatenate([_corners(model, data, g) for g in self.creatures])
+        points = [_corners(model, data, np.array([self.cube_geom]))]
         if self.creatures:
             dist = self.distances(model, data)
             nearest = int(np.argmin(dist))
             for k, g in enumerate(self.creatures):
                 if k == nearest or dist[k] <= FOCUS_REACH:
-                    points.append(np.array(data.geom_xpos[g]))
+                    points.append(_corners(model, data, g))
         return np.concatenate(points)
+
+
+_SIGNS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
+
+
+def _corners(model: mujoco.MjModel, data: mujoco.MjData, geoms: np.ndarray) -> np.ndarray:
+    """(8 n, 3) world corners of the box geoms `geoms` (after mj_kinematics)."""
+    centres = np.asarray(data.geom_xpos[geoms]).reshape(-1, 3)
+    axes = np.asarray(data.geom_xmat[geoms]).reshape(-1, 3, 3)
+    half = np.asarray(model.geom_size[geoms]).reshape(-1, 3)
+    return (centres[:, None, :] + np.einsum("nij,knj->nki", axes, _SIGNS[:, None, :] * half[None])).reshape(-1, 3)
+
+
+def camera_axes(azimuth: float = AZIMUTH, elevation: float = ELEVATION) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(forward, up, right) unit vectors of MuJoCo's free camera at `azimuth` and `elevation`
+    (degrees), as mjv_updateCamera makes them: it stands at lookat - distance * forward."""
+    az, el = math.radians(azimuth), math.radians(elevation)
+    forward = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+    up = np.array([-math.sin(el) * math.cos(az), -math.sin(el) * math.sin(az), math.cos(el)])
+    return forward, up, np.cross(forward, up)
 
 
 class Framing:
     """Where the camera looks and from how far (module docstring): `target` frames one moment,
-    `still` a whole recording, `follow` smooths moment after moment."""
+    `still` a whole recording, `follow` smooths moment after moment. `aspect` (width / height)
+    and `fovy` (the vertical field of view, degrees) are the frame's the camera fills."""
 
-    def __init__(self, scene: Scene) -> None:
-        self.scene = scene
+    def __init__(self, scene: Scene, aspect: float = ASPECT, fovy: float = FOVY) -> None:
+        self.scene, self.aspect, self.fovy = scene, float(aspect), float(fovy)
         self._lookat: np.ndarray | None = None
         self._distance = MIN_DISTANCE
 
-    @staticmethod
-    def box(points: np.ndarray) -> tuple[np.ndarray, float]:
-        """(look-at point, camera distance) that frame the points' bounding box."""
-        low, high = points.min(axis=0), points.max(axis=0)
-        return 0.5 * (low + high), float(np.clip(1.3 * np.linalg.norm(high - low), MIN_DISTANCE, MAX_DISTANCE))
+    def box(self, points: np.ndarray) -> tuple[np.ndarray, float]:
+        """(look-at point, camera distance) that frame the points: centred in the frame, and
+        spanning FILL of its width or height (whichever they reach first), within the distance
+        bounds. A few rounds of: stand back as far as the widest point asks, then shift the
+        look-at point across the view so that the points' projection is centred."""
+        points = np.asarray(points, float).reshape(-1, 3)
+        forward, up, right = camera_axes()
+        tan_y = math.tan(math.radians(self.fovy) / 2) * FILL
+        tan_x = tan_y * self.aspect
+        lookat = 0.5 * (points.min(axis=0) + points.max(axis=0))
+        distance = MIN_DISTANCE
+        for _ in range(8):
+            rel = points - lookat
+            x, y, z = rel @ right, rel @ up, rel @ forward
+            distance = float(np.clip(max((np.abs(x) / tan_x - z).max(), (np.abs(y) / tan_y - z).max()),
+                                     MIN_DISTANCE, MAX_DISTANCE))
+            depth = np.maximum(distance + z, 1e-3)
+            px, py = x / depth, y / depth
+            shift_x, shift_y = 0.5 * (px.min() + px.max()), 0.5 * (py.min() + py.max())
+            if max(abs(shift_x), abs(shift_y)) < 1e-4:
+                break
+            lookat = lookat + distance * (shift_x * right + shift_y * up)
+        return lookat, distance
 
     def target(self, model: mujoco.MjModel, data: mujoco.MjData) -> tuple[np.ndarray, float]:
         """The framing of this moment alone."""
@@ -223,7 +271,7 @@ class Framing:
         import mujoco
 
         camera.type = mujoco.mjtCamera.mjCAMERA_FREE
-        camera.elevation, camera.azimuth = _ELEVATION, _AZIMUTH
+        camera.elevation, camera.azimuth = ELEVATION, AZIMUTH
         camera.lookat[:] = lookat
         camera.distance = distance
 
@@ -248,15 +296,14 @@ def render_frames(model: mujoco.MjModel, frames: np.ndarray, options: VideoOptio
     try:
         data = mujoco.MjData(model)
         scene = Scene.of(model)
-        framing = Framing(scene)
+        framing = Framing(scene, options.width / options.height, float(model.vis.global_.fovy))
         camera = mujoco.MjvCamera()
         if options.camera == "still":
-            framing.apply(camera, *framing.box(np.concatenate([_at(model, data, q) for q in frames])))
+            framing.apply(camera, *framing.box(np.concatenate([_at(model, data, q, scene) for q in frames])))
         previous = None
         for k, qpos in enumerate(frames):
             t = float(times[k]) if times is not None else k / fps
-            data.qpos[:] = qpos
-            mujoco.mj_kinematics(model, data)
+            pose(model, data, qpos)
             if options.camera == "follow":
                 framing.apply(camera, *framing.follow(model, data, 0.0 if previous is None else t - previous))
             previous = t
@@ -271,13 +318,23 @@ def render_frames(model: mujoco.MjModel, frames: np.ndarray, options: VideoOptio
         renderer.close()
 
 
-def _at(model: mujoco.MjModel, data: mujoco.MjData, qpos: np.ndarray) -> np.ndarray:
+def pose(model: mujoco.MjModel, data: mujoco.MjData, qpos: np.ndarray) -> None:
+    """Put the model at `qpos` as a frame shows it: the bodies placed (mj_kinematics) and the
+    lights and cameras pointed (mj_camlight: without it the sun lights nothing)."""
+    import mujoco
+
+    data.qpos[:] = qpos
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_camlight(model, data)
+
+
+def _at(model: mujoco.MjModel, data: mujoco.MjData, qpos: np.ndarray, scene: Scene | None = None) -> np.ndarray:
     """The camera's focus points with the model at `qpos`."""
     import mujoco
 
     data.qpos[:] = qpos
     mujoco.mj_kinematics(model, data)
-    return Scene.of(model).focus(model, data)
+    return (scene or Scene.of(model)).focus(model, data)
 
 
 def _with_offscreen_size(model: mujoco.MjModel, width: int, height: int) -> mujoco.MjModel:
@@ -332,24 +389,36 @@ def draw_overlay(image: np.ndarray, options: VideoOptions, colours: Sequence[Seq
 
 def render_video(model: mujoco.MjModel, frames: np.ndarray, path: str | Path, width: int = 640, height: int = 480,
                  fps: float = 30, options: VideoOptions | None = None,
-                 times: Sequence[float] | None = None) -> Path:  # fmt: skip
+                 times: Sequence[float] | None = None,
+                 progress: Callable[[int, int], None] | None = None) -> Path:  # fmt: skip
     """Render `frames` (one qpos row per video frame, `fps` per second) of `model` to `path`.
 
     The format follows the suffix (.mp4 or .gif, see the module docstring); record at
     `frame_rate(path)` frames per second to get each format's rate. `options` (its size wins
     over width and height) says what is drawn; without it, the legend and overlay with the
-    labels "a" and "b".
+    labels "a" and "b". `progress(done, total)` is told of each image rendered (a GIF renders a
+    few more first, to draw its palette from): (0, total) first, (total, total) last.
     """
     path = check_suffix(path)
     options = options or VideoOptions(width=width, height=height)
     frames = np.asarray(frames)
+    gif = path.suffix.lower() == ".gif"
+    pick = np.linspace(0, len(frames) - 1, min(len(frames), _PALETTE_SAMPLES)).astype(int)
+    total = len(frames) + (len(pick) if gif else 0)
+    done = 0
+    tell = progress or (lambda done, total: None)
 
     def images(rows: np.ndarray, at: Sequence[float] | None) -> Iterator[np.ndarray]:
-        return render_frames(model, rows, options, at, fps)
+        nonlocal done
+        for image in render_frames(model, rows, options, at, fps):
+            done += 1
+            tell(done, total)
+            yield image
+
+    tell(0, total)
 
     path.parent.mkdir(parents=True, exist_ok=True)
-    if path.suffix.lower() == ".gif":
-        pick = np.linspace(0, len(frames) - 1, min(len(frames), _PALETTE_SAMPLES)).astype(int)
+    if gif:
         samples = list(images(frames[pick], None if times is None else [times[i] for i in pick]))
         _write_gif(images(frames, times), samples, path, fps)
     else:
@@ -357,11 +426,14 @@ def render_video(model: mujoco.MjModel, frames: np.ndarray, path: str | Path, wi
     return path
 
 
-def render_recording(record: Recording, path: str | Path, options: VideoOptions = VideoOptions()) -> Path:
-    """Render a contest's `Recording` (contest.run_contest(record=...)) to `path`."""
+def render_recording(record: Recording, path: str | Path, options: VideoOptions = VideoOptions(),
+                     progress: Callable[[int, int], None] | None = None) -> Path:
+    """Render a contest's `Recording` (contest.run_contest(record=...)) to `path`;
+    `progress(done, total)` as render_video tells it."""
     if record.model is None or not record.frames:
         raise RenderError("nothing to render (the contest never started)")
-    return render_video(record.model, record.qpos, path, fps=record.fps, options=options, times=record.times)
+    return render_video(record.model, record.qpos, path, fps=record.fps, options=options, times=record.times,
+                        progress=progress)
 
 
 # ---------------------------------------------------------------------------------------------

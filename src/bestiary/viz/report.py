@@ -386,15 +386,17 @@ def _champion(run: Any, g: int, species: tuple[int, ...], config: Any, out: Path
 
 
 def write_report(run_path: str | Path, out: str | Path, options: ReportOptions = ReportOptions(),
-                 progress: Callable[[str], None] | None = None) -> Path:
+                 progress: Callable[[str, int, int], None] | None = None) -> Path:
     """Write the report of the run at `run_path` into the folder `out` (made if missing; one that
-    holds other things than a report is refused) and return its index.html. `progress` is told
-    each step ("generation 4: contest, video, diagrams")."""
+    holds other things than a report is refused) and return its index.html. `progress(step,
+    done, total)` is told each step as it starts, with the champions done so far and how many
+    are shown: ("figures", 0, 11), ("generation 4: contest, replay, diagrams, video", 2, 11), ...,
+    and ("page", 11, 11) once every champion is done."""
     from bestiary import tasks
     from bestiary.evolution.run import open_run
     from bestiary.viz.plot import plot_fitness
 
-    say = progress or (lambda text: None)
+    say = progress or (lambda step, done, total: None)
     run = open_run(run_path)
     out = Path(out)
     manifest = _manifest(out)
@@ -415,21 +417,23 @@ def write_report(run_path: str | Path, out: str | Path, options: ReportOptions =
     complete = len(metrics)
     generations = [m["generation"] for m in metrics]
 
-    say("figures")
+    every = options.every or default_every(run.config.generations)
+    shown = shown_generations(complete, every)
+    say("figures", 0, len(shown))
     plot_fitness(metrics, out / "figures/fitness.png", title=f"{Path(run_path).resolve().name}: best of each species",
                  task=run.config.task)
     sizes = creature_sizes(run, generations, manifest.get("sizes"))
     sizes_figure(sizes, run.config.species).savefig(out / "figures/sizes.png", dpi=110)
 
-    every = options.every or default_every(run.config.generations)
     species = _contestants(run)
     champions, stamps = [], {}
-    for g in shown_generations(complete, every):
-        say(f"generation {g}: contest, replay, diagrams" + (", video" if options.videos else ""))
+    for done, g in enumerate(shown):
+        say(f"generation {g}: contest, replay, diagrams" + (", video" if options.videos else ""), done, len(shown))
         champion, stamp = _champion(run, g, species, config, out, options, manifest.get("champions", {}).get(str(g)))
         champions.append(champion)
         stamps[str(g)] = {"stamp": stamp, "champion": champion.to_dict()}
 
+    say("page", len(shown), len(shown))
     analyses = _copy_analyses(Path(run_path), out)
     page = _page(run, metrics, task, champions, analyses, every, options)
     index = out / "index.html"
