@@ -39,6 +39,7 @@ nav:
       - Gymnasium and batch evaluation: guide/gymnasium.md
   - Physics: physics.md
   - Design: design.md
+  - What evolved: evolved.md
   - Departures from the paper: departures.md
   - Benchmarks:
       - The figures now: benchmarks.md

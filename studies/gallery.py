@@ -14,6 +14,7 @@ prints a Markdown table of them (for docs/evolved.md).
 from __future__ import annotations
 
 import argparse
+import os
 import re
 from pathlib import Path
 
@@ -34,6 +35,7 @@ def main() -> None:
     parser.add_argument("--every", type=int, default=10)
     parser.add_argument("--out", type=Path, required=True, help="folder for the images")
     parser.add_argument("--size", default="480x360", help="WIDTHxHEIGHT of each still")
+    parser.add_argument("--page", type=Path, default=Path("docs/evolved.md"), help="the page the table's links are for")
     args = parser.parse_args()
     width, height = (int(x) for x in args.size.split("x"))
     args.out.mkdir(parents=True, exist_ok=True)
@@ -58,7 +60,8 @@ def main() -> None:
                 name = f"{len(rows):02d}-{re.sub(r'[^a-z]+', '-', label.lower()).strip('-')}.png"
                 Image.fromarray(image).save(args.out / name)
                 colour = ("red", "blue")[k]
-                rows.append(f"| ![{label}]({args.out.name}/{name}) | **{label}**: {SPECIES_NAMES[k]} ({colour}) of "
+                link = os.path.relpath(args.out / name, args.page.parent)
+                rows.append(f"| ![{label}]({link}) | **{label}**: {SPECIES_NAMES[k]} ({colour}) of "
                             f"generation {g}, {path.name}, at {record.times[frame]:.1f} s. {caption(b, d)}. |")
                 print(f"{path.name} gen {g} {SPECIES_NAMES[k]}: {label}", flush=True)
     print("\n| still | what it does |\n| --- | --- |")
