@@ -241,6 +241,19 @@ def test_evolve_tells_of_the_compile_when_the_cache_is_cold(tmp_path: Path, monk
         assert result.stderr.splitlines()[0].startswith(f"Evolving into {tmp_path / run}")
 
 
+def test_a_contest_tells_of_the_compile_when_the_cache_is_cold(monkeypatch: pytest.MonkeyPatch) -> None:
+    from typer.testing import CliRunner
+
+    from bestiary.cli import app
+
+    runner = CliRunner()
+    for cold in (True, False):
+        monkeypatch.setattr(common, "physics_compiled", lambda cold=cold: not cold)
+        result = runner.invoke(app, ["contest", "example:still", "--solo", "--seconds", "0.1"])
+        assert result.exit_code == 0, result.output
+        assert result.stderr.count(common.COMPILING) == (1 if cold else 0), result.stderr
+
+
 # --- hints: the command as the user typed it ---
 
 

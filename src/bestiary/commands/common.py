@@ -316,6 +316,13 @@ def as_invoked(text: str) -> str:
 COMPILING = "Compiling the physics loop, once: about a minute (numba caches it; later runs start at once)."
 
 
+def say_if_compiling() -> None:
+    """Say COMPILING once, before a command's first contest, when the physics loop is not in
+    numba's cache yet (a first run: `physics_compiled() is False`)."""
+    if physics_compiled() is False:
+        note(COMPILING)
+
+
 def physics_compiled() -> bool | None:
     """Whether numba's on-disk cache already holds the compiled physics loop (world.loop's entry
     and the brains' kernel, bestiary.brain.step_kernel) for this installation, Python, CPU and

@@ -90,6 +90,7 @@ def contest_command(
     genomes = [load_or_exit(a, err=True)] + ([] if b is None else [load_or_exit(b, err=True)])
     with common.OutputFile(video, "--video") if video else nullcontext() as target:
         record = Recording(fps=fps) if fps else None
+        common.say_if_compiling()
         result = run_contest(genomes[0], genomes[1] if b is not None else None, config, record=record)
         _print_result(result, [a] if b is None else [a, b])
         if target is not None:

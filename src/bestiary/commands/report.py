@@ -62,6 +62,7 @@ def report_command(
     out = output if output is not None else run / "report"
     options = ReportOptions(every=every, width=width, height=height, seconds=seconds, videos=videos,
                             refresh=REFRESH if follow else None)
+    common.say_if_compiling()
     try:
         with common.Bar("report", "champions") as bar:
             def step(text: str, done: int, total: int) -> None:  # a count and the time left, on a terminal

@@ -148,6 +148,7 @@ def tournament_command(
     if len(field) < 2:
         raise fail(f"SOURCES: a tournament needs at least 2 creatures, got {len(field)}", EXIT_USAGE)
     cache = cache if cache is not None else output.with_name("tournament.db")
+    common.say_if_compiling()
     with common.OutputFile(output, "--output") as target:
         with (_one_line_errors(cache, "--cache", ClusterError), _evaluator(evaluator, address) as pool,
               common.Bar("contests", "contests") as bar):
@@ -223,6 +224,7 @@ def analyze_command(
     if pair[0] == pair[1]:
         raise fail(f"--species: {common.SPECIES_NAMES[pair[0]]} twice; give two different species", EXIT_USAGE)
     config = _contest_config(opened.config.contest, seconds)
+    common.say_if_compiling()
     with _one_line_errors(run / CACHE_NAME, f"{run}: cannot write the analysis", StoreError, ValueError):
         with _evaluator(evaluator, address) as pool, common.Bar("contests", "contests") as bar:  # a ClusterError is a ValueError
             result = analyze(opened, every, pair, config, jitters, workers, evaluator=pool, progress=bar,
