@@ -7,7 +7,8 @@ found them). Reach and follow come from the seed-3 full run of issue 27 (runs/fr
 contests record each side's Behaviour): reach is generation 9's contest 261, species 1 index 5
 (18 parts, the reacher) against species 0 index 0 (8 parts); follow is generation 8's contest
 218, species 0 index 0 against species 1 index 0 (14 parts, the follower). Both replay as the
-run recorded them."""
+run recorded them. Walk and bat are that run's champions of generations 40 and 20 (species A
+as side a, B as b), as in docs/evolved.md's gallery."""
 
 from __future__ import annotations
 
@@ -32,7 +33,7 @@ def _replay(name: str) -> C.ContestResult:
 
 @pytest.fixture(scope="module")
 def replayed() -> dict[str, C.ContestResult]:
-    return {name: _replay(name) for name in ("push", "cover", "crawler", "reach", "follow")}
+    return {name: _replay(name) for name in ("push", "cover", "crawler", "reach", "follow", "walk", "bat")}
 
 
 @pytest.fixture(scope="module")
@@ -97,3 +98,18 @@ def test_the_thresholds_of_the_rules_on_hand_made_descriptors():
 
 def test_every_rule_says_what_it_tests():
     assert len({r.name for r in RULES}) == len(RULES) and all(r.says for r in RULES)
+
+
+def test_the_walker_walks_and_the_crawler_beside_it_crawls(seen, replayed):
+    crawler, walker = seen["walk"]
+    assert "walk" in walker and "crawl" not in walker
+    assert "crawl" in crawler and "walk" not in crawler
+    low, high = (b.ground_share for b in replayed["walk"].behaviour)
+    assert high < 0.1 <= low  # the walker's root part is carried off the ground, the crawler's drags
+
+
+def test_the_batter_bats_the_cube_and_catches_it_and_its_opponent_does_not(seen, replayed):
+    faller, batter = seen["bat"]
+    assert "bat and catch" in batter and "bat and catch" not in faller
+    assert replayed["bat"].behaviour[1].cube_loose >= 0.2 > replayed["bat"].behaviour[0].cube_loose
+
