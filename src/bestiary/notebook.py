@@ -144,12 +144,14 @@ body { display: flex; flex-direction: column; padding: 6px 8px; background: #fff
 def replay_page(data: dict[str, Any], title: str = "") -> str:
     """A whole HTML page playing one replay (`bestiary.viz.report.replay_data`) with the run
     report's player: three.js, the player and the frames inline, nothing fetched."""
-    from bestiary.viz.report import WEB, replay_script
+    from bestiary.viz.report import WEB, replay_controls, replay_script
 
     def asset(name: str) -> str:
         return (WEB / name).read_text(encoding="utf-8")
 
     title = title or " vs ".join(data.get("labels", ())) or "contest"
+    name = html.escape(title)
+    pick = f'<span class="title">{name}</span>\n<select id="replay-pick" hidden><option value="replay" selected>{name}</option></select>'
     return f"""<!doctype html>
 <html lang="en">
 <head>
@@ -161,18 +163,7 @@ def replay_page(data: dict[str, Any], title: str = "") -> str:
 </style>
 </head>
 <body>
-<div class="replay-bar">
-<span class="title">{html.escape(title)}</span>
-<select id="replay-pick" hidden><option value="replay" selected>{html.escape(title)}</option></select>
-<button id="replay-play" type="button">Pause</button>
-<input id="replay-scrub" type="range" min="0" max="0" value="0" step="1" aria-label="time">
-<span id="replay-time">0.0 s</span>
-<label>speed <select id="replay-speed">
-<option value="0.25">1/4</option><option value="0.5">1/2</option><option value="1" selected>1</option>
-<option value="2">2</option><option value="4">4</option></select></label>
-</div>
-<div id="replay" class="replay"><div id="replay-legend" class="legend"></div>
-<div id="replay-status" class="replay-status">loading the replay...</div></div>
+{replay_controls(pick)}
 <div class="hint">Drag to turn, right-drag to pan, scroll to zoom. Space plays and pauses.
 3D drawn with three.js (MIT licence).</div>
 <script>{_inline(asset("three.bundle.min.js"))}</script>

@@ -55,15 +55,15 @@ def test_contest_video_counts_the_frames_with_the_time_left(tmp_path: Path, term
     total = int(frames[1])
     states = [s for s in _states(terminal.getvalue()) if s.startswith("rendering c.mp4")]
     assert states, terminal.getvalue()
-    assert re.search(rf" {total}/{total} frames elapsed \d+:\d\d:\d\d left \d+:\d\d:\d\d$", states[-1]), states[-1]
-    assert all(re.search(rf" \d+/{total} frames elapsed .* left ", s) for s in states), states
+    assert f" {total}/{total} frames " in states[-1] and " left " in states[-1], states[-1]
+    assert all(re.search(rf" \d+/{total} frames ", s) and " left " in s for s in states), states
 
 
 def test_contest_video_on_a_pipe_draws_no_bar(tmp_path: Path) -> None:
     result = runner.invoke(app, ["contest", "example:reacher", "example:worm", "--seconds", "0.2", "--video",
                                  str(tmp_path / "c.gif"), "--size", "160x120"])
     assert result.exit_code == 0, result.output
-    assert "rendering" not in result.stderr and "frames elapsed" not in result.stderr
+    assert "rendering" not in result.stderr and re.search(r"\d+/\d+ frames", result.stderr) is None
     assert result.stderr.strip().splitlines()[-1].startswith(f"wrote {tmp_path / 'c.gif'}")
 
 

@@ -25,6 +25,15 @@ MAX_EVERY = 100_000
 MAX_WORKERS = 1024
 
 
+# The compute options tournament and analyze share
+Workers = Annotated[int, typer.Option(help="Worker processes, 0 for one per CPU; never changes results.",
+                                      rich_help_panel=COMPUTE)]
+EvaluatorOption = Annotated[Optional[EvaluatorKind], typer.Option(help=EVALUATOR_HELP, show_default="process",
+                                                                  rich_help_panel=COMPUTE)]
+AddressOption = Annotated[Optional[str], typer.Option(help=ADDRESS_HELP, show_default="local",
+                                                      rich_help_panel=COMPUTE)]
+
+
 def register(app: typer.Typer) -> None:
     """Add this group's commands to the CLI."""
     app.command("tournament")(tournament_command)
@@ -105,12 +114,9 @@ def tournament_command(
     jitters: Annotated[int, typer.Option(help="Also play each pair from this many seeded jitters of the start "
                                          "(placement seeds 0, 1, ...), besides the exact start.",
                                          rich_help_panel=CONTEST)] = 0,
-    workers: Annotated[int, typer.Option(help="Worker processes, 0 for one per CPU; never changes results.",
-                                         rich_help_panel=COMPUTE)] = 0,
-    evaluator: Annotated[Optional[EvaluatorKind], typer.Option(help=EVALUATOR_HELP, show_default="process",
-                                                               rich_help_panel=COMPUTE)] = None,
-    address: Annotated[Optional[str], typer.Option(help=ADDRESS_HELP, show_default="local",
-                                                   rich_help_panel=COMPUTE)] = None,
+    workers: Workers = 0,
+    evaluator: EvaluatorOption = None,
+    address: AddressOption = None,
     output: Annotated[Path, typer.Option("--output", "-o", help="The fitness matrix as an image; its suffix says "
                                          "the format.", rich_help_panel=OUTPUT)] = Path("tournament.png"),
     cache: Annotated[Optional[Path], typer.Option(help="The results file (SQLite): contests already in it are not "
@@ -193,12 +199,9 @@ def analyze_command(
                                                      show_default="the run's", rich_help_panel=CONTEST)] = None,
     jitters: Annotated[int, typer.Option(help="Also play each pair from this many seeded jitters of the "
                                          "start, besides the exact start.", rich_help_panel=CONTEST)] = 0,
-    workers: Annotated[int, typer.Option(help="Worker processes, 0 for one per CPU; never changes results.",
-                                         rich_help_panel=COMPUTE)] = 0,
-    evaluator: Annotated[Optional[EvaluatorKind], typer.Option(help=EVALUATOR_HELP, show_default="process",
-                                                               rich_help_panel=COMPUTE)] = None,
-    address: Annotated[Optional[str], typer.Option(help=ADDRESS_HELP, show_default="local",
-                                                   rich_help_panel=COMPUTE)] = None,
+    workers: Workers = 0,
+    evaluator: EvaluatorOption = None,
+    address: AddressOption = None,
 ) -> None:
     """CIAO matrix, master tournament, dominance tournament, reference panel and strategy timelines
     (with the lead changes, what beat what) of a run, drawn into RUN/analysis/ (the contests are

@@ -562,6 +562,7 @@ def _page(run: Any, metrics: Sequence[Mapping[str, Any]], task: Any, champions: 
         analysis_html = (f'<section id="analyses"><h2>Arms race</h2><p class="dim">From <code>bestiary analyze</code>'
                          f"(figures copied from the run's analysis folder).</p><div class=\"figures\">{figures}</div>"
                          f"{level_table}{lead_list}{adaptive}</section>")
+    pick = f'<label>contest <select id="replay-pick">\n{options_html}\n</select></label>'
     return f"""<!doctype html>
 <html lang="en">
 <head>
@@ -581,19 +582,7 @@ def _page(run: Any, metrics: Sequence[Mapping[str, Any]], task: Any, champions: 
 <main>
 <section id="replay-section">
 <h2>3D replay</h2>
-<div class="replay-bar">
-<label>contest <select id="replay-pick">
-{options_html}
-</select></label>
-<button id="replay-play" type="button">Pause</button>
-<input id="replay-scrub" type="range" min="0" max="0" value="0" step="1" aria-label="time">
-<span id="replay-time">0.0 s</span>
-<label>speed <select id="replay-speed">
-<option value="0.25">1/4</option><option value="0.5">1/2</option><option value="1" selected>1</option>
-<option value="2">2</option><option value="4">4</option></select></label>
-</div>
-<div id="replay" class="replay"><div id="replay-legend" class="legend"></div>
-<div id="replay-status" class="replay-status">loading the replay...</div></div>
+{replay_controls(pick)}
 <p class="dim">Drag to turn, right-drag to pan, scroll to zoom. Space plays and pauses.</p>
 </section>
 <section id="configuration">
@@ -637,6 +626,22 @@ contest's score, and their genomes.</p>
 </body>
 </html>
 """
+
+
+def replay_controls(pick: str) -> str:
+    """The 3D replay player's controls and stage (web/replay.js finds them by id), with `pick`,
+    the HTML of its contest picker (a `select#replay-pick`), first in the bar."""
+    return f"""<div class="replay-bar">
+{pick}
+<button id="replay-play" type="button">Pause</button>
+<input id="replay-scrub" type="range" min="0" max="0" value="0" step="1" aria-label="time">
+<span id="replay-time">0.0 s</span>
+<label>speed <select id="replay-speed">
+<option value="0.25">1/4</option><option value="0.5">1/2</option><option value="1" selected>1</option>
+<option value="2">2</option><option value="4">4</option></select></label>
+</div>
+<div id="replay" class="replay"><div id="replay-legend" class="legend"></div>
+<div id="replay-status" class="replay-status">loading the replay...</div></div>"""
 
 
 def _every(k: int) -> str:
